@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.25)
+project(tangled VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(TANGLED_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TANGLED_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(TANGLED_TESTS "Build the tests" ON)
+option(TANGLED_BENCH "Build the benchmarks" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(TangledHelpers)
+
+if(TANGLED_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  set(TANGLED_BENCH OFF)
+endif()
+if(TANGLED_FUZZ)
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  set(TANGLED_TESTS OFF)
+  set(TANGLED_BENCH OFF)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
+
+if(TANGLED_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(TANGLED_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Where tests find shared/ data (conformance files written by other tools).
+set(TANGLED_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "The project's shared/ folder")
+set(TANGLED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# Modules, upstream first.
+add_subdirectory(src/core)
+# add_subdirectory(src/io)
+
+add_subdirectory(apps/tangled)
+if(TANGLED_TESTS)
+  add_subdirectory(tests)
+endif()
+if(TANGLED_BENCH)
+  add_subdirectory(bench)
+endif()
+if(TANGLED_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,22 @@
+// The subcommands of the `tangled` program. Each Add*Command function adds its
+// subcommands to `app`; when one of them is chosen on the command line, its parse
+// callback stores the work to run in `action`, which main() then runs, so that all
+// errors of the work itself reach main()'s single error channel.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace tangled::cli {
+
+// Returns the process exit code: 0 on success, 1 on failure.
+using Action = std::function<int()>;
+
+// (one declaration per module with commands)
+
+// Prints `document` as indented JSON to stdout, with a final newline.
+void PrintJson(const nlohmann::json& document);
+
+}  // namespace tangled::cli

@@ -1,0 +1,46 @@
+// tangled: from an RGB-D view of a tangled rope to its knot structure and the moves that
+// untangle it. Exit codes: 0 success, 1 failure (bad input, ...), 2 usage error.
+#include <cstdio>
+#include <iostream>
+#include <new>
+
+#include "commands.h"
+#include "tangled/core/error.h"
+#include "tangled/core/version.h"
+
+namespace tangled::cli {
+void PrintJson(const nlohmann::json& document) { std::cout << document.dump(2) << "\n"; }
+}  // namespace tangled::cli
+
+int main(int argc, char** argv) {
+  using namespace tangled::cli;
+  CLI::App app{
+      "tangled: infers a rope's knot structure from an RGB-D view and chooses the moves "
+      "that untangle it.\nUnits are SI (meters); the table frame has z up."};
+  app.set_version_flag("--version", tangled::Version());
+  app.require_subcommand(1);
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("tangled: usage error: ") + e.what() + " (see --help)\n";
+  });
+
+  Action action;
+  // Subcommands, in the order of the pipeline.
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints --help / --version, or the one-line usage error
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    return action ? action() : 2;
+  } catch (const tangled::Error& e) {
+    std::fflush(stdout);
+    std::cerr << "tangled: error: " << e.what() << "\n";
+  } catch (const std::bad_alloc&) {
+    std::cerr << "tangled: error: out of memory\n";
+  } catch (const std::exception& e) {
+    std::cerr << "tangled: error: " << e.what() << "\n";
+  }
+  return 1;
+}

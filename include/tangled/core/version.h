@@ -1,0 +1,6 @@
+#pragma once
+
+namespace tangled {
+// The version of the library and the command line, "MAJOR.MINOR.PATCH".
+const char* Version();
+}  // namespace tangled

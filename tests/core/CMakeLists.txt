@@ -1,0 +1,2 @@
+tangled_test(atomic_file DEPS tangled::core)
+tangled_test(progress DEPS tangled::core)
