@@ -50,6 +50,7 @@ set(TANGLED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 # Modules, upstream first.
 add_subdirectory(src/core)
 # add_subdirectory(src/io)
+add_subdirectory(src/learning)
 
 add_subdirectory(apps/tangled)
 if(TANGLED_TESTS)

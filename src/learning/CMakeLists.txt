@@ -1,0 +1,3 @@
+tangled_library(learning
+  SOURCES loss.cc
+  DEPS tangled::core)

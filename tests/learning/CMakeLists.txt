@@ -1,0 +1,1 @@
+tangled_test(loss DEPS tangled::learning)
