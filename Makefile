@@ -5,7 +5,8 @@ BUILD     ?= build
 BUILD_SAN ?= build-sanitize
 BUILD_FUZZ ?= build-fuzz
 FUZZ_SECONDS ?= 60
-PACKAGES  := $(shell sed -e 's/\#.*//' deps/debian-packages.txt)
+PACKAGES  := $(shell awk '!/^\#/ && NF == 1 {print $$1}' deps/debian-packages.txt)
+FUZZ_PACKAGES := $(shell awk '!/^\#/ && $$2 == "fuzz" {print $$1}' deps/debian-packages.txt)
 CMAKE_FLAGS ?=
 
 .PHONY: all deps build test test-sanitize bench demo fuzz clean
@@ -15,10 +16,10 @@ all: build
 # Installs only the packages that are missing. As root it runs apt-get itself (one
 # `apt-get update` first); otherwise it prints the command to run.
 deps:
-	@missing=""; for p in $(PACKAGES); do \
+	@missing=""; for p in $(PACKAGES) $(EXTRA_PACKAGES); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
 	done; \
-	if [ -z "$$missing" ]; then echo "deps: all $(words $(PACKAGES)) Debian packages present"; exit 0; fi; \
+	if [ -z "$$missing" ]; then echo "deps: all $(words $(PACKAGES) $(EXTRA_PACKAGES)) Debian packages present"; exit 0; fi; \
 	echo "deps: missing:$$missing"; \
 	if [ "$$(id -u)" -ne 0 ]; then \
 	  echo "deps: not root; run: sudo apt-get update && sudo apt-get install -y --no-install-recommends$$missing"; exit 1; \
@@ -46,7 +47,8 @@ demo: build
 	$(BUILD)/apps/tangled/tangled demo
 
 # libFuzzer targets (clang); each runs FUZZ_SECONDS seconds.
-fuzz: deps
+fuzz:
+	$(MAKE) deps EXTRA_PACKAGES="$(FUZZ_PACKAGES)"
 	CC=clang CXX=clang++ cmake -S . -B $(BUILD_FUZZ) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTANGLED_FUZZ=ON $(CMAKE_FLAGS)
 	cmake --build $(BUILD_FUZZ) -j$(JOBS) --target tangled_fuzzers
 	@for f in $(BUILD_FUZZ)/fuzz/*_fuzzer; do \
