@@ -1,2 +1,4 @@
 add_subdirectory(core)
+add_subdirectory(perception)
+add_subdirectory(inference)
 add_subdirectory(learning)

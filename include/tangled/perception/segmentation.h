@@ -1,0 +1,64 @@
+// Over-segmentation of the rope points into short straight pieces (paper §III, Fig. 3):
+// region growing on a kd-tree in the table frame that never steps between points whose
+// heights differ by more than a fraction of the rope diameter, so that a piece never
+// straddles the over and the under strand at a crossing; pieces too wide or too long
+// for one strand are split again along their principal axes.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "tangled/core/geometry.h"
+
+namespace tangled::perception {
+
+// One short line piece of rope: a vertex of the paper's graph G = (V, E).
+struct Segment {
+  Vec3 a_W = Vec3::Zero();          // one end (table frame, meters), z = height_m
+  Vec3 b_W = Vec3::Zero();          // the other end
+  Vec3 center_W = Vec3::Zero();     // centroid of the points, z = height_m
+  Vec3 direction_W = Vec3::UnitX(); // unit vector from a_W to b_W (in the table plane)
+  double length_m = 0;              // |b_W - a_W|
+  double height_m = 0;              // top-surface height above the table (90th percentile)
+  double height_a_m = 0;            // top-surface height near end a (meters)
+  double height_b_m = 0;            // top-surface height near end b (meters)
+  std::vector<int> point_indices;   // indices into the rope points it was made from
+};
+
+struct SegmentationOptions {
+  // Rope diameter (meters); 0 estimates it from the heights of the rope points (the
+  // median visible height of a tube lying on a table is ~0.93 of its diameter).
+  double rope_diameter_m = 0;
+  // Target segment length as a multiple of the rope diameter, bounded below by
+  // min_segment_length_m.
+  double segment_length_diameters = 1.5;
+  double min_segment_length_m = 0.008;
+  // Neighbouring points whose heights differ by more than this multiple of the
+  // diameter are not joined (the over strand at a crossing stands >= 0.5 d above the
+  // visible under strand).
+  double max_height_step_diameters = 0.3;
+  // A segment wider than this multiple of the diameter holds two strands side by side
+  // and is split across its axis.
+  double max_width_diameters = 1.5;
+  // Segments with fewer points are dropped (noise, specks).
+  int min_points = 4;
+};
+
+// Throws tangled::Error naming the field and value when an option is out of range.
+void Validate(const SegmentationOptions& options);
+
+struct SegmentSet {
+  std::vector<Segment> segments;
+  double rope_diameter_m = 0;     // as given or estimated
+  double segment_length_m = 0;    // the target length used
+  double point_spacing_m = 0;     // median distance between neighbouring points
+  int dropped_points = 0;         // points in segments below min_points
+};
+
+// Splits `points_W` (table frame, meters; z = height above the table) into segments.
+// Deterministic. Returns no segments for fewer than min_points points. Throws
+// tangled::Error for invalid options.
+SegmentSet SegmentRope(const std::vector<Vec3>& points_W, const SegmentationOptions& options = {});
+
+}  // namespace tangled::perception

@@ -1,0 +1,177 @@
+#include "tangled/perception/perception.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <unordered_set>
+
+#include "tangled/core/error.h"
+
+namespace tangled::perception {
+
+void Validate(const RopePointOptions& o) {
+  auto fail = [](const std::string& field, double value, const char* rule) {
+    throw Error("RopePointOptions::" + field + " = " + std::to_string(value) + "; must be " + rule);
+  };
+  if (!(o.min_height_m > 0)) fail("min_height_m", o.min_height_m, "> 0");
+  if (!(o.max_height_m > o.min_height_m)) fail("max_height_m", o.max_height_m, "> min_height_m");
+  if (!(o.table_margin_m > 0)) fail("table_margin_m", o.table_margin_m, "> 0");
+  if (o.min_rope_points < 1) fail("min_rope_points", o.min_rope_points, ">= 1");
+}
+
+std::string ToString(PerceptionStatus status) {
+  switch (status) {
+    case PerceptionStatus::kNotRun: return "not run";
+    case PerceptionStatus::kOk: return "ok";
+    case PerceptionStatus::kEmptyCloud: return "empty cloud";
+    case PerceptionStatus::kNoTable: return "no table";
+    case PerceptionStatus::kNoRope: return "no rope";
+  }
+  return "unknown";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+// Cell of the grid marking tall objects' footprints (meters): a rope point within one
+// cell of one is left out.
+constexpr double kTallCell_m = 0.01;
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+bool Finite(const Eigen::Vector3f& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+
+// Millimetre clouds: a depth camera sees at most ~10 m, so a median distance of more
+// than 30 units from the sensor means the units are not meters.
+bool LooksLikeMillimetres(const std::vector<Eigen::Vector3f>& xyz, const Eigen::Vector3d& sensor) {
+  std::vector<double> r;
+  const std::size_t step = std::max<std::size_t>(1, xyz.size() / 2000);
+  for (std::size_t i = 0; i < xyz.size(); i += step)
+    if (Finite(xyz[i])) r.push_back((xyz[i].cast<double>() - sensor).norm());
+  if (r.empty()) return false;
+  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+  return r[r.size() / 2] > 30.0;
+}
+
+// Cells of the table plane (in W) that hold table inliers, to keep clutter beyond the
+// table's edges out of the rope.
+class TableFootprint {
+ public:
+  TableFootprint(double cell_m) : cell_(cell_m) {}
+  void Add(double x, double y) { cells_.insert(Key(Cell(x), Cell(y))); }
+  bool Near(double x, double y, int reach) const {
+    const long cx = Cell(x), cy = Cell(y);
+    for (long i = -reach; i <= reach; ++i)
+      for (long j = -reach; j <= reach; ++j)
+        if (cells_.count(Key(cx + i, cy + j))) return true;
+    return false;
+  }
+
+ private:
+  long Cell(double v) const { return static_cast<long>(std::floor(v / cell_)); }
+  static long long Key(long i, long j) { return (static_cast<long long>(i) << 32) ^ (j & 0xffffffffLL); }
+  double cell_;
+  std::unordered_set<long long> cells_;
+};
+
+}  // namespace
+
+PerceptionResult Perceive(const io::PointCloud& cloud, const PerceptionOptions& options) {
+  Validate(options.table);
+  Validate(options.rope);
+  Validate(options.segmentation);
+  PerceptionResult result;
+  auto t0 = Clock::now();
+
+  Eigen::Vector3d sensor(cloud.viewpoint[0], cloud.viewpoint[1], cloud.viewpoint[2]);
+  const std::vector<Eigen::Vector3f>* xyz = &cloud.xyz;
+  std::vector<Eigen::Vector3f> scaled;
+  if (LooksLikeMillimetres(cloud.xyz, sensor)) {
+    result.input_in_millimetres = true;
+    scaled.resize(cloud.xyz.size());
+    for (std::size_t i = 0; i < scaled.size(); ++i) scaled[i] = cloud.xyz[i] * 0.001f;
+    sensor *= 0.001;
+    xyz = &scaled;
+  }
+
+  result.table = FitTablePlane(*xyz, options.table, sensor);
+  result.table_ms = MsSince(t0);
+  if (result.table.status == TableStatus::kEmptyCloud) {
+    result.status = PerceptionStatus::kEmptyCloud;
+    return result;
+  }
+  if (result.table.status != TableStatus::kFound) {
+    result.status = PerceptionStatus::kNoTable;
+    return result;
+  }
+
+  t0 = Clock::now();
+  const std::size_t n = xyz->size();
+  const Eigen::Vector3f normal = result.table.normal_C.cast<float>();
+  const float offset = static_cast<float>(result.table.offset_m);
+  std::vector<float> height(n, std::numeric_limits<float>::quiet_NaN());
+  for (std::size_t i = 0; i < n; ++i)
+    if (Finite((*xyz)[i])) height[i] = normal.dot((*xyz)[i]) + offset;
+
+  const Eigen::Isometry3d& X_WC = result.table.X_WC;
+  const double margin = options.rope.table_margin_m;
+  TableFootprint footprint(margin / 2);
+  const float inlier = static_cast<float>(options.table.inlier_distance_m);
+  // Objects taller than any rope knot: their sides pass through rope heights, so points
+  // near them (in the table plane) are clutter, not rope.
+  TableFootprint tall(kTallCell_m);
+  const float too_high = static_cast<float>(options.rope.max_height_m);
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool table = std::abs(height[i]) < inlier;
+    if (!table && !(height[i] > too_high)) continue;
+    const Eigen::Vector3d p = X_WC * (*xyz)[i].cast<double>();
+    (table ? footprint : tall).Add(p.x(), p.y());
+  }
+
+  // Per-pixel depth noise of a Kinect is about independent between pixels; on an
+  // organised cloud the 3x3 median of heights cuts its spread ~2.5x, which keeps table
+  // speckle out of the rope without thickening the rope's silhouette.
+  const float lo = static_cast<float>(options.rope.min_height_m);
+  const float hi = static_cast<float>(options.rope.max_height_m);
+  const bool organised = cloud.organized() && static_cast<std::size_t>(cloud.width) * cloud.height == n;
+  const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
+  float window[9];
+  for (std::size_t i = 0; i < n; ++i) {
+    const float hr = height[i];
+    // Smoothing lowers a height by a few noise sigmas at most; skip what cannot pass.
+    if (!(hr > 0.5f * lo && hr < 2 * hi)) continue;
+    float hs = hr;
+    if (organised) {
+      const int v = static_cast<int>(i) / w, u = static_cast<int>(i) % w;
+      int count = 0;
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du) {
+          const int vv = v + dv, uu = u + du;
+          if (vv < 0 || vv >= h || uu < 0 || uu >= w) continue;
+          const float x = height[static_cast<std::size_t>(vv) * w + uu];
+          if (std::isfinite(x)) window[count++] = x;
+        }
+      std::nth_element(window, window + count / 2, window + count);
+      hs = window[count / 2];
+    }
+    if (!(hs >= lo && hs <= hi)) continue;
+    const Eigen::Vector3d p = X_WC * (*xyz)[i].cast<double>();
+    if (!footprint.Near(p.x(), p.y(), 2) || tall.Near(p.x(), p.y(), 1)) continue;
+    result.rope_points_W.emplace_back(p.x(), p.y(), hs);
+    result.rope_cloud_index.push_back(static_cast<int>(i));
+  }
+  result.rope_points_ms = MsSince(t0);
+  if (static_cast<int>(result.rope_points_W.size()) < options.rope.min_rope_points) {
+    result.status = PerceptionStatus::kNoRope;
+    return result;
+  }
+
+  t0 = Clock::now();
+  result.segments = SegmentRope(result.rope_points_W, options.segmentation);
+  result.segmentation_ms = MsSince(t0);
+  result.status = result.segments.segments.size() < 2 ? PerceptionStatus::kNoRope : PerceptionStatus::kOk;
+  return result;
+}
+
+}  // namespace tangled::perception

@@ -1,0 +1,1 @@
+tangled_test(perception DEPS tangled::perception)
