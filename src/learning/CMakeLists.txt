@@ -1,3 +1,5 @@
+find_package(dlib REQUIRED)
 tangled_library(learning
-  SOURCES loss.cc
-  DEPS tangled::core)
+  SOURCES loss.cc structural_svm.cc
+  DEPS tangled::core
+  PRIVATE_DEPS dlib::dlib)
