@@ -59,7 +59,8 @@ struct CloudFileInfo {
 
 std::string ToString(CloudFormat format);
 std::string ToString(Encoding encoding);  // "ascii", "binary", "binary_compressed", ...
-// Parses "ascii", "binary", "binary_compressed"; throws tangled::Error otherwise.
+// Parses "ascii", "binary", "binary_compressed" (and "binary_big_endian", PLY only);
+// throws tangled::Error otherwise.
 Encoding ParseEncoding(std::string_view text);
 
 // Limits that protect against files whose headers claim absurd sizes: refused before
@@ -89,7 +90,18 @@ PointCloud ReadPly(const std::filesystem::path& path, CloudFileInfo* info = null
 // endian), kBinaryBigEndian.
 void WritePcd(const std::filesystem::path& path, const PointCloud& cloud, Encoding encoding);
 void WritePly(const std::filesystem::path& path, const PointCloud& cloud, Encoding encoding);
-// Chooses the writer by extension (.pcd or .ply).
+// Chooses the writer by extension (.pcd or .ply); throws tangled::Error for another.
 void WriteCloud(const std::filesystem::path& path, const PointCloud& cloud, Encoding encoding);
+
+// The bytes WritePcd / WritePly would write. Throw tangled::Error when the encoding
+// does not exist for the format (PCD has no big endian, PLY no binary_compressed), when
+// a channel's size is not the point count, width × height is not the point count, or an
+// extra field is malformed (or, for PLY, holds 64-bit integers).
+std::string FormatPcd(const PointCloud& cloud, Encoding encoding);
+std::string FormatPly(const PointCloud& cloud, Encoding encoding);
+
+// Which format a path names: a folder is a depth folder, else .pcd / .ply by extension
+// (any case). Throws tangled::Error for another extension.
+CloudFormat FormatOfPath(const std::filesystem::path& path);
 
 }  // namespace tangled::io
