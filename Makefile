@@ -43,8 +43,10 @@ test-sanitize: deps
 bench: build
 	@for b in $(BUILD)/bench/*_bench; do echo "== $$b"; $$b --benchmark_repetitions=7 --benchmark_report_aggregates_only=true || exit 1; done
 
+# The main job on the embedded default. Until the closed loop exists this runs the
+# stages that exist on the files in data/ (scripts/demo.sh says which).
 demo: build
-	$(BUILD)/apps/tangled/tangled demo
+	TANGLED=$(BUILD)/apps/tangled/tangled bash scripts/demo.sh
 
 # libFuzzer targets (clang); each runs FUZZ_SECONDS seconds.
 fuzz:
