@@ -1,4 +1,6 @@
 add_subdirectory(core)
+add_subdirectory(knot)
+add_subdirectory(io)
 add_subdirectory(perception)
 add_subdirectory(inference)
 add_subdirectory(learning)

@@ -129,6 +129,9 @@ PcdHeader ParseHeader(std::string_view bytes, const std::string& name, const Rea
   if (seen_count) same_length(counts, "COUNT");
   for (std::size_t i = 0; i < fields.size(); ++i) {
     const std::string field = internal::Printable(fields[i]);
+    if (!internal::IsValidFieldName(fields[i])) {
+      throw Error(name + ": field name '" + field + "' has control characters");
+    }
     int size = 0;
     if (!internal::ParseWhole(sizes[i], size)) {
       throw Error(name + ": SIZE of field '" + field + "' is '" + internal::Printable(sizes[i]) + "', not a number");
@@ -263,8 +266,6 @@ std::uint32_t LoadLe32(const char* p) {
   return v;  // the library builds for little-endian hosts only (see record_codec.cc)
 }
 
-void AppendLe32(std::string& out, std::uint32_t v) { out.append(reinterpret_cast<const char*>(&v), 4); }
-
 }  // namespace
 
 PointCloud ParsePcd(std::string_view bytes, const std::string& name, CloudFileInfo* info, const ReadLimits& limits) {
@@ -380,9 +381,8 @@ std::string FormatPcd(const PointCloud& cloud, Encoding encoding) {
     const std::size_t compressed = internal::LzfCompress(
         columns.data(), columns.size(), reinterpret_cast<std::uint8_t*>(out.data() + header_size + 8), bound);
     TANGLED_CHECK(compressed > 0 || data_bytes == 0, "LZF output exceeded its bound");
-    out.resize(header_size);
-    AppendLe32(out, static_cast<std::uint32_t>(compressed));
-    AppendLe32(out, static_cast<std::uint32_t>(data_bytes));
+    const std::uint32_t sizes[2] = {static_cast<std::uint32_t>(compressed), static_cast<std::uint32_t>(data_bytes)};
+    std::memcpy(out.data() + header_size, sizes, 8);  // little-endian host
     out.resize(header_size + 8 + compressed);
   } else {
     std::vector<std::uint8_t> records(data_bytes);

@@ -135,6 +135,9 @@ PlyHeader ParseHeader(std::string_view bytes, const std::string& name) {
       } else {
         throw fail("malformed property line");
       }
+      if (!internal::IsValidFieldName(property.name)) {
+        throw fail("property name '" + internal::Printable(property.name) + "' has control characters");
+      }
       header.elements.back().properties.push_back(std::move(property));
     } else {
       throw fail("unknown header keyword '" + internal::Printable(key) + "'");

@@ -1,6 +1,7 @@
 #include "record_codec.h"
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -14,6 +15,8 @@ namespace tangled::io::internal {
 namespace {
 
 static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "xyz must be packed float triples");
+// PCD binary data and PLY binary_little_endian are copied without swapping.
+static_assert(std::endian::native == std::endian::little, "tangled::io assumes a little-endian host");
 
 template <std::size_t N> struct UintOfSize;
 template <> struct UintOfSize<2> { using type = std::uint16_t; };
@@ -176,6 +179,15 @@ int SizeOf(Scalar scalar) {
     case Scalar::kI64: case Scalar::kU64: case Scalar::kF64: return 8;
   }
   return 1;
+}
+
+bool IsValidFieldName(std::string_view name) {
+  if (name.empty()) return false;
+  for (char c : name) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u <= ' ' || u == 127) return false;
+  }
+  return true;
 }
 
 FieldLayout& AddField(RecordLayout& layout, std::string name, Scalar scalar, std::uint32_t count) {
@@ -395,9 +407,9 @@ RecordLayout WriterLayout(const PointCloud& cloud, Dialect dialect) {
   for (std::size_t k = 0; k < cloud.extra.size(); ++k) {
     const ExtraField& e = cloud.extra[k];
     const auto scalar = ScalarFromPcd(e.type, e.size);
-    bool name_ok = !e.name.empty();
-    for (char c : e.name) name_ok &= c > ' ' && c < 127;
-    if (!name_ok) throw Error("cloud: extra field name '" + e.name + "' is empty or has spaces");
+    if (!IsValidFieldName(e.name)) {
+      throw Error("cloud: extra field name '" + e.name + "' is empty or has spaces or control characters");
+    }
     if (!scalar || e.count < 1) {
       throw Error("cloud: extra field '" + e.name + "' has type " + std::string(1, e.type) +
                   ", size " + std::to_string(e.size) + ", count " + std::to_string(e.count));

@@ -52,6 +52,9 @@ struct RecordLayout {
 
 enum class Dialect { kPcd, kPly };
 
+// Field names the writers can write back: non-empty, no whitespace or control bytes.
+bool IsValidFieldName(std::string_view name);
+
 // Appends a field at the end of the record and returns it (offset set).
 FieldLayout& AddField(RecordLayout& layout, std::string name, Scalar scalar, std::uint32_t count);
 
