@@ -1,5 +1,5 @@
 find_package(nanoflann REQUIRED)
 tangled_library(perception
   SOURCES perception.cc segmentation.cc table_plane.cc
-  DEPS tangled::core Eigen3::Eigen
+  DEPS tangled::core tangled::io Eigen3::Eigen
   PRIVATE_DEPS nanoflann::nanoflann)

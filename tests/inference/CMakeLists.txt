@@ -1,1 +1,2 @@
-
+tangled_test(score DEPS tangled::inference)
+tangled_test(moves DEPS tangled::inference)

@@ -1,0 +1,81 @@
+// The whole of `tangled infer`: cloud -> table and segments (perception) -> ordering
+// (particle filter, §IV-A) -> rope polyline -> crossings with over/under judged from the
+// depth near each crossing -> intersection graph, Gauss code, knot type and untangled
+// tests (knot module, §V).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "tangled/core/geometry.h"
+#include "tangled/inference/particle_filter.h"
+#include "tangled/inference/score.h"
+#include "tangled/io/point_cloud.h"
+#include "tangled/knot/rope.h"
+#include "tangled/perception/perception.h"
+
+namespace tangled::inference {
+
+struct CrossingJudgementOptions {
+  // Heights of a strand are read from rope points beside the crossing, between these
+  // distances along the strand (in rope diameters): beyond the other strand's half
+  // width, where the under strand is visible, and close enough to stay on the crossing.
+  double near_diameters = 0.7;
+  double far_diameters = 2.5;
+  // Points within this lateral distance of the strand's line belong to it (diameters),
+  // unless they are within `other_exclusion_diameters` of the other strand's line.
+  double lateral_diameters = 0.5;
+  double other_exclusion_diameters = 0.6;
+  // Height quantile of a strand's points taken as its height (tops of the tube).
+  double height_quantile = 0.75;
+  // Fewer points than this on a strand: keep the ordering's own heights.
+  int min_points = 3;
+};
+
+// Throws tangled::Error naming the field and value when an option is out of range.
+void Validate(const CrossingJudgementOptions& options);
+
+struct InferOptions {
+  perception::PerceptionOptions perception;
+  ParticleFilterOptions filter;
+  CrossingJudgementOptions crossings;
+};
+
+// How the over/under of one crossing was judged.
+struct CrossingEvidence {
+  int label = 0;                 // as in knot::RopeCrossing
+  double height_first_m = 0;     // measured height of the strand met first from end A
+  double height_second_m = 0;    // ... and of the one met second
+  int points_first = 0, points_second = 0;
+  bool from_points = false;      // false: too few points, the ordering's heights decided
+  int over_segment = -1;         // index into the segments of the over strand's ordered segment
+  int under_segment = -1;
+};
+
+struct InferResult {
+  perception::PerceptionResult perception;
+  ParticleFilterResult filter;
+  Polyline3 rope_W;                   // end A to end B, table frame (meters)
+  knot::RopeKnotSummary knot;         // crossings, Gauss code, knot type, untangled tests
+  std::vector<CrossingEvidence> evidence;  // one per crossing, in the order of knot.crossings
+  double ordering_ms = 0, crossings_ms = 0, total_ms = 0;
+  bool ok() const { return perception.status == perception::PerceptionStatus::kOk; }
+};
+
+// The rope polyline of an ordering: the entry of the first segment, the centres of all
+// segments (z = their top-surface heights), the exit of the last. Empty for an empty ordering.
+Polyline3 RopePolyline(const perception::SegmentSet& segments, const Ordering& ordering);
+
+// Finds the crossings of `rope_W`, judges each crossing's over/under from the rope points
+// beside it (options), rewrites the heights of the polyline at the crossings accordingly
+// and analyses it with knot::AnalyzeRope. `rope_W` is updated in place.
+knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>& rope_points_W,
+                                     double rope_diameter_m, const CrossingJudgementOptions& options,
+                                     std::vector<CrossingEvidence>* evidence);
+
+// Runs everything on `cloud`. Scene outcomes (no table, no rope) are in
+// result.perception.status, with the later stages left empty. Throws tangled::Error for
+// invalid options.
+InferResult InferRope(const io::PointCloud& cloud, const Model& model, const InferOptions& options = {});
+
+}  // namespace tangled::inference

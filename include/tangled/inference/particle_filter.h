@@ -1,0 +1,92 @@
+// The particle filter of §IV-A of the Tangled paper: keep the best few orderings
+// (particles), grow candidates from each with the moves m1-m8, keep the best distinct
+// candidates, repeat until a budget runs out or the best score stops improving.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tangled/inference/score.h"
+
+namespace tangled::inference {
+
+// The eight moves of §IV-A (Fig. 6).
+enum class Move {
+  kRemoveWorst = 1,       // m1: drop the included segment whose removal scores best
+  kAddExcluded = 2,       // m2: insert an excluded segment at its best place and direction
+  kReplace = 3,           // m3: m1 then m2
+  kRotate = 4,            // m4: rotate the ordering (as a cycle) so another segment is first
+  kRelocateBlock = 5,     // m5: move a run of adjacent segments to its best place
+  kSwapBlocks = 6,        // m6: swap two runs of adjacent segments
+  kReverseBlock = 7,      // m7: reverse a run of adjacent segments (and each segment in it)
+  kRelocateTail = 8,      // m8: re-insert every segment after a point at its best place
+};
+inline constexpr int kNumMoves = 8;
+
+struct ParticleFilterOptions {
+  // Particles kept between iterations (the paper keeps 10).
+  int particles = 10;
+  // Budget: stop after this many iterations ...
+  int max_iterations = 200;
+  // ... or after this much wall time (milliseconds; 0 = no time limit) ...
+  double max_time_ms = 0;
+  // ... or when the best score has not improved by more than `tolerance` for this many
+  // iterations in a row.
+  int patience = 12;
+  double tolerance = 1e-9;
+  // Random tries per move and particle (m5, m6, m7 draw blocks; m2 draws excluded segments).
+  int tries_per_move = 3;
+  // Greedy chains that start the particles: a chain links to the next segment only if the
+  // gap is at most this many rope diameters.
+  double greedy_max_gap_diameters = 6.0;
+  // Seed of the random choices (same seed, same result).
+  std::uint32_t seed = 1;
+};
+
+// Throws tangled::Error naming the field and value when an option is out of range.
+void Validate(const ParticleFilterOptions& options);
+
+enum class StopReason { kNotRun, kConverged, kMaxIterations, kTimeBudget, kNothingToOrder };
+// "not run", "converged", "max iterations", "time budget", "nothing to order".
+std::string ToString(StopReason reason);
+
+struct ParticleFilterSummary {
+  StopReason stop_reason = StopReason::kNotRun;
+  int iterations = 0;
+  double initial_score = 0;   // best particle before the first iteration
+  double final_score = 0;
+  double time_ms = 0;
+  // How often each move produced the best candidate of an iteration (index 0 = m1).
+  std::array<int, kNumMoves> best_move_counts = {};
+  std::string Describe() const;  // one line: why it stopped, iterations, scores
+};
+
+struct ParticleFilterResult {
+  Ordering best;
+  double best_score = 0;
+  ParticleFilterSummary summary;
+};
+
+// Greedy chains (nearest-gap linking with straightness), the filter's initial particles.
+std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::SegmentSet& segments, int count,
+                                      const ParticleFilterOptions& options, std::mt19937& rng);
+
+// One candidate from applying `move` to `ordering` (with random parameters from `rng`),
+// with its feature sums computed incrementally. Returns false when the move does not
+// apply (e.g. m2 with nothing excluded, m1 on one segment).
+struct Candidate {
+  Ordering ordering;
+  FeatureSums sums;
+  double score = 0;
+};
+bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
+               const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out);
+
+// Runs the filter from greedy initial orderings. Throws tangled::Error for invalid options.
+ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::SegmentSet& segments,
+                                       const ParticleFilterOptions& options = {});
+
+}  // namespace tangled::inference

@@ -1,0 +1,128 @@
+// Orderings of segments, the features of Table I and the score of §IV of the Tangled
+// paper: Psi = (1/|V|) sum_v w_v . phi_v + (1/|E|) sum_e w_e . phi_e (+ w8 phi8), with
+// node features phi_v = (phi1, phi4, phi5) and edge features phi_e = (phi2, phi3, phi6, phi7).
+//
+// The features, made precise (docs/PERCEPTION.md, "Features"):
+//  - V is the set of all segments (|V| = N, included or not); E the links between
+//    consecutive included segments (|E| = n - 1 for n included segments).
+//  - phi1(v) = 1 for an included segment, 0 otherwise.
+//  - phi4(v) = cosine of the turn at v between the chords joining the centres of its
+//    neighbours to its own centre (seen from above); at an end of the ordering, the
+//    cosine between the segment's traversal direction and its one chord; 1 for a lone
+//    segment. phi5 = phi4^2.
+//  - phi2(e) = length of the link from the exit of one segment to the entry of the next,
+//    in rope diameters (3D distance); phi3 = phi2^2.
+//  - phi6(e) = |phi4(v) - phi4(v')| for the link's two segments; phi7 = phi6^2.
+//  - phi8 = 1, the constant term.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tangled/perception/segmentation.h"
+
+namespace tangled::inference {
+
+// One included segment of an ordering, traversed from a_W to b_W, or from b_W to a_W
+// when `reversed`.
+struct OrderedSegment {
+  int segment = 0;
+  bool reversed = false;
+  bool operator==(const OrderedSegment&) const = default;
+};
+
+// The rope from end A to end B as a sequence of distinct segments (a label y of §IV-B).
+using Ordering = std::vector<OrderedSegment>;
+
+inline constexpr int kNumFeatures = 8;
+
+// Weights w1..w8 of the features phi1..phi8 (w[0] is w1).
+struct Model {
+  std::array<double, kNumFeatures> w = {};
+  std::string description;
+};
+
+// The model file (JSON, docs/PERCEPTION.md "Model file"):
+//   {"format": "tangled-inference-model", "version": 1, "description": "...",
+//    "weights": {"phi1": 4.0, "phi2": -0.6, ..., "phi8": 0.0}}
+// All eight weights are required and finite; unknown keys are refused. Throws
+// tangled::Error naming `name` and the problem.
+Model ParseModel(std::string_view json_text, const std::string& name);
+Model ReadModel(const std::filesystem::path& path);
+std::string ModelToJson(const Model& model);
+// The model shipped in data/models/default.json, compiled in (for callers without the file).
+Model DefaultModel();
+
+// Sums over an ordering of the node and edge features, from which Psi follows in O(1).
+struct FeatureSums {
+  int included = 0;          // n, also the sum of phi1
+  double phi2 = 0, phi3 = 0, phi4 = 0, phi5 = 0, phi6 = 0, phi7 = 0;
+  FeatureSums& operator+=(const FeatureSums& o);
+  FeatureSums& operator-=(const FeatureSums& o);
+};
+
+// Scores orderings of one segment set. Holds a pointer to `segments`, which must outlive it.
+class Scorer {
+ public:
+  // Throws tangled::Error when the set's rope diameter is not positive.
+  Scorer(const perception::SegmentSet& segments, const Model& model);
+
+  int num_segments() const { return static_cast<int>(entry_.size()) / 2; }
+  const Model& model() const { return model_; }
+
+  // phi(G) of the whole ordering, already divided by |V| and |E| as in Psi, so that
+  // Psi = w . JointFeatures (the vector a structural SVM learns on).
+  std::array<double, kNumFeatures> JointFeatures(const Ordering& ordering) const;
+  std::array<double, kNumFeatures> JointFeatures(const FeatureSums& sums) const;
+  // Feature sums of a whole ordering, from scratch (O(n)).
+  FeatureSums Sums(const Ordering& ordering) const;
+  // Psi from the sums.
+  double Score(const FeatureSums& sums) const;
+  double Score(const Ordering& ordering) const { return Score(Sums(ordering)); }
+
+  // One piece of a candidate ordering built from an existing ordering `base`: either the
+  // run base[begin, end) (traversed backward, each segment flipped, when `reversed`) or,
+  // when segment >= 0, that one segment alone.
+  struct Piece {
+    int begin = 0, end = 0;
+    bool reversed = false;
+    int segment = -1;
+    bool segment_reversed = false;
+    static Piece Run(int b, int e, bool rev = false) { return {b, e, rev, -1, false}; }
+    static Piece Single(int s, bool rev) { return {0, 0, false, s, rev}; }
+    int size() const { return segment >= 0 ? 1 : end - begin; }
+  };
+
+  // Feature sums of the ordering made of `pieces` (in order) of `base`, from the sums of
+  // `base`, in time proportional to the number of pieces plus the base items dropped:
+  // only features near the pieces' boundaries are recomputed. Each base item may appear
+  // in at most one run.
+  FeatureSums SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces) const;
+  // The ordering made of `pieces` of `base`.
+  static Ordering Assemble(const Ordering& base, const std::vector<Piece>& pieces);
+
+  // Geometry of a segment as traversed (table frame, meters).
+  const Vec3& Entry(const OrderedSegment& s) const { return entry_[2 * s.segment + s.reversed]; }
+  const Vec3& Exit(const OrderedSegment& s) const { return entry_[2 * s.segment + !s.reversed]; }
+  const Vec2& Center(int segment) const { return center_[segment]; }
+  Vec2 Direction(const OrderedSegment& s) const { return s.reversed ? Vec2(-dir_[s.segment]) : dir_[s.segment]; }
+
+ private:
+  template <class View>
+  double Phi4(const View& view, int k) const;
+  template <class View>
+  void AddNode(const View& view, int k, double sign, FeatureSums* sums) const;
+  template <class View>
+  void AddEdge(const View& view, int k, double sign, FeatureSums* sums) const;
+
+  Model model_;
+  double inverse_diameter_ = 1;
+  std::vector<Vec3> entry_;  // a_W, b_W of each segment, interleaved
+  std::vector<Vec2> center_, dir_;
+};
+
+}  // namespace tangled::inference

@@ -1,0 +1,234 @@
+#include "tangled/inference/infer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "tangled/core/error.h"
+
+namespace tangled::inference {
+
+void Validate(const CrossingJudgementOptions& o) {
+  auto fail = [](const std::string& field, double value, const char* rule) {
+    throw Error("CrossingJudgementOptions::" + field + " = " + std::to_string(value) + "; must be " + rule);
+  };
+  if (!(o.near_diameters >= 0)) fail("near_diameters", o.near_diameters, ">= 0");
+  if (!(o.far_diameters > o.near_diameters)) fail("far_diameters", o.far_diameters, "> near_diameters");
+  if (!(o.lateral_diameters > 0)) fail("lateral_diameters", o.lateral_diameters, "> 0");
+  if (!(o.other_exclusion_diameters >= 0)) fail("other_exclusion_diameters", o.other_exclusion_diameters, ">= 0");
+  if (!(o.height_quantile >= 0 && o.height_quantile <= 1)) fail("height_quantile", o.height_quantile, "in [0, 1]");
+  if (o.min_points < 1) fail("min_points", o.min_points, ">= 1");
+}
+
+Polyline3 RopePolyline(const perception::SegmentSet& segments, const Ordering& ordering) {
+  Polyline3 rope;
+  if (ordering.empty()) return rope;
+  auto entry = [&](const OrderedSegment& s) {
+    const auto& seg = segments.segments[s.segment];
+    return s.reversed ? seg.b_W : seg.a_W;
+  };
+  auto exit = [&](const OrderedSegment& s) {
+    const auto& seg = segments.segments[s.segment];
+    return s.reversed ? seg.a_W : seg.b_W;
+  };
+  rope.push_back(entry(ordering.front()));
+  for (const auto& s : ordering) rope.push_back(segments.segments[s.segment].center_W);
+  rope.push_back(exit(ordering.back()));
+  return rope;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+double Quantile(std::vector<double> v, double q) {
+  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+// The polyline piece (index i: from vertex i to i+1) through `p` whose arc-length range is
+// closest to `s`, and the parameter of `p` along it.
+bool LocateOnPolyline(const Polyline3& rope, const std::vector<double>& arc, const Vec2& p, double s, int* piece,
+                      double* t) {
+  double best = 1e300;
+  for (int i = 0; i + 1 < static_cast<int>(rope.size()); ++i) {
+    const Vec2 a = rope[i].head<2>(), b = rope[i + 1].head<2>();
+    const Vec2 ab = b - a;
+    const double len2 = ab.squaredNorm();
+    if (len2 < 1e-18) continue;
+    const double u = std::clamp((p - a).dot(ab) / len2, 0.0, 1.0);
+    // The crossing lies on the piece up to the knot module's sub-micrometre perturbation.
+    if ((a + u * ab - p).norm() > 1e-5) continue;
+    const double si = arc[i] + u * (arc[i + 1] - arc[i]);
+    if (std::abs(si - s) < best) {
+      best = std::abs(si - s);
+      *piece = i;
+      *t = u;
+    }
+  }
+  return best < 1e299;
+}
+
+}  // namespace
+
+knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>& points, double d,
+                                     const CrossingJudgementOptions& options, std::vector<CrossingEvidence>* evidence) {
+  Validate(options);
+  Polyline3& rope = *rope_W;
+  evidence->clear();
+  if (rope.size() < 2) return knot::AnalyzeRope(rope);
+  const auto crossings = knot::FindRopeCrossings(rope);
+  std::vector<double> arc(rope.size(), 0);
+  for (std::size_t i = 1; i < rope.size(); ++i) arc[i] = arc[i - 1] + (rope[i] - rope[i - 1]).norm();
+
+  struct Lift {
+    int piece;
+    double t;
+    double z;
+  };
+  std::vector<Lift> lifts;
+  std::vector<CrossingEvidence> judged;
+  for (const auto& c : crossings) {
+    CrossingEvidence ev;
+    ev.label = c.label;
+    const double s_first = std::min(c.s_over_m, c.s_under_m), s_second = std::max(c.s_over_m, c.s_under_m);
+    int piece[2];
+    double t[2];
+    if (!LocateOnPolyline(rope, arc, c.p_xy_m, s_first, &piece[0], &t[0]) ||
+        !LocateOnPolyline(rope, arc, c.p_xy_m, s_second, &piece[1], &t[1])) {
+      judged.push_back(ev);
+      continue;
+    }
+    Vec2 dir[2], normal[2];
+    for (int k = 0; k < 2; ++k) {
+      dir[k] = (rope[piece[k] + 1].head<2>() - rope[piece[k]].head<2>()).normalized();
+      normal[k] = Vec2(-dir[k].y(), dir[k].x());
+    }
+    std::vector<double> heights[2];
+    for (const auto& q : points) {
+      const Vec2 rel = q.head<2>() - c.p_xy_m;
+      for (int k = 0; k < 2; ++k) {
+        const double along = std::abs(rel.dot(dir[k]));
+        if (along < options.near_diameters * d || along > options.far_diameters * d) continue;
+        if (std::abs(rel.dot(normal[k])) > options.lateral_diameters * d) continue;
+        if (std::abs(rel.dot(normal[1 - k])) < options.other_exclusion_diameters * d) continue;
+        heights[k].push_back(q.z());
+      }
+    }
+    ev.points_first = static_cast<int>(heights[0].size());
+    ev.points_second = static_cast<int>(heights[1].size());
+    if (ev.points_first >= options.min_points && ev.points_second >= options.min_points) {
+      ev.height_first_m = Quantile(heights[0], options.height_quantile);
+      ev.height_second_m = Quantile(heights[1], options.height_quantile);
+      if (ev.height_first_m != ev.height_second_m) {
+        ev.from_points = true;
+        for (int k = 0; k < 2; ++k) {
+          const double z = k == 0 ? ev.height_first_m : ev.height_second_m;
+          // Two vertices just around the crossing carry the judged height, so that the
+          // height at the crossing itself is exactly the judged one.
+          const double len = (rope[piece[k] + 1].head<2>() - rope[piece[k]].head<2>()).norm();
+          const double dt = std::min(0.05 * d / std::max(len, 1e-9), 0.25);
+          lifts.push_back({piece[k], std::clamp(t[k] - dt, 1e-3, 1 - 1e-3), z});
+          lifts.push_back({piece[k], std::clamp(t[k] + dt, 1e-3, 1 - 1e-3), z});
+        }
+      }
+    }
+    judged.push_back(ev);
+  }
+  if (!lifts.empty()) {
+    std::sort(lifts.begin(), lifts.end(), [](const Lift& a, const Lift& b) {
+      return a.piece != b.piece ? a.piece < b.piece : a.t < b.t;
+    });
+    Polyline3 out;
+    std::size_t next = 0;
+    for (int i = 0; i < static_cast<int>(rope.size()); ++i) {
+      out.push_back(rope[i]);
+      for (; next < lifts.size() && lifts[next].piece == i; ++next) {
+        Vec3 p = rope[i] + lifts[next].t * (rope[i + 1] - rope[i]);
+        p.z() = lifts[next].z;
+        out.push_back(p);
+      }
+    }
+    rope = std::move(out);
+  }
+  knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  // Evidence in the order of the summary's crossings, matched by position.
+  for (const auto& c : summary.crossings) {
+    const CrossingEvidence* match = nullptr;
+    double best = 1e300;
+    for (std::size_t k = 0; k < crossings.size(); ++k) {
+      const double dist = (crossings[k].p_xy_m - c.p_xy_m).norm();
+      if (dist < best) {
+        best = dist;
+        match = &judged[k];
+      }
+    }
+    CrossingEvidence ev = match ? *match : CrossingEvidence{};
+    ev.label = c.label;
+    evidence->push_back(ev);
+  }
+  return summary;
+}
+
+InferResult InferRope(const io::PointCloud& cloud, const Model& model, const InferOptions& options) {
+  Validate(options.filter);
+  Validate(options.crossings);
+  const auto t_start = Clock::now();
+  InferResult result;
+  result.perception = perception::Perceive(cloud, options.perception);
+  if (!result.ok()) {
+    result.total_ms = MsSince(t_start);
+    return result;
+  }
+  auto t0 = Clock::now();
+  const auto& segments = result.perception.segments;
+  const Scorer scorer(segments, model);
+  result.filter = RunParticleFilter(scorer, segments, options.filter);
+  result.ordering_ms = MsSince(t0);
+
+  t0 = Clock::now();
+  result.rope_W = RopePolyline(segments, result.filter.best);
+  result.knot = JudgeCrossings(&result.rope_W, result.perception.rope_points_W, segments.rope_diameter_m,
+                               options.crossings, &result.evidence);
+  // Which ordered segment each strand of a crossing is on: the nearest centre by arc length.
+  std::vector<double> arc(result.rope_W.size(), 0);
+  for (std::size_t i = 1; i < arc.size(); ++i) arc[i] = arc[i - 1] + (result.rope_W[i] - result.rope_W[i - 1]).norm();
+  auto segment_at = [&](const Vec2& p) {
+    int best = -1;
+    double best_d = 1e300;
+    for (const auto& s : result.filter.best) {
+      const double dist = (segments.segments[s.segment].center_W.head<2>() - p).norm();
+      if (dist < best_d) {
+        best_d = dist;
+        best = s.segment;
+      }
+    }
+    return best;
+  };
+  for (std::size_t k = 0; k < result.knot.crossings.size() && k < result.evidence.size(); ++k) {
+    const auto& c = result.knot.crossings[k];
+    // The ordered segment nearest to the crossing along each strand.
+    auto nearest_along = [&](double s) {
+      int best = -1;
+      double best_d = 1e300;
+      for (std::size_t i = 1; i + 1 < result.rope_W.size(); ++i) {
+        if (std::abs(arc[i] - s) < best_d) {
+          best_d = std::abs(arc[i] - s);
+          best = static_cast<int>(i);
+        }
+      }
+      return best;
+    };
+    const int over_vertex = nearest_along(c.s_over_m), under_vertex = nearest_along(c.s_under_m);
+    // Map polyline vertices back to the ordering by position (lifts added vertices).
+    result.evidence[k].over_segment = over_vertex >= 0 ? segment_at(result.rope_W[over_vertex].head<2>()) : -1;
+    result.evidence[k].under_segment = under_vertex >= 0 ? segment_at(result.rope_W[under_vertex].head<2>()) : -1;
+  }
+  result.crossings_ms = MsSince(t0);
+  result.total_ms = MsSince(t_start);
+  return result;
+}
+
+}  // namespace tangled::inference

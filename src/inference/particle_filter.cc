@@ -1,0 +1,409 @@
+#include "tangled/inference/particle_filter.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <sstream>
+#include <unordered_set>
+
+#include "tangled/core/error.h"
+
+namespace tangled::inference {
+
+void Validate(const ParticleFilterOptions& o) {
+  auto fail = [](const std::string& field, double value, const char* rule) {
+    throw Error("ParticleFilterOptions::" + field + " = " + std::to_string(value) + "; must be " + rule);
+  };
+  if (o.particles < 1) fail("particles", o.particles, ">= 1");
+  if (o.max_iterations < 0) fail("max_iterations", o.max_iterations, ">= 0");
+  if (!(o.max_time_ms >= 0)) fail("max_time_ms", o.max_time_ms, ">= 0");
+  if (o.patience < 1) fail("patience", o.patience, ">= 1");
+  if (!(o.tolerance >= 0)) fail("tolerance", o.tolerance, ">= 0");
+  if (o.tries_per_move < 1) fail("tries_per_move", o.tries_per_move, ">= 1");
+  if (!(o.greedy_max_gap_diameters > 0)) fail("greedy_max_gap_diameters", o.greedy_max_gap_diameters, "> 0");
+}
+
+std::string ToString(StopReason reason) {
+  switch (reason) {
+    case StopReason::kNotRun: return "not run";
+    case StopReason::kConverged: return "converged";
+    case StopReason::kMaxIterations: return "max iterations";
+    case StopReason::kTimeBudget: return "time budget";
+    case StopReason::kNothingToOrder: return "nothing to order";
+  }
+  return "unknown";
+}
+
+std::string ParticleFilterSummary::Describe() const {
+  std::ostringstream out;
+  out << "stopped: " << ToString(stop_reason) << " after " << iterations << " iterations (" << time_ms
+      << " ms); score " << initial_score << " -> " << final_score;
+  return out.str();
+}
+
+namespace {
+
+using Piece = Scorer::Piece;
+
+// Appends a run to `pieces` unless it is empty.
+void AddRun(std::vector<Piece>* pieces, int begin, int end, bool reversed = false) {
+  if (end > begin) pieces->push_back(Piece::Run(begin, end, reversed));
+}
+
+struct Best {
+  double score = -std::numeric_limits<double>::infinity();
+  std::vector<Piece> pieces;
+  FeatureSums sums;
+  bool found = false;
+};
+
+void Consider(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const std::vector<Piece>& pieces,
+              Best* best) {
+  const FeatureSums after = scorer.SumsAfter(base, sums, pieces);
+  const double score = scorer.Score(after);
+  if (score > best->score) {
+    best->score = score;
+    best->pieces = pieces;
+    best->sums = after;
+    best->found = true;
+  }
+}
+
+bool Finish(const Scorer&, const Ordering& base, const Best& best, Candidate* out) {
+  if (!best.found) return false;
+  out->ordering = Scorer::Assemble(base, best.pieces);
+  out->sums = best.sums;
+  out->score = best.score;
+  return true;
+}
+
+int UniformInt(std::mt19937& rng, int lo, int hi) {  // inclusive
+  return std::uniform_int_distribution<int>(lo, hi)(rng);
+}
+
+// Block lengths: mostly short runs (a crossing's worth), sometimes long ones.
+int BlockLength(std::mt19937& rng, int max_len) {
+  if (max_len <= 1) return 1;
+  if (rng() % 2) return UniformInt(rng, 1, std::min(max_len, 6));
+  return UniformInt(rng, 1, max_len);
+}
+
+bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 2) return false;
+  Best best;
+  std::vector<Piece> pieces;
+  for (int k = 0; k < n; ++k) {
+    pieces.clear();
+    AddRun(&pieces, 0, k);
+    AddRun(&pieces, k + 1, n);
+    Consider(scorer, base, sums, pieces, &best);
+  }
+  return Finish(scorer, base, best, out);
+}
+
+bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+                 Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  std::vector<char> included(scorer.num_segments(), 0);
+  for (const auto& s : base) included[s.segment] = 1;
+  std::vector<int> excluded;
+  for (int i = 0; i < scorer.num_segments(); ++i)
+    if (!included[i]) excluded.push_back(i);
+  if (excluded.empty()) return false;
+  Best best;
+  std::vector<Piece> pieces;
+  for (int t = 0; t < tries; ++t) {
+    const int e = excluded[UniformInt(rng, 0, static_cast<int>(excluded.size()) - 1)];
+    for (int q = 0; q <= n; ++q)
+      for (int rev = 0; rev < 2; ++rev) {
+        pieces.clear();
+        AddRun(&pieces, 0, q);
+        pieces.push_back(Piece::Single(e, rev));
+        AddRun(&pieces, q, n);
+        Consider(scorer, base, sums, pieces, &best);
+      }
+  }
+  return Finish(scorer, base, best, out);
+}
+
+bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 3) return false;
+  Best best;
+  for (int k = 1; k < n; ++k) Consider(scorer, base, sums, {Piece::Run(k, n), Piece::Run(0, k)}, &best);
+  return Finish(scorer, base, best, out);
+}
+
+bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+                   Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 3) return false;
+  Best best;
+  std::vector<Piece> pieces;
+  for (int t = 0; t < tries; ++t) {
+    const int len = BlockLength(rng, n - 1);
+    const int i = UniformInt(rng, 0, n - len);
+    for (int q = 0; q <= n - len; ++q)
+      for (int rev = 0; rev < 2; ++rev) {
+        if (q == i && !rev) continue;  // the ordering itself
+        pieces.clear();
+        const Piece block = Piece::Run(i, i + len, rev);
+        if (q <= i) {
+          AddRun(&pieces, 0, q);
+          pieces.push_back(block);
+          AddRun(&pieces, q, i);
+          AddRun(&pieces, i + len, n);
+        } else {
+          AddRun(&pieces, 0, i);
+          AddRun(&pieces, i + len, q + len);
+          pieces.push_back(block);
+          AddRun(&pieces, q + len, n);
+        }
+        Consider(scorer, base, sums, pieces, &best);
+      }
+  }
+  return Finish(scorer, base, best, out);
+}
+
+bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+                Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 2) return false;
+  Best best;
+  std::vector<Piece> pieces;
+  for (int t = 0; t < 4 * tries; ++t) {
+    const int l1 = BlockLength(rng, n / 2), l2 = BlockLength(rng, n / 2);
+    if (l1 + l2 > n) continue;
+    const int i = UniformInt(rng, 0, n - l1 - l2);
+    const int j = UniformInt(rng, i + l1, n - l2);
+    pieces.clear();
+    AddRun(&pieces, 0, i);
+    AddRun(&pieces, j, j + l2);
+    AddRun(&pieces, i + l1, j);
+    AddRun(&pieces, i, i + l1);
+    AddRun(&pieces, j + l2, n);
+    Consider(scorer, base, sums, pieces, &best);
+  }
+  return Finish(scorer, base, best, out);
+}
+
+bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+                  Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 1) return false;
+  Best best;
+  std::vector<Piece> pieces;
+  for (int t = 0; t < tries; ++t) {
+    const int i = UniformInt(rng, 0, n - 1);
+    for (int j = i + 1; j <= n; ++j) {
+      pieces.clear();
+      AddRun(&pieces, 0, i);
+      AddRun(&pieces, i, j, true);
+      AddRun(&pieces, j, n);
+      Consider(scorer, base, sums, pieces, &best);
+    }
+  }
+  return Finish(scorer, base, best, out);
+}
+
+bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, std::mt19937& rng,
+                  Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 2) return false;
+  const int cut = UniformInt(rng, 1, n - 1);
+  Ordering current(base.begin(), base.begin() + cut);
+  FeatureSums current_sums = scorer.SumsAfter(base, sums, {Piece::Run(0, cut)});
+  std::vector<Piece> pieces;
+  for (int k = cut; k < n; ++k) {
+    const int m = static_cast<int>(current.size());
+    Best best;
+    for (int q = 0; q <= m; ++q)
+      for (int rev = 0; rev < 2; ++rev) {
+        pieces.clear();
+        AddRun(&pieces, 0, q);
+        pieces.push_back(Piece::Single(base[k].segment, rev ? !base[k].reversed : base[k].reversed));
+        AddRun(&pieces, q, m);
+        Consider(scorer, current, current_sums, pieces, &best);
+      }
+    current = Scorer::Assemble(current, best.pieces);
+    current_sums = best.sums;
+  }
+  out->ordering = std::move(current);
+  out->sums = current_sums;
+  out->score = scorer.Score(current_sums);
+  return true;
+}
+
+std::uint64_t Hash(const Ordering& o) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const auto& s : o) {
+    h ^= static_cast<std::uint64_t>(s.segment) * 2 + s.reversed;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+}  // namespace
+
+bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
+               const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out) {
+  const int tries = options.tries_per_move;
+  switch (move) {
+    case Move::kRemoveWorst: return RemoveWorst(scorer, ordering, sums, out);
+    case Move::kAddExcluded: return AddExcluded(scorer, ordering, sums, tries, rng, out);
+    case Move::kReplace: {
+      Candidate removed;
+      if (!RemoveWorst(scorer, ordering, sums, &removed)) return false;
+      return AddExcluded(scorer, removed.ordering, removed.sums, tries, rng, out);
+    }
+    case Move::kRotate: return Rotate(scorer, ordering, sums, out);
+    case Move::kRelocateBlock: return RelocateBlock(scorer, ordering, sums, tries, rng, out);
+    case Move::kSwapBlocks: return SwapBlocks(scorer, ordering, sums, tries, rng, out);
+    case Move::kReverseBlock: return ReverseBlock(scorer, ordering, sums, tries, rng, out);
+    case Move::kRelocateTail: return RelocateTail(scorer, ordering, sums, rng, out);
+  }
+  return false;
+}
+
+std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::SegmentSet& segments, int count,
+                                      const ParticleFilterOptions& options, std::mt19937& rng) {
+  const int n = static_cast<int>(segments.segments.size());
+  std::vector<Ordering> chains;
+  if (n == 0) return chains;
+  const double inv_d = 1.0 / segments.rope_diameter_m;
+  // Cost of walking from the exit of `s` into `t`: the gap (in diameters) plus penalties
+  // for turning, both of the segments' axes and of the way from one centre to the next.
+  auto cost = [&](const OrderedSegment& s, const OrderedSegment& t) {
+    const double gap = (scorer.Entry(t) - scorer.Exit(s)).norm() * inv_d;
+    if (gap > options.greedy_max_gap_diameters) return std::numeric_limits<double>::infinity();
+    const Vec2 ds = scorer.Direction(s), dt = scorer.Direction(t);
+    const Vec2 step = scorer.Center(t.segment) - scorer.Center(s.segment);
+    const double turn = 1 - ds.dot(dt);
+    const double heading = step.norm() > 1e-9 ? 1 - ds.dot(step.normalized()) : 0;
+    return gap + 1.5 * turn + 1.5 * heading;
+  };
+  std::vector<int> starts(n);
+  for (int i = 0; i < n; ++i) starts[i] = i;
+  std::shuffle(starts.begin(), starts.end(), rng);
+  std::unordered_set<std::uint64_t> seen;
+  std::vector<char> used(n);
+  for (int start : starts) {
+    if (static_cast<int>(chains.size()) >= count) break;
+    std::fill(used.begin(), used.end(), 0);
+    std::deque<OrderedSegment> chain{{start, false}};
+    used[start] = 1;
+    for (int direction = 0; direction < 2; ++direction) {
+      while (true) {
+        // Forward from the back; backward = forward from the flipped front.
+        OrderedSegment from = direction == 0 ? chain.back() : OrderedSegment{chain.front().segment, !chain.front().reversed};
+        double best = std::numeric_limits<double>::infinity();
+        OrderedSegment next{-1, false};
+        for (int j = 0; j < n; ++j) {
+          if (used[j]) continue;
+          for (int rev = 0; rev < 2; ++rev) {
+            const double c = cost(from, {j, static_cast<bool>(rev)});
+            if (c < best) {
+              best = c;
+              next = {j, static_cast<bool>(rev)};
+            }
+          }
+        }
+        if (next.segment < 0) break;
+        used[next.segment] = 1;
+        if (direction == 0) {
+          chain.push_back(next);
+        } else {
+          chain.push_front({next.segment, !next.reversed});
+        }
+      }
+    }
+    Ordering o(chain.begin(), chain.end());
+    if (seen.insert(Hash(o)).second) chains.push_back(std::move(o));
+  }
+  return chains;
+}
+
+ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::SegmentSet& segments,
+                                       const ParticleFilterOptions& options) {
+  Validate(options);
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto elapsed_ms = [&] { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+  ParticleFilterResult result;
+  std::mt19937 rng(options.seed);
+  if (segments.segments.empty()) {
+    result.summary.stop_reason = StopReason::kNothingToOrder;
+    return result;
+  }
+  struct Particle {
+    Candidate c;
+    int move = 0;  // 0 = kept from the previous iteration
+  };
+  std::vector<Particle> particles;
+  for (auto& o : GreedyOrderings(scorer, segments, options.particles, options, rng)) {
+    Particle p;
+    p.c.sums = scorer.Sums(o);
+    p.c.score = scorer.Score(p.c.sums);
+    p.c.ordering = std::move(o);
+    particles.push_back(std::move(p));
+  }
+  auto by_score = [](const Particle& a, const Particle& b) { return a.c.score > b.c.score; };
+  std::sort(particles.begin(), particles.end(), by_score);
+  double best = particles.front().c.score;
+  result.summary.initial_score = best;
+  int stall = 0;
+  StopReason reason = StopReason::kMaxIterations;
+  std::vector<Particle> pool;
+  std::unordered_set<std::uint64_t> seen;
+  int iteration = 0;
+  for (;; ++iteration) {
+    if (iteration >= options.max_iterations) {
+      reason = StopReason::kMaxIterations;
+      break;
+    }
+    if (options.max_time_ms > 0 && elapsed_ms() >= options.max_time_ms) {
+      reason = StopReason::kTimeBudget;
+      break;
+    }
+    pool.clear();
+    for (auto& p : particles) {
+      p.move = 0;
+      pool.push_back(p);
+    }
+    for (const auto& p : particles)
+      for (int m = 1; m <= kNumMoves; ++m) {
+        Particle c;
+        c.move = m;
+        if (ApplyMove(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, options, rng, &c.c)) pool.push_back(std::move(c));
+      }
+    std::stable_sort(pool.begin(), pool.end(), by_score);
+    particles.clear();
+    seen.clear();
+    for (auto& c : pool) {
+      if (static_cast<int>(particles.size()) >= options.particles) break;
+      if (!seen.insert(Hash(c.c.ordering)).second) continue;
+      particles.push_back(std::move(c));
+    }
+    if (particles.front().move > 0) ++result.summary.best_move_counts[particles.front().move - 1];
+    if (particles.front().c.score > best + options.tolerance) {
+      best = particles.front().c.score;
+      stall = 0;
+    } else if (++stall >= options.patience) {
+      ++iteration;
+      reason = StopReason::kConverged;
+      break;
+    }
+  }
+  result.best = particles.front().c.ordering;
+  result.best_score = particles.front().c.score;
+  result.summary.stop_reason = reason;
+  result.summary.iterations = iteration;
+  result.summary.final_score = result.best_score;
+  result.summary.time_ms = elapsed_ms();
+  return result;
+}
+
+}  // namespace tangled::inference

@@ -1,0 +1,277 @@
+#include "tangled/inference/score.h"
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "tangled/core/atomic_file.h"
+#include "tangled/core/error.h"
+
+namespace tangled::inference {
+
+namespace {
+
+const char* const kFeatureNames[kNumFeatures] = {"phi1", "phi2", "phi3", "phi4", "phi5", "phi6", "phi7", "phi8"};
+
+// Plain view of an ordering.
+struct VectorView {
+  const Ordering& items;
+  int size() const { return static_cast<int>(items.size()); }
+  const OrderedSegment& at(int k) const { return items[k]; }
+};
+
+// View of the ordering made of pieces of a base ordering, without building it.
+class PieceView {
+ public:
+  PieceView(const Ordering& base, const std::vector<Scorer::Piece>& pieces) : base_(base), pieces_(pieces) {
+    starts_.reserve(pieces.size() + 1);
+    int total = 0;
+    for (const auto& p : pieces) {
+      starts_.push_back(total);
+      total += p.size();
+    }
+    starts_.push_back(total);
+  }
+  int size() const { return starts_.back(); }
+  int piece_start(std::size_t i) const { return starts_[i]; }
+  OrderedSegment at(int k) const {
+    std::size_t i = 0;
+    while (starts_[i + 1] <= k) ++i;
+    const auto& p = pieces_[i];
+    if (p.segment >= 0) return {p.segment, p.segment_reversed};
+    const int o = k - starts_[i];
+    if (!p.reversed) return base_[p.begin + o];
+    OrderedSegment s = base_[p.end - 1 - o];
+    s.reversed = !s.reversed;
+    return s;
+  }
+
+ private:
+  const Ordering& base_;
+  const std::vector<Scorer::Piece>& pieces_;
+  std::vector<int> starts_;
+};
+
+double Cosine(const Vec2& u, const Vec2& v) {
+  const double nn = u.norm() * v.norm();
+  // Coincident centres give no direction: count them as straight.
+  if (!(nn > 1e-12)) return 1.0;
+  return std::clamp(u.dot(v) / nn, -1.0, 1.0);
+}
+
+}  // namespace
+
+FeatureSums& FeatureSums::operator+=(const FeatureSums& o) {
+  included += o.included;
+  phi2 += o.phi2;
+  phi3 += o.phi3;
+  phi4 += o.phi4;
+  phi5 += o.phi5;
+  phi6 += o.phi6;
+  phi7 += o.phi7;
+  return *this;
+}
+FeatureSums& FeatureSums::operator-=(const FeatureSums& o) {
+  included -= o.included;
+  phi2 -= o.phi2;
+  phi3 -= o.phi3;
+  phi4 -= o.phi4;
+  phi5 -= o.phi5;
+  phi6 -= o.phi6;
+  phi7 -= o.phi7;
+  return *this;
+}
+
+Model ParseModel(std::string_view text, const std::string& name) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(name + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  if (!j.is_object()) throw Error(name + ": a model file must hold a JSON object");
+  for (const auto& [key, value] : j.items())
+    if (key != "format" && key != "version" && key != "description" && key != "weights")
+      throw Error(name + ": unknown key \"" + key + "\"");
+  if (j.value("format", std::string()) != "tangled-inference-model")
+    throw Error(name + ": \"format\" must be \"tangled-inference-model\"");
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != 1)
+    throw Error(name + ": \"version\" must be 1");
+  if (!j.contains("weights") || !j["weights"].is_object()) throw Error(name + ": \"weights\" must be an object");
+  Model model;
+  if (j.contains("description")) {
+    if (!j["description"].is_string()) throw Error(name + ": \"description\" must be a string");
+    model.description = j["description"].get<std::string>();
+  }
+  const auto& w = j["weights"];
+  for (const auto& [key, value] : w.items())
+    if (std::find(std::begin(kFeatureNames), std::end(kFeatureNames), key) == std::end(kFeatureNames))
+      throw Error(name + ": unknown weight \"" + key + "\" (expected phi1..phi8)");
+  for (int k = 0; k < kNumFeatures; ++k) {
+    if (!w.contains(kFeatureNames[k]) || !w[kFeatureNames[k]].is_number())
+      throw Error(name + ": weight \"" + kFeatureNames[k] + "\" missing or not a number");
+    model.w[k] = w[kFeatureNames[k]].get<double>();
+    if (!std::isfinite(model.w[k])) throw Error(name + ": weight \"" + kFeatureNames[k] + "\" is not finite");
+  }
+  return model;
+}
+
+Model ReadModel(const std::filesystem::path& path) {
+  return ParseModel(ReadFile(path, 1 << 20), path.string());
+}
+
+std::string ModelToJson(const Model& model) {
+  nlohmann::ordered_json j;
+  j["format"] = "tangled-inference-model";
+  j["version"] = 1;
+  j["description"] = model.description;
+  nlohmann::ordered_json w;
+  for (int k = 0; k < kNumFeatures; ++k) w[kFeatureNames[k]] = model.w[k];
+  j["weights"] = w;
+  return j.dump(2) + "\n";
+}
+
+Model DefaultModel() {
+  Model m;
+  // Keep in step with data/models/default.json (a test compares them).
+  m.w = {4.0, -0.8, -0.08, 1.0, 0.5, -0.5, -0.5, 0.0};
+  m.description = "hand-set weights (tangled default)";
+  return m;
+}
+
+Scorer::Scorer(const perception::SegmentSet& segments, const Model& model) : model_(model) {
+  if (!(segments.rope_diameter_m > 0))
+    throw Error("Scorer: the segment set's rope_diameter_m = " + std::to_string(segments.rope_diameter_m) +
+                "; must be > 0");
+  inverse_diameter_ = 1.0 / segments.rope_diameter_m;
+  const int n = static_cast<int>(segments.segments.size());
+  entry_.resize(2 * n);
+  center_.resize(n);
+  dir_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const auto& s = segments.segments[i];
+    entry_[2 * i] = s.a_W;
+    entry_[2 * i + 1] = s.b_W;
+    center_[i] = s.center_W.head<2>();
+    dir_[i] = s.direction_W.head<2>();
+  }
+}
+
+template <class View>
+double Scorer::Phi4(const View& view, int k) const {
+  const int n = view.size();
+  if (n == 1) return 1.0;
+  const OrderedSegment s = view.at(k);
+  if (k == 0) return Cosine(Direction(s), center_[view.at(1).segment] - center_[s.segment]);
+  if (k == n - 1) return Cosine(Direction(s), center_[s.segment] - center_[view.at(n - 2).segment]);
+  const Vec2& c = center_[s.segment];
+  return Cosine(c - center_[view.at(k - 1).segment], center_[view.at(k + 1).segment] - c);
+}
+
+template <class View>
+void Scorer::AddNode(const View& view, int k, double sign, FeatureSums* sums) const {
+  const double phi4 = Phi4(view, k);
+  sums->included += sign > 0 ? 1 : -1;
+  sums->phi4 += sign * phi4;
+  sums->phi5 += sign * phi4 * phi4;
+}
+
+template <class View>
+void Scorer::AddEdge(const View& view, int k, double sign, FeatureSums* sums) const {
+  const double gap = (Entry(view.at(k + 1)) - Exit(view.at(k))).norm() * inverse_diameter_;
+  const double change = std::abs(Phi4(view, k + 1) - Phi4(view, k));
+  sums->phi2 += sign * gap;
+  sums->phi3 += sign * gap * gap;
+  sums->phi6 += sign * change;
+  sums->phi7 += sign * change * change;
+}
+
+FeatureSums Scorer::Sums(const Ordering& ordering) const {
+  const VectorView view{ordering};
+  FeatureSums sums;
+  const int n = view.size();
+  for (int k = 0; k < n; ++k) AddNode(view, k, +1, &sums);
+  for (int k = 0; k + 1 < n; ++k) AddEdge(view, k, +1, &sums);
+  return sums;
+}
+
+std::array<double, kNumFeatures> Scorer::JointFeatures(const FeatureSums& s) const {
+  const double inv_v = 1.0 / std::max(1, num_segments());
+  const double inv_e = s.included > 1 ? 1.0 / (s.included - 1) : 0.0;
+  return {s.included * inv_v, s.phi2 * inv_e, s.phi3 * inv_e, s.phi4 * inv_v,
+          s.phi5 * inv_v,     s.phi6 * inv_e, s.phi7 * inv_e, 1.0};
+}
+
+std::array<double, kNumFeatures> Scorer::JointFeatures(const Ordering& ordering) const {
+  return JointFeatures(Sums(ordering));
+}
+
+double Scorer::Score(const FeatureSums& sums) const {
+  const auto phi = JointFeatures(sums);
+  double psi = 0;
+  for (int k = 0; k < kNumFeatures; ++k) psi += model_.w[k] * phi[k];
+  return psi;
+}
+
+FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums,
+                              const std::vector<Piece>& pieces) const {
+  // A node's features depend on its neighbours, an edge's on the nodes next to its two
+  // ends. Inside a run (forward or reversed) at least one item away from its ends, a
+  // node keeps its features; an edge keeps them two items away. Everything else is
+  // subtracted as it was in `base` and added as it is in the new ordering.
+  FeatureSums sums = base_sums;
+  const int n_old = static_cast<int>(base.size());
+  const VectorView old_view{base};
+  std::vector<std::pair<int, int>> kept_nodes, kept_edges;  // [from, to) in base
+  for (const auto& p : pieces) {
+    if (p.segment >= 0) continue;
+    if (p.end - p.begin >= 3) kept_nodes.emplace_back(p.begin + 1, p.end - 1);
+    if (p.end - p.begin >= 4) kept_edges.emplace_back(p.begin + 1, p.end - 2);
+  }
+  std::sort(kept_nodes.begin(), kept_nodes.end());
+  std::sort(kept_edges.begin(), kept_edges.end());
+  auto subtract_outside = [&](const std::vector<std::pair<int, int>>& kept, int count, bool nodes) {
+    int k = 0;
+    for (const auto& [from, to] : kept) {
+      for (; k < from; ++k) nodes ? AddNode(old_view, k, -1, &sums) : AddEdge(old_view, k, -1, &sums);
+      k = std::max(k, to);
+    }
+    for (; k < count; ++k) nodes ? AddNode(old_view, k, -1, &sums) : AddEdge(old_view, k, -1, &sums);
+  };
+  subtract_outside(kept_nodes, n_old, true);
+  subtract_outside(kept_edges, n_old - 1, false);
+
+  const PieceView view(base, pieces);
+  const int n_new = view.size();
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const int len = pieces[i].size(), start = view.piece_start(i);
+    const bool run = pieces[i].segment < 0;
+    for (int o = 0; o < len; ++o) {
+      // Skip the interior, where both nodes and edges are kept.
+      if (o == 2 && len > 4) o = len - 2;
+      const int k = start + o;
+      if (!run || o < 1 || o > len - 2) AddNode(view, k, +1, &sums);
+      if (k + 1 < n_new && (!run || o < 1 || o > len - 3)) AddEdge(view, k, +1, &sums);
+    }
+  }
+  return sums;
+}
+
+Ordering Scorer::Assemble(const Ordering& base, const std::vector<Piece>& pieces) {
+  Ordering out;
+  int total = 0;
+  for (const auto& p : pieces) total += p.size();
+  out.reserve(total);
+  for (const auto& p : pieces) {
+    if (p.segment >= 0) {
+      out.push_back({p.segment, p.segment_reversed});
+    } else if (!p.reversed) {
+      out.insert(out.end(), base.begin() + p.begin, base.begin() + p.end);
+    } else {
+      for (int k = p.end - 1; k >= p.begin; --k) out.push_back({base[k].segment, !base[k].reversed});
+    }
+  }
+  return out;
+}
+
+}  // namespace tangled::inference

@@ -1,0 +1,53 @@
+// Small hand-made segment sets for the move tests: a straight rope cut into 1 cm pieces,
+// plus optional outliers.
+#pragma once
+
+#include "tangled/inference/score.h"
+#include "tangled/perception/segmentation.h"
+
+namespace tangled::inference::testing {
+
+// `count` segments along the x axis: segment i spans [i cm, i cm + 8 mm], 2 mm gaps,
+// rope diameter 6 mm. Outliers (if any) follow, far off the line.
+inline perception::SegmentSet Line(int count, int outliers = 0) {
+  perception::SegmentSet set;
+  set.rope_diameter_m = 0.006;
+  set.segment_length_m = 0.008;
+  auto add = [&](const Vec3& a, const Vec3& b) {
+    perception::Segment s;
+    s.a_W = a;
+    s.b_W = b;
+    s.center_W = (a + b) / 2;
+    s.direction_W = (b - a).normalized();
+    s.length_m = (b - a).norm();
+    s.height_m = s.height_a_m = s.height_b_m = a.z();
+    set.segments.push_back(s);
+  };
+  for (int i = 0; i < count; ++i) add(Vec3(0.01 * i, 0, 0.006), Vec3(0.01 * i + 0.008, 0, 0.006));
+  for (int k = 0; k < outliers; ++k)
+    add(Vec3(0.02 * k, 0.15, 0.006), Vec3(0.02 * k + 0.005, 0.153, 0.006));
+  return set;
+}
+
+inline Ordering Forward(std::initializer_list<int> ids) {
+  Ordering o;
+  for (int i : ids) o.push_back({i, false});
+  return o;
+}
+
+inline Ordering Identity(int count) {
+  Ordering o;
+  for (int i = 0; i < count; ++i) o.push_back({i, false});
+  return o;
+}
+
+// The ordering read backward (the same rope walked from the other end).
+inline Ordering Reversed(const Ordering& o) {
+  Ordering r;
+  for (auto it = o.rbegin(); it != o.rend(); ++it) r.push_back({it->segment, !it->reversed});
+  return r;
+}
+
+inline bool SameRope(const Ordering& a, const Ordering& b) { return a == b || a == Reversed(b); }
+
+}  // namespace tangled::inference::testing

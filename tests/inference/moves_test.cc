@@ -1,0 +1,178 @@
+// The moves m1-m8 of §IV-A on small hand-made segment sets: each repairs the kind of
+// mistake it is designed for.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "inference/hand_segments.h"
+#include "tangled/inference/particle_filter.h"
+
+namespace tangled::inference {
+namespace {
+
+using testing::Forward;
+using testing::Identity;
+using testing::Line;
+using testing::SameRope;
+
+Candidate Apply(const Scorer& scorer, Move move, const Ordering& o, int tries, std::uint32_t seed) {
+  ParticleFilterOptions options;
+  options.tries_per_move = tries;
+  std::mt19937 rng(seed);
+  Candidate c;
+  EXPECT_TRUE(ApplyMove(scorer, move, o, scorer.Sums(o), options, rng, &c));
+  return c;
+}
+
+TEST(Moves, M1RemovesTheOutlier) {
+  const auto set = Line(10, 1);  // segment 10 is 15 cm off the line
+  const Scorer scorer(set, DefaultModel());
+  Ordering with_outlier = Identity(10);
+  with_outlier.push_back({10, false});
+  const Candidate c = Apply(scorer, Move::kRemoveWorst, with_outlier, 1, 1);
+  EXPECT_TRUE(SameRope(c.ordering, Identity(10)));
+  EXPECT_GT(c.score, scorer.Score(with_outlier));
+}
+
+TEST(Moves, M1OnASingleSegmentDoesNotApply) {
+  const auto set = Line(3);
+  const Scorer scorer(set, DefaultModel());
+  ParticleFilterOptions options;
+  std::mt19937 rng(1);
+  Candidate c;
+  EXPECT_FALSE(ApplyMove(scorer, Move::kRemoveWorst, Forward({1}), scorer.Sums(Forward({1})), options, rng, &c));
+}
+
+TEST(Moves, M2InsertsTheMissingSegmentInPlaceAndDirection) {
+  const auto set = Line(10);
+  const Scorer scorer(set, DefaultModel());
+  const Ordering missing = Forward({0, 1, 2, 3, 5, 6, 7, 8, 9});
+  // Only segment 4 is excluded, so any try picks it.
+  const Candidate c = Apply(scorer, Move::kAddExcluded, missing, 1, 3);
+  EXPECT_TRUE(SameRope(c.ordering, Identity(10)));
+}
+
+TEST(Moves, M2WithNothingExcludedDoesNotApply) {
+  const auto set = Line(5);
+  const Scorer scorer(set, DefaultModel());
+  ParticleFilterOptions options;
+  std::mt19937 rng(1);
+  Candidate c;
+  EXPECT_FALSE(ApplyMove(scorer, Move::kAddExcluded, Identity(5), scorer.Sums(Identity(5)), options, rng, &c));
+}
+
+TEST(Moves, M3ReplacesTheOutlierByTheMissingSegment) {
+  const auto set = Line(10, 1);
+  const Scorer scorer(set, DefaultModel());
+  const Ordering wrong = Forward({0, 1, 2, 3, 10, 5, 6, 7, 8, 9});  // outlier where 4 belongs
+  // After removing the outlier, 4 and the outlier are excluded: enough tries pick 4.
+  const Candidate c = Apply(scorer, Move::kReplace, wrong, 20, 5);
+  EXPECT_TRUE(SameRope(c.ordering, Identity(10)));
+}
+
+TEST(Moves, M4RotatesTheRopeEndsToTheLargestGap) {
+  const auto set = Line(10);
+  const Scorer scorer(set, DefaultModel());
+  const Candidate c = Apply(scorer, Move::kRotate, Forward({6, 7, 8, 9, 0, 1, 2, 3, 4, 5}), 1, 1);
+  EXPECT_TRUE(SameRope(c.ordering, Identity(10)));
+}
+
+TEST(Moves, M5RelocatesAMisplacedBlock) {
+  const auto set = Line(10);
+  const Scorer scorer(set, DefaultModel());
+  // 400 random blocks: the two blocks that fix it ([6,7] or [3,4,5]) are each drawn with
+  // probability ~1.5 % per try, so every seed finds one (failure odds ~1e-5 per seed).
+  for (std::uint32_t seed = 1; seed <= 10; ++seed) {
+    const Candidate c = Apply(scorer, Move::kRelocateBlock, Forward({0, 1, 2, 6, 7, 3, 4, 5, 8, 9}), 400, seed);
+    EXPECT_TRUE(SameRope(c.ordering, Identity(10))) << seed;
+  }
+}
+
+TEST(Moves, M6SwapsTwoBlocks) {
+  const auto set = Line(10);
+  const Scorer scorer(set, DefaultModel());
+  // Blocks [5,6] and [2,3,4] swapped; the fixing draw has probability ~0.2 % per sample,
+  // 8000 samples per call.
+  for (std::uint32_t seed = 1; seed <= 5; ++seed) {
+    const Candidate c = Apply(scorer, Move::kSwapBlocks, Forward({0, 1, 5, 6, 2, 3, 4, 7, 8, 9}), 2000, seed);
+    EXPECT_TRUE(SameRope(c.ordering, Identity(10))) << seed;
+  }
+}
+
+TEST(Moves, M7ReversesAReversedBlock) {
+  const auto set = Line(10);
+  const Scorer scorer(set, DefaultModel());
+  Ordering wrong = Forward({0, 1, 2, 6, 5, 4, 3, 7, 8, 9});
+  for (int k = 3; k <= 6; ++k) wrong[k].reversed = true;
+  for (std::uint32_t seed = 1; seed <= 5; ++seed) {
+    // The start of the block is drawn among 10 positions, 100 times.
+    const Candidate c = Apply(scorer, Move::kReverseBlock, wrong, 100, seed);
+    EXPECT_TRUE(SameRope(c.ordering, Identity(10))) << seed;
+  }
+}
+
+TEST(Moves, M8ReinsertsTheTailWhereItBelongs) {
+  const auto set = Line(10);
+  const Scorer scorer(set, DefaultModel());
+  // The tail after segment 4 is scrambled; any cut at or before it repairs all of it,
+  // which is 5 of the 9 possible cuts.
+  const Ordering wrong = Forward({0, 1, 2, 3, 4, 7, 5, 9, 6, 8});
+  int repaired = 0;
+  for (std::uint32_t seed = 1; seed <= 40; ++seed) {
+    const Candidate c = Apply(scorer, Move::kRelocateTail, wrong, 1, seed);
+    repaired += SameRope(c.ordering, Identity(10));
+    EXPECT_EQ(c.ordering.size(), wrong.size());
+  }
+  // Expected 22 of 40 (5/9); binomial 1st percentile ~14.
+  EXPECT_GE(repaired, 14);
+}
+
+TEST(ParticleFilter, RecoversShuffledLinesFromScratch) {
+  int exact = 0;
+  for (std::uint32_t seed = 1; seed <= 20; ++seed) {
+    const auto set = Line(25, 2);
+    const Scorer scorer(set, DefaultModel());
+    ParticleFilterOptions options;
+    options.seed = seed;
+    const auto r = RunParticleFilter(scorer, set, options);
+    exact += SameRope(r.best, Identity(25));
+    EXPECT_NE(r.summary.stop_reason, StopReason::kNotRun);
+    EXPECT_GE(r.summary.final_score, r.summary.initial_score);
+  }
+  EXPECT_GE(exact, 19);
+}
+
+TEST(ParticleFilter, StopsOnEachBudgetAndSaysWhy) {
+  const auto set = Line(30, 3);
+  const Scorer scorer(set, DefaultModel());
+  ParticleFilterOptions options;
+  options.max_iterations = 2;
+  options.patience = 100;
+  auto r = RunParticleFilter(scorer, set, options);
+  EXPECT_EQ(r.summary.stop_reason, StopReason::kMaxIterations);
+  EXPECT_EQ(r.summary.iterations, 2);
+  options.max_iterations = 1000000;
+  options.max_time_ms = 20;
+  r = RunParticleFilter(scorer, set, options);
+  EXPECT_EQ(r.summary.stop_reason, StopReason::kTimeBudget);
+  options.max_time_ms = 0;
+  options.patience = 3;
+  r = RunParticleFilter(scorer, set, options);
+  EXPECT_EQ(r.summary.stop_reason, StopReason::kConverged);
+  EXPECT_NE(r.summary.Describe().find("converged"), std::string::npos);
+  perception::SegmentSet empty;
+  empty.rope_diameter_m = 0.006;
+  const Scorer empty_scorer(empty, DefaultModel());
+  EXPECT_EQ(RunParticleFilter(empty_scorer, empty).summary.stop_reason, StopReason::kNothingToOrder);
+}
+
+TEST(ParticleFilter, SameSeedSameOrdering) {
+  const auto set = Line(20, 2);
+  const Scorer scorer(set, DefaultModel());
+  ParticleFilterOptions options;
+  options.seed = 9;
+  EXPECT_EQ(RunParticleFilter(scorer, set, options).best, RunParticleFilter(scorer, set, options).best);
+}
+
+}  // namespace
+}  // namespace tangled::inference

@@ -1,0 +1,173 @@
+#include "tangled/inference/score.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "inference/hand_segments.h"
+#include "tangled/core/error.h"
+#include "tangled/inference/particle_filter.h"
+
+namespace tangled::inference {
+namespace {
+
+using testing::Forward;
+using testing::Identity;
+using testing::Line;
+
+void ExpectSumsNear(const FeatureSums& a, const FeatureSums& b, const std::string& what) {
+  // Sums of a few hundred terms of order 1..100 accumulated in different orders.
+  const double tol = 1e-9;
+  EXPECT_EQ(a.included, b.included) << what;
+  EXPECT_NEAR(a.phi2, b.phi2, tol * (1 + std::abs(b.phi2))) << what;
+  EXPECT_NEAR(a.phi3, b.phi3, tol * (1 + std::abs(b.phi3))) << what;
+  EXPECT_NEAR(a.phi4, b.phi4, tol * (1 + std::abs(b.phi4))) << what;
+  EXPECT_NEAR(a.phi5, b.phi5, tol * (1 + std::abs(b.phi5))) << what;
+  EXPECT_NEAR(a.phi6, b.phi6, tol * (1 + std::abs(b.phi6))) << what;
+  EXPECT_NEAR(a.phi7, b.phi7, tol * (1 + std::abs(b.phi7))) << what;
+}
+
+// A random segment set: scattered short segments, so that every feature takes varied values.
+perception::SegmentSet RandomSegments(int n, std::mt19937& rng) {
+  std::uniform_real_distribution<double> uni(-0.1, 0.1), h(0.003, 0.015);
+  perception::SegmentSet set;
+  set.rope_diameter_m = 0.008;
+  for (int i = 0; i < n; ++i) {
+    perception::Segment s;
+    s.a_W = Vec3(uni(rng), uni(rng), h(rng));
+    s.b_W = s.a_W + Vec3(uni(rng) * 0.1, uni(rng) * 0.1, 0);
+    s.center_W = (s.a_W + s.b_W) / 2;
+    s.direction_W = Vec3(s.b_W - s.a_W).normalized();
+    set.segments.push_back(s);
+  }
+  return set;
+}
+
+Ordering RandomOrdering(int n, std::mt19937& rng) {
+  std::vector<int> ids(n);
+  for (int i = 0; i < n; ++i) ids[i] = i;
+  std::shuffle(ids.begin(), ids.end(), rng);
+  const int keep = std::uniform_int_distribution<int>(1, n)(rng);
+  Ordering o;
+  for (int k = 0; k < keep; ++k) o.push_back({ids[k], static_cast<bool>(rng() & 1u)});
+  return o;
+}
+
+TEST(Model, DefaultFileMatchesTheCompiledInDefault) {
+  const Model file = ReadModel(std::string(TANGLED_DATA_DIR) + "/models/default.json");
+  EXPECT_EQ(file.w, DefaultModel().w);
+  const Model round_trip = ParseModel(ModelToJson(file), "round trip");
+  EXPECT_EQ(round_trip.w, file.w);
+  EXPECT_EQ(round_trip.description, file.description);
+}
+
+TEST(Model, BadFilesAreRefusedWithTheirProblem) {
+  const std::string good = ModelToJson(DefaultModel());
+  auto message = [](const std::string& text) {
+    try {
+      ParseModel(text, "m.json");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("{").find("not valid JSON"), std::string::npos);
+  EXPECT_NE(message("[]").find("object"), std::string::npos);
+  std::string missing = good;
+  missing.replace(missing.find("\"phi3\""), 6, "\"phi9\"");
+  EXPECT_NE(message(missing).find("phi9"), std::string::npos);
+  std::string wrong_format = good;
+  wrong_format.replace(wrong_format.find("tangled-inference-model"), 7, "another");
+  EXPECT_NE(message(wrong_format).find("format"), std::string::npos);
+  EXPECT_NE(message(R"({"format":"tangled-inference-model","version":1,"weights":{},"extra":1})").find("extra"),
+            std::string::npos);
+  EXPECT_THROW(ReadModel("/nonexistent/model.json"), Error);
+}
+
+TEST(Scorer, TheTrueLineOutscoresShuffledAndPartialOrderings) {
+  const auto set = Line(10);
+  const Scorer scorer(set, DefaultModel());
+  const double truth = scorer.Score(Identity(10));
+  EXPECT_DOUBLE_EQ(truth, scorer.Score(testing::Reversed(Identity(10))));
+  EXPECT_GT(truth, scorer.Score(Forward({0, 1, 2, 3, 4, 5, 6, 7, 8})));
+  EXPECT_GT(truth, scorer.Score(Forward({0, 1, 2, 4, 3, 5, 6, 7, 8, 9})));
+  Ordering flipped = Identity(10);
+  flipped[4].reversed = true;
+  EXPECT_GT(truth, scorer.Score(flipped));
+}
+
+TEST(Scorer, JointFeaturesDotWeightsIsTheScore) {
+  std::mt19937 rng(4);
+  const auto set = RandomSegments(30, rng);
+  const Scorer scorer(set, DefaultModel());
+  for (int t = 0; t < 20; ++t) {
+    const Ordering o = RandomOrdering(30, rng);
+    const auto phi = scorer.JointFeatures(o);
+    double psi = 0;
+    for (int k = 0; k < kNumFeatures; ++k) psi += DefaultModel().w[k] * phi[k];
+    EXPECT_NEAR(psi, scorer.Score(o), 1e-12);
+    EXPECT_DOUBLE_EQ(phi[0], static_cast<double>(o.size()) / 30);
+    EXPECT_EQ(phi[7], 1.0);
+  }
+}
+
+// Random splices of random orderings: the incremental sums equal the sums from scratch.
+TEST(Scorer, IncrementalSumsEqualFullRescoringForRandomPieces) {
+  std::mt19937 rng(17);
+  const auto set = RandomSegments(40, rng);
+  const Scorer scorer(set, DefaultModel());
+  for (int t = 0; t < 2000; ++t) {
+    const Ordering base = RandomOrdering(40, rng);
+    const int n = static_cast<int>(base.size());
+    // Cut base at random points into runs, drop some, reverse some, shuffle, add singles
+    // of segments not in base.
+    std::vector<int> cuts{0, n};
+    const int extra_cuts = std::uniform_int_distribution<int>(0, 4)(rng);
+    for (int c = 0; c < extra_cuts; ++c) cuts.push_back(std::uniform_int_distribution<int>(0, n)(rng));
+    std::sort(cuts.begin(), cuts.end());
+    std::vector<Scorer::Piece> pieces;
+    for (std::size_t c = 0; c + 1 < cuts.size(); ++c) {
+      if (cuts[c + 1] == cuts[c] || rng() % 5 == 0) continue;
+      pieces.push_back(Scorer::Piece::Run(cuts[c], cuts[c + 1], rng() % 3 == 0));
+    }
+    std::vector<char> used(40, 0);
+    for (const auto& s : base) used[s.segment] = 1;
+    for (int s = 0; s < 40; ++s)
+      if (!used[s] && rng() % 6 == 0) pieces.push_back(Scorer::Piece::Single(s, rng() & 1u));
+    std::shuffle(pieces.begin(), pieces.end(), rng);
+    const FeatureSums incremental = scorer.SumsAfter(base, scorer.Sums(base), pieces);
+    const Ordering after = Scorer::Assemble(base, pieces);
+    ExpectSumsNear(incremental, scorer.Sums(after), "trial " + std::to_string(t));
+  }
+}
+
+// Every move m1-m8, many times from random orderings: the sums it reports equal the sums
+// of the ordering it returns, rescored from scratch.
+TEST(Scorer, IncrementalScoreEqualsFullScoreOverManyRandomMoves) {
+  std::mt19937 rng(23);
+  const auto set = RandomSegments(35, rng);
+  const Scorer scorer(set, DefaultModel());
+  ParticleFilterOptions options;
+  int applied = 0;
+  for (int t = 0; t < 300; ++t) {
+    const Ordering base = RandomOrdering(35, rng);
+    const FeatureSums sums = scorer.Sums(base);
+    for (int m = 1; m <= kNumMoves; ++m) {
+      Candidate c;
+      if (!ApplyMove(scorer, static_cast<Move>(m), base, sums, options, rng, &c)) continue;
+      ++applied;
+      ExpectSumsNear(c.sums, scorer.Sums(c.ordering), "move m" + std::to_string(m));
+      EXPECT_NEAR(c.score, scorer.Score(c.ordering), 1e-9);
+      // A valid ordering: every segment at most once.
+      std::vector<int> seen(35, 0);
+      for (const auto& s : c.ordering) EXPECT_EQ(seen[s.segment]++, 0) << "m" << m;
+    }
+  }
+  EXPECT_GT(applied, 300 * 6);
+}
+
+}  // namespace
+}  // namespace tangled::inference
