@@ -49,6 +49,7 @@ set(TANGLED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # Modules, upstream first.
 add_subdirectory(src/core)
+add_subdirectory(src/knot)
 add_subdirectory(src/io)
 add_subdirectory(src/perception)
 add_subdirectory(src/inference)

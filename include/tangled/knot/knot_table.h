@@ -1,0 +1,58 @@
+// The table of prime knots up to 10 crossings (KnotInfo, via data/knotinfo/knots.csv,
+// compiled into the library) and identification of a knot from its invariants.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "tangled/knot/gauss_code.h"
+#include "tangled/knot/laurent.h"
+
+namespace tangled::knot {
+
+struct KnotTableEntry {
+  std::string name;          // "3_1", "10_165"
+  int crossing_number = 0;   // from the name
+  std::string pd_text;       // the table's PD code, as written there
+  Laurent jones;             // V(t) of the table's diagram
+  Laurent alexander;         // Δ(t), normalised
+};
+
+class KnotTable {
+ public:
+  // The built-in copy of data/knotinfo/knots.csv (249 knots).
+  static const KnotTable& Builtin();
+  // Parses CSV text with the header "Name,PD Notation,Alexander,Jones" (extra columns are
+  // ignored). Throws tangled::Error naming `source` and the row on bad input.
+  static KnotTable Parse(const std::string& csv_text, const std::string& source);
+
+  const std::vector<KnotTableEntry>& entries() const { return entries_; }
+  const KnotTableEntry* Find(const std::string& name) const;
+
+  // Names the knot with these invariants (docs/KNOTS.md, "Identification"):
+  //  "unknot" if both are 1;
+  //  a table knot "K" (same Jones), its mirror "K*" (Jones with t -> 1/t; a knot whose
+  //  Jones is symmetric gets no star); knots of crossing number above
+  //  `diagram_crossings` are excluded (a diagram with c crossings has crossing number <= c);
+  //  else a connected sum "K1#K2" of two table knots (products of both invariants);
+  //  several candidates are all listed, sorted, joined by '|';
+  //  "unknown" if nothing matches.
+  std::string Identify(const Laurent& jones, const Laurent& alexander,
+                       int diagram_crossings) const;
+
+ private:
+  void BuildIndex();
+  // Each table knot and (when its Jones is not symmetric) its mirror.
+  struct Variant {
+    int index = 0;
+    bool star = false;
+    std::string name;
+    Laurent jones;
+  };
+  std::vector<KnotTableEntry> entries_;
+  std::vector<Variant> variants_;
+  std::multimap<std::string, int> by_key_;  // "jones|alexander" -> variant
+};
+
+}  // namespace tangled::knot

@@ -1,0 +1,145 @@
+#include "tangled/knot/knot_table.h"
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "tangled/core/error.h"
+
+namespace tangled::knot {
+
+namespace internal {
+extern const char* const kKnotTableCsv;
+}
+
+namespace {
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char ch : line) {
+    if (ch == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else if (ch != '\r') {
+      cur += ch;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+std::string Key(const Laurent& jones, const Laurent& alexander) {
+  return jones.ToString() + "|" + alexander.ToString();
+}
+
+}  // namespace
+
+KnotTable KnotTable::Parse(const std::string& csv_text, const std::string& source) {
+  KnotTable table;
+  std::istringstream in(csv_text);
+  std::string line;
+  if (!std::getline(in, line)) throw Error(source + ": empty knot table");
+  const std::vector<std::string> header = SplitCsvLine(line);
+  int col_name = -1, col_pd = -1, col_alex = -1, col_jones = -1;
+  for (int i = 0; i < static_cast<int>(header.size()); ++i) {
+    if (header[i] == "Name") col_name = i;
+    if (header[i] == "PD Notation") col_pd = i;
+    if (header[i] == "Alexander") col_alex = i;
+    if (header[i] == "Jones") col_jones = i;
+  }
+  if (col_name < 0 || col_pd < 0 || col_alex < 0 || col_jones < 0) {
+    throw Error(source + ": header must have Name, PD Notation, Alexander and Jones columns");
+  }
+  int row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> f = SplitCsvLine(line);
+    const int need = std::max({col_name, col_pd, col_alex, col_jones}) + 1;
+    if (static_cast<int>(f.size()) < need) {
+      throw Error(source + ": row " + std::to_string(row) + " has " + std::to_string(f.size()) +
+                  " fields, need " + std::to_string(need));
+    }
+    KnotTableEntry e;
+    e.name = f[col_name];
+    const auto underscore = e.name.find('_');
+    try {
+      e.crossing_number = std::stoi(e.name.substr(0, underscore));
+      e.pd_text = f[col_pd];
+      e.jones = ParseLaurent(f[col_jones]);
+      e.alexander = ParseLaurent(f[col_alex]).Normalised();
+    } catch (const std::exception& ex) {
+      throw Error(source + ": row " + std::to_string(row) + " (" + e.name + "): " + ex.what());
+    }
+    table.entries_.push_back(std::move(e));
+  }
+  table.BuildIndex();
+  return table;
+}
+
+void KnotTable::BuildIndex() {
+  variants_.clear();
+  by_key_.clear();
+  for (int i = 0; i < static_cast<int>(entries_.size()); ++i) {
+    const auto& e = entries_[i];
+    const Laurent mirror = e.jones.InverseVariable();
+    variants_.push_back({i, false, e.name, e.jones});
+    if (!(mirror == e.jones)) variants_.push_back({i, true, e.name + "*", mirror});
+  }
+  for (int v = 0; v < static_cast<int>(variants_.size()); ++v) {
+    by_key_.emplace(Key(variants_[v].jones, entries_[variants_[v].index].alexander), v);
+  }
+}
+
+const KnotTable& KnotTable::Builtin() {
+  static const KnotTable table = Parse(internal::kKnotTableCsv, "built-in knot table");
+  return table;
+}
+
+const KnotTableEntry* KnotTable::Find(const std::string& name) const {
+  for (const auto& e : entries_)
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+std::string KnotTable::Identify(const Laurent& jones, const Laurent& alexander,
+                                int diagram_crossings) const {
+  const Laurent one(1);
+  if (jones == one && alexander == one) return "unknot";
+  std::set<std::string> primes, composites;
+  auto range = by_key_.equal_range(Key(jones, alexander));
+  for (auto it = range.first; it != range.second; ++it) {
+    const Variant& v = variants_[it->second];
+    if (entries_[v.index].crossing_number <= diagram_crossings) primes.insert(v.name);
+  }
+  if (primes.empty()) {
+    for (int v1 = 0; v1 < static_cast<int>(variants_.size()); ++v1) {
+      const Variant& a = variants_[v1];
+      Laurent alex_rest, jones_rest;
+      if (!alexander.DivideExactly(entries_[a.index].alexander, &alex_rest)) continue;
+      if (!jones.DivideExactly(a.jones, &jones_rest)) continue;
+      auto r = by_key_.equal_range(Key(jones_rest, alex_rest.Normalised()));
+      for (auto it = r.first; it != r.second; ++it) {
+        const Variant& b = variants_[it->second];
+        // Sign/units: the Alexander quotient must be exactly the table's up to ±t^k.
+        const Variant& first = std::tie(a.index, a.star) <= std::tie(b.index, b.star) ? a : b;
+        const Variant& second = &first == &a ? b : a;
+        composites.insert(first.name + "#" + second.name);
+      }
+    }
+  }
+  const std::set<std::string>& found = primes.empty() ? composites : primes;
+  if (found.empty()) return "unknown";
+  // Sort by table order for a stable, readable answer.
+  std::vector<std::string> names(found.begin(), found.end());
+  std::string out;
+  for (const auto& n : names) {
+    if (!out.empty()) out += "|";
+    out += n;
+  }
+  return out;
+}
+
+}  // namespace tangled::knot

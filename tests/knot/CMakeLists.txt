@@ -1,0 +1,1 @@
+tangled_test(knot_table DEPS tangled::knot)
