@@ -15,6 +15,7 @@ namespace tangled::cli {
 using Action = std::function<int()>;
 
 // (one declaration per module with commands)
+void AddCloudCommands(CLI::App& app, Action& action);  // cmd_cloud.cc: cloud-info, cloud-convert
 
 // Prints `document` as indented JSON to stdout, with a final newline.
 void PrintJson(const nlohmann::json& document);

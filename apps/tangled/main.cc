@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
 
   Action action;
   // Subcommands, in the order of the pipeline.
+  AddCloudCommands(app, action);
 
   try {
     app.parse(argc, argv);
