@@ -1,1 +1,5 @@
 tangled_test(io_conformance DEPS tangled::io nlohmann_json::nlohmann_json)
+tangled_test(io_pcd DEPS tangled::io)
+tangled_test(io_ply DEPS tangled::io)
+tangled_test(io_lzf DEPS tangled::io)
+target_include_directories(io_lzf_test PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
