@@ -33,6 +33,7 @@ struct PngState {
   std::size_t pos = 0;
   std::string* out = nullptr;  // writing
   char message[256] = {};
+  char warning[256] = {};  // libpng explains some errors in a warning just before
   png_uint_32 width = 0, height = 0;
   int bit_depth = 0, color_type = 0;
   std::vector<std::uint8_t> pixels;
@@ -46,7 +47,10 @@ void OnPngError(png_structp png, png_const_charp message) {
   png_longjmp(png, 1);
 }
 
-void OnPngWarning(png_structp, png_const_charp) {}
+void OnPngWarning(png_structp png, png_const_charp message) {
+  auto* state = static_cast<PngState*>(png_get_error_ptr(png));
+  std::snprintf(state->warning, sizeof(state->warning), "%s", message);
+}
 
 void ReadFromMemory(png_structp png, png_bytep out, png_size_t length) {
   auto* state = static_cast<PngState*>(png_get_io_ptr(png));
@@ -128,7 +132,9 @@ bool DecodePng(PngState* state, PngKind kind) {
 
 void ThrowPngFailure(const std::filesystem::path& path, const PngState& state) {
   if (!state.problem.empty()) throw Error(path.string() + ": " + state.problem);
-  throw Error(path.string() + ": not a valid PNG: " + state.message);
+  std::string detail = state.message;
+  if (state.warning[0] != '\0') detail += std::string(" (") + state.warning + ")";
+  throw Error(path.string() + ": not a valid PNG: " + detail);
 }
 
 PngState DecodePngFile(const std::filesystem::path& path, PngKind kind) {

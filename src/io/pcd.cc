@@ -218,7 +218,7 @@ std::vector<std::uint8_t> AsciiToRecords(std::string_view bytes, const PcdHeader
   }
   const std::size_t expected = skip_padding ? values - padding_values : values;
   auto line_error = [&](const std::string& problem) {
-    return Error(name + ": data line " + std::to_string(line) + ": " + problem);
+    return Error(name + ": line " + std::to_string(line) + ": " + problem);
   };
   for (std::size_t i = 0; i < n; ++i) {
     skip_blank_lines();
