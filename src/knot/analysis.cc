@@ -92,7 +92,7 @@ ClosedAnalysis AnalyzeClosedDiagram(const GaussCode& closed_code) {
   }
   a.knot = a.is_unknot == Verdict::kYes
                ? "unknot"
-               : KnotTable::Builtin().Identify(a.jones, a.alexander, a.simplified_crossings);
+               : KnotTable::Builtin().Identify(a.jones, a.alexander, a.simplified);
   return a;
 }
 

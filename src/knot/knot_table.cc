@@ -6,6 +6,8 @@
 #include <sstream>
 
 #include "tangled/core/error.h"
+#include "tangled/knot/invariants.h"
+#include "tangled/knot/reidemeister.h"
 
 namespace tangled::knot {
 
@@ -104,42 +106,96 @@ const KnotTableEntry* KnotTable::Find(const std::string& name) const {
   return nullptr;
 }
 
-std::string KnotTable::Identify(const Laurent& jones, const Laurent& alexander,
-                                int diagram_crossings) const {
-  const Laurent one(1);
-  if (jones == one && alexander == one) return "unknot";
-  std::set<std::string> primes, composites;
+std::vector<KnotTable::Candidate> KnotTable::Candidates(const Laurent& jones,
+                                                       const Laurent& alexander,
+                                                       int diagram_crossings) const {
+  std::vector<Candidate> primes, composites;
   auto range = by_key_.equal_range(Key(jones, alexander));
   for (auto it = range.first; it != range.second; ++it) {
     const Variant& v = variants_[it->second];
-    if (entries_[v.index].crossing_number <= diagram_crossings) primes.insert(v.name);
+    if (entries_[v.index].crossing_number <= diagram_crossings) {
+      primes.push_back({v.name, {{v.index, v.star}}});
+    }
   }
-  if (primes.empty()) {
-    for (int v1 = 0; v1 < static_cast<int>(variants_.size()); ++v1) {
-      const Variant& a = variants_[v1];
-      Laurent alex_rest, jones_rest;
-      if (!alexander.DivideExactly(entries_[a.index].alexander, &alex_rest)) continue;
-      if (!jones.DivideExactly(a.jones, &jones_rest)) continue;
-      auto r = by_key_.equal_range(Key(jones_rest, alex_rest.Normalised()));
-      for (auto it = r.first; it != r.second; ++it) {
-        const Variant& b = variants_[it->second];
-        // Sign/units: the Alexander quotient must be exactly the table's up to ±t^k.
-        const Variant& first = std::tie(a.index, a.star) <= std::tie(b.index, b.star) ? a : b;
-        const Variant& second = &first == &a ? b : a;
-        composites.insert(first.name + "#" + second.name);
+  if (!primes.empty()) return primes;
+  std::set<std::string> names;
+  for (int v1 = 0; v1 < static_cast<int>(variants_.size()); ++v1) {
+    const Variant& a = variants_[v1];
+    Laurent alex_rest, jones_rest;
+    if (!alexander.DivideExactly(entries_[a.index].alexander, &alex_rest)) continue;
+    if (!jones.DivideExactly(a.jones, &jones_rest)) continue;
+    auto r = by_key_.equal_range(Key(jones_rest, alex_rest.Normalised()));
+    for (auto it = r.first; it != r.second; ++it) {
+      const Variant& b = variants_[it->second];
+      const bool a_first = std::tie(a.index, a.star) <= std::tie(b.index, b.star);
+      const Variant& first = a_first ? a : b;
+      const Variant& second = a_first ? b : a;
+      const std::string name = first.name + "#" + second.name;
+      if (names.insert(name).second) {
+        composites.push_back({name, {{first.index, first.star}, {second.index, second.star}}});
       }
     }
   }
-  const std::set<std::string>& found = primes.empty() ? composites : primes;
-  if (found.empty()) return "unknown";
-  // Sort by table order for a stable, readable answer.
-  std::vector<std::string> names(found.begin(), found.end());
+  return composites;
+}
+
+std::string KnotTable::Join(const std::vector<Candidate>& candidates) {
+  std::vector<std::string> names;
+  for (const auto& c : candidates) names.push_back(c.name);
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());
   std::string out;
   for (const auto& n : names) {
     if (!out.empty()) out += "|";
     out += n;
   }
   return out;
+}
+
+std::string KnotTable::Identify(const Laurent& jones, const Laurent& alexander,
+                                int diagram_crossings) const {
+  if (jones == Laurent(1) && alexander == Laurent(1)) return "unknot";
+  const std::vector<Candidate> found = Candidates(jones, alexander, diagram_crossings);
+  return found.empty() ? "unknown" : Join(found);
+}
+
+const Laurent& KnotTable::TableCable(int index) const {
+  std::lock_guard<std::mutex> lock(*cable_mutex_);
+  if (cables_.size() != entries_.size()) cables_.resize(entries_.size());
+  if (!cables_[index]) {
+    cables_[index] = std::make_unique<Laurent>(
+        TwoCableJones(GaussFromPd(ParsePdCode(entries_[index].pd_text))));
+  }
+  return *cables_[index];
+}
+
+std::string KnotTable::Identify(const Laurent& jones, const Laurent& alexander,
+                                const GaussCode& diagram) const {
+  if (jones == Laurent(1) && alexander == Laurent(1)) return "unknot";
+  std::vector<Candidate> found = Candidates(jones, alexander, diagram.NumCrossings());
+  if (found.empty()) return "unknown";
+  if (found.size() > 1) {
+    const Laurent cable = TwoCableJones(diagram);
+    std::vector<Candidate> kept;
+    for (const Candidate& c : found) {
+      Laurent value;
+      if (c.factors.size() == 1) {
+        value = TableCable(c.factors[0].first);
+        if (c.factors[0].second) value = value.InverseVariable();
+      } else {
+        GaussCode sum;
+        for (std::size_t i = 0; i < c.factors.size(); ++i) {
+          GaussCode g = GaussFromPd(ParsePdCode(entries_[c.factors[i].first].pd_text));
+          if (c.factors[i].second) g = Mirror(g);
+          sum = i == 0 ? g : ConnectedSum(sum, g);
+        }
+        value = TwoCableJones(sum);
+      }
+      if (value == cable) kept.push_back(c);
+    }
+    if (!kept.empty()) found = std::move(kept);
+  }
+  return Join(found);
 }
 
 }  // namespace tangled::knot

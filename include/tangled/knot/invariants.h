@@ -24,6 +24,12 @@ Laurent JonesPolynomial(const GaussCode& closed_code);
 // Z[t], normalised to lowest power t^0 and Δ(1) = +1.
 Laurent AlexanderPolynomial(const GaussCode& closed_code);
 
+// The Jones polynomial, in A (V = this at A = t^(-1/4) up to the usual factor), of the
+// 0-framed 2-parallel of the knot: the two-component link of the knot and a push-off with
+// linking number 0, both oriented alike. A knot invariant finer than V: it tells apart
+// table knots that share Jones and Alexander (docs/KNOTS.md, "Ties"). Mirror: A -> 1/A.
+Laurent TwoCableJones(const GaussCode& closed_code);
+
 // The writhe: sum of crossing signs.
 int Writhe(const GaussCode& code);
 

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <map>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -40,9 +42,23 @@ class KnotTable {
   //  "unknown" if nothing matches.
   std::string Identify(const Laurent& jones, const Laurent& alexander,
                        int diagram_crossings) const;
+  // Same, for a closed diagram whose invariants these are; where several table knots (or
+  // sums) share both polynomials, the Jones polynomial of the 0-framed 2-cable
+  // (invariants.h, TwoCableJones) of the diagram and of each candidate's table diagram
+  // decides among them. Ties it cannot break stay listed with '|'.
+  std::string Identify(const Laurent& jones, const Laurent& alexander,
+                       const GaussCode& diagram) const;
 
  private:
   void BuildIndex();
+  struct Candidate {
+    std::string name;
+    std::vector<std::pair<int, bool>> factors;  // (entry index, mirrored)
+  };
+  std::vector<Candidate> Candidates(const Laurent& jones, const Laurent& alexander,
+                                    int diagram_crossings) const;
+  static std::string Join(const std::vector<Candidate>& candidates);
+  const Laurent& TableCable(int index) const;  // cached 2-cable Jones of an entry
   // Each table knot and (when its Jones is not symmetric) its mirror.
   struct Variant {
     int index = 0;
@@ -53,6 +69,9 @@ class KnotTable {
   std::vector<KnotTableEntry> entries_;
   std::vector<Variant> variants_;
   std::multimap<std::string, int> by_key_;  // "jones|alexander" -> variant
+  // Lazily computed 2-cable invariants of the entries (tie-breaking only).
+  mutable std::shared_ptr<std::mutex> cable_mutex_ = std::make_shared<std::mutex>();
+  mutable std::vector<std::unique_ptr<Laurent>> cables_;
 };
 
 }  // namespace tangled::knot
