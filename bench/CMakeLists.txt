@@ -1,0 +1,2 @@
+tangled_bench(io DEPS tangled::io)
+target_include_directories(io_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/io)

@@ -85,6 +85,9 @@ std::size_t LzfCompress(const std::uint8_t* in, std::size_t in_size, std::uint8_
 
 bool LzfDecompress(const std::uint8_t* in, std::size_t in_size, std::uint8_t* out,
                    std::size_t out_size) {
+  // Fast paths copy fixed-size blocks (which compile to a few vector moves) when both
+  // buffers have room to spare, instead of a variable-length memcpy per token.
+  constexpr std::size_t kSlack = 32;
   std::size_t ip = 0;
   std::size_t op = 0;
   while (ip < in_size) {
@@ -92,7 +95,11 @@ bool LzfDecompress(const std::uint8_t* in, std::size_t in_size, std::uint8_t* ou
     if (ctrl < 32) {
       const std::size_t run = ctrl + 1;
       if (run > in_size - ip || run > out_size - op) return false;
-      std::memcpy(out + op, in + ip, run);
+      if (in_size - ip >= kSlack && out_size - op >= kSlack) {
+        std::memcpy(out + op, in + ip, kSlack);
+      } else {
+        std::memcpy(out + op, in + ip, run);
+      }
       ip += run;
       op += run;
       continue;
@@ -106,12 +113,16 @@ bool LzfDecompress(const std::uint8_t* in, std::size_t in_size, std::uint8_t* ou
     if (ip >= in_size) return false;
     const std::size_t distance = ((ctrl & 0x1f) << 8) + in[ip++] + 1;
     if (distance > op || len > out_size - op) return false;
-    const std::uint8_t* ref = out + op - distance;
-    if (distance >= len) {
-      std::memcpy(out + op, ref, len);
+    std::uint8_t* dst = out + op;
+    const std::uint8_t* ref = dst - distance;
+    if (distance >= 8 && out_size - op >= len + 8) {
+      // 8-byte steps: each step reads bytes at least 8 behind, all already written.
+      for (std::size_t k = 0; k < len; k += 8) std::memcpy(dst + k, ref + k, 8);
+    } else if (distance >= len) {
+      std::memcpy(dst, ref, len);
     } else {
       // Overlapping copy: a run repeating the last `distance` bytes.
-      for (std::size_t k = 0; k < len; ++k) out[op + k] = ref[k];
+      for (std::size_t k = 0; k < len; ++k) dst[k] = ref[k];
     }
     op += len;
   }

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "lzf.h"
+#include "mapped_file.h"
 #include "record_codec.h"
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
@@ -350,13 +351,25 @@ std::string FormatPcd(const PointCloud& cloud, Encoding encoding) {
   const RecordLayout layout = internal::WriterLayout(cloud, internal::Dialect::kPcd);
   const std::size_t n = cloud.size();
   std::string out = "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS";
-  for (const FieldLayout& f : layout.fields) out += " " + f.name;
+  for (const FieldLayout& f : layout.fields) {
+    out += ' ';
+    out += f.name;
+  }
   out += "\nSIZE";
-  for (const FieldLayout& f : layout.fields) out += " " + std::to_string(internal::SizeOf(f.scalar));
+  for (const FieldLayout& f : layout.fields) {
+    out += ' ';
+    out += std::to_string(internal::SizeOf(f.scalar));
+  }
   out += "\nTYPE";
-  for (const FieldLayout& f : layout.fields) out += std::string(" ") + internal::PcdType(f.scalar);
+  for (const FieldLayout& f : layout.fields) {
+    out += ' ';
+    out += internal::PcdType(f.scalar);
+  }
   out += "\nCOUNT";
-  for (const FieldLayout& f : layout.fields) out += " " + std::to_string(f.count);
+  for (const FieldLayout& f : layout.fields) {
+    out += ' ';
+    out += std::to_string(f.count);
+  }
   out += "\nWIDTH " + std::to_string(cloud.width) + "\nHEIGHT " + std::to_string(cloud.height) + "\nVIEWPOINT";
   for (double v : cloud.viewpoint) {
     out += ' ';
@@ -411,7 +424,8 @@ void WritePcd(const std::filesystem::path& path, const PointCloud& cloud, Encodi
 }
 
 PointCloud ReadPcd(const std::filesystem::path& path, CloudFileInfo* info, const ReadLimits& limits) {
-  return ParsePcd(ReadFile(path), path.string(), info, limits);
+  const internal::MappedFile file(path);
+  return ParsePcd(file.bytes(), path.string(), info, limits);
 }
 
 }  // namespace tangled::io

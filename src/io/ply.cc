@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 
+#include "mapped_file.h"
 #include "record_codec.h"
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
@@ -466,7 +467,8 @@ void WritePly(const std::filesystem::path& path, const PointCloud& cloud, Encodi
 }
 
 PointCloud ReadPly(const std::filesystem::path& path, CloudFileInfo* info, const ReadLimits& limits) {
-  return ParsePly(ReadFile(path), path.string(), info, limits);
+  const internal::MappedFile file(path);
+  return ParsePly(file.bytes(), path.string(), info, limits);
 }
 
 }  // namespace tangled::io
