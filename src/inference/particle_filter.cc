@@ -104,20 +104,47 @@ bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& 
   return Finish(scorer, base, best, out);
 }
 
+// Position of each segment in `o`, -1 when excluded.
+std::vector<int> Positions(const Ordering& o, int num_segments) {
+  std::vector<int> pos(num_segments, -1);
+  for (int k = 0; k < static_cast<int>(o.size()); ++k) pos[o[k].segment] = k;
+  return pos;
+}
+
+// Places worth inserting `segment` at in an ordering of size n (place q = before item q):
+// beside each of its included neighbours, and at both ends. `pos` maps segments to their
+// places; `shift` maps a place to the coordinates of the ordering inserted into.
+template <class Shift>
+void PlacesNear(const Scorer& scorer, int segment, const std::vector<int>& pos, int n, Shift shift,
+                std::vector<int>* places) {
+  places->clear();
+  places->push_back(0);
+  places->push_back(n);
+  for (int nb : scorer.Neighbours(segment)) {
+    const int p = pos[nb] >= 0 ? shift(pos[nb]) : -1;
+    if (p < 0) continue;
+    places->push_back(p);
+    places->push_back(p + 1);
+  }
+  std::sort(places->begin(), places->end());
+  places->erase(std::unique(places->begin(), places->end()), places->end());
+}
+
 bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
                  Candidate* out) {
   const int n = static_cast<int>(base.size());
-  std::vector<char> included(scorer.num_segments(), 0);
-  for (const auto& s : base) included[s.segment] = 1;
+  const std::vector<int> pos = Positions(base, scorer.num_segments());
   std::vector<int> excluded;
   for (int i = 0; i < scorer.num_segments(); ++i)
-    if (!included[i]) excluded.push_back(i);
+    if (pos[i] < 0) excluded.push_back(i);
   if (excluded.empty()) return false;
   Best best;
   std::vector<Piece> pieces;
+  std::vector<int> places;
   for (int t = 0; t < tries; ++t) {
     const int e = excluded[UniformInt(rng, 0, static_cast<int>(excluded.size()) - 1)];
-    for (int q = 0; q <= n; ++q)
+    PlacesNear(scorer, e, pos, n, [](int p) { return p; }, &places);
+    for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
         pieces.clear();
         AddRun(&pieces, 0, q);
@@ -141,12 +168,22 @@ bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums
                    Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 3) return false;
+  const std::vector<int> pos = Positions(base, scorer.num_segments());
   Best best;
   std::vector<Piece> pieces;
+  std::vector<int> places, more;
   for (int t = 0; t < tries; ++t) {
     const int len = BlockLength(rng, n - 1);
     const int i = UniformInt(rng, 0, n - len);
-    for (int q = 0; q <= n - len; ++q)
+    // Places in the rest of the ordering (block removed), beside the neighbours of the
+    // block's two end segments.
+    auto shift = [&](int p) { return p < i ? p : (p >= i + len ? p - len : -1); };
+    PlacesNear(scorer, base[i].segment, pos, n - len, shift, &places);
+    PlacesNear(scorer, base[i + len - 1].segment, pos, n - len, shift, &more);
+    places.insert(places.end(), more.begin(), more.end());
+    std::sort(places.begin(), places.end());
+    places.erase(std::unique(places.begin(), places.end()), places.end());
+    for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
         if (q == i && !rev) continue;  // the ordering itself
         pieces.clear();
@@ -194,11 +231,23 @@ bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums&
                   Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 1) return false;
+  const std::vector<int> pos = Positions(base, scorer.num_segments());
   Best best;
   std::vector<Piece> pieces;
+  std::vector<int> ends;
   for (int t = 0; t < tries; ++t) {
     const int i = UniformInt(rng, 0, n - 1);
-    for (int j = i + 1; j <= n; ++j) {
+    // Ends j of the reversed run base[i, j) that bring a neighbour next to base[i - 1]
+    // (base[j - 1] is one) or next to the flipped base[i] (base[j] is one), or the end.
+    ends.assign(1, n);
+    if (i > 0)
+      for (int nb : scorer.Neighbours(base[i - 1].segment))
+        if (pos[nb] >= i) ends.push_back(pos[nb] + 1);
+    for (int nb : scorer.Neighbours(base[i].segment))
+      if (pos[nb] > i) ends.push_back(pos[nb]);
+    std::sort(ends.begin(), ends.end());
+    ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+    for (int j : ends) {
       pieces.clear();
       AddRun(&pieces, 0, i);
       AddRun(&pieces, i, j, true);
@@ -209,18 +258,24 @@ bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums&
   return Finish(scorer, base, best, out);
 }
 
+// m8 re-inserts at most this many segments: the tail holding the second end of the rope.
+constexpr int kMaxTail = 24;
+
 bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, std::mt19937& rng,
                   Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
-  const int cut = UniformInt(rng, 1, n - 1);
+  const int cut = UniformInt(rng, std::max(1, n - kMaxTail), n - 1);
   Ordering current(base.begin(), base.begin() + cut);
   FeatureSums current_sums = scorer.SumsAfter(base, sums, {Piece::Run(0, cut)});
   std::vector<Piece> pieces;
+  std::vector<int> places;
   for (int k = cut; k < n; ++k) {
     const int m = static_cast<int>(current.size());
+    const std::vector<int> pos = Positions(current, scorer.num_segments());
+    PlacesNear(scorer, base[k].segment, pos, m, [](int p) { return p; }, &places);
     Best best;
-    for (int q = 0; q <= m; ++q)
+    for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
         pieces.clear();
         AddRun(&pieces, 0, q);
@@ -283,7 +338,7 @@ std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::Se
     const Vec2 step = scorer.Center(t.segment) - scorer.Center(s.segment);
     const double turn = 1 - ds.dot(dt);
     const double heading = step.norm() > 1e-9 ? 1 - ds.dot(step.normalized()) : 0;
-    return gap + 1.5 * turn + 1.5 * heading;
+    return gap + 3.0 * turn + 1.5 * heading;
   };
   std::vector<int> starts(n);
   for (int i = 0; i < n; ++i) starts[i] = i;

@@ -20,11 +20,37 @@ struct VectorView {
   const OrderedSegment& at(int k) const { return items[k]; }
 };
 
+// A vector that keeps up to 16 elements inline: moves evaluate thousands of candidates of
+// a few pieces each, and heap allocations would dominate their cost.
+template <class T>
+class SmallVector {
+ public:
+  void push_back(const T& v) {
+    if (size_ < kInline) {
+      inline_[size_++] = v;
+      return;
+    }
+    if (size_ == kInline) heap_.assign(inline_.begin(), inline_.end());
+    heap_.push_back(v);
+    ++size_;
+  }
+  std::size_t size() const { return size_; }
+  T* begin() { return size_ <= kInline ? inline_.data() : heap_.data(); }
+  T* end() { return begin() + size_; }
+  const T& operator[](std::size_t i) const { return size_ <= kInline ? inline_[i] : heap_[i]; }
+  const T& back() const { return (*this)[size_ - 1]; }
+
+ private:
+  static constexpr std::size_t kInline = 16;
+  std::array<T, kInline> inline_{};
+  std::vector<T> heap_;
+  std::size_t size_ = 0;
+};
+
 // View of the ordering made of pieces of a base ordering, without building it.
 class PieceView {
  public:
   PieceView(const Ordering& base, const std::vector<Scorer::Piece>& pieces) : base_(base), pieces_(pieces) {
-    starts_.reserve(pieces.size() + 1);
     int total = 0;
     for (const auto& p : pieces) {
       starts_.push_back(total);
@@ -49,7 +75,7 @@ class PieceView {
  private:
   const Ordering& base_;
   const std::vector<Scorer::Piece>& pieces_;
-  std::vector<int> starts_;
+  SmallVector<int> starts_;
 };
 
 double Cosine(const Vec2& u, const Vec2& v) {
@@ -155,6 +181,21 @@ Scorer::Scorer(const perception::SegmentSet& segments, const Model& model) : mod
     center_[i] = s.center_W.head<2>();
     dir_[i] = s.direction_W.head<2>();
   }
+  neighbours_.resize(n);
+  std::vector<std::pair<double, int>> by_distance;
+  for (int i = 0; i < n; ++i) {
+    by_distance.clear();
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      double best = 1e300;
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) best = std::min(best, (entry_[2 * i + a] - entry_[2 * j + b]).squaredNorm());
+      by_distance.emplace_back(best, j);
+    }
+    const std::size_t k = std::min<std::size_t>(kNeighbours, by_distance.size());
+    std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(k), by_distance.end());
+    for (std::size_t m = 0; m < k; ++m) neighbours_[i].push_back(by_distance[m].second);
+  }
 }
 
 template <class View>
@@ -222,17 +263,17 @@ FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums
   FeatureSums sums = base_sums;
   const int n_old = static_cast<int>(base.size());
   const VectorView old_view{base};
-  std::vector<std::pair<int, int>> kept_nodes, kept_edges;  // [from, to) in base
+  SmallVector<std::pair<int, int>> kept_nodes, kept_edges;  // [from, to) in base
   for (const auto& p : pieces) {
     if (p.segment >= 0) continue;
-    if (p.end - p.begin >= 3) kept_nodes.emplace_back(p.begin + 1, p.end - 1);
-    if (p.end - p.begin >= 4) kept_edges.emplace_back(p.begin + 1, p.end - 2);
+    if (p.end - p.begin >= 3) kept_nodes.push_back({p.begin + 1, p.end - 1});
+    if (p.end - p.begin >= 4) kept_edges.push_back({p.begin + 1, p.end - 2});
   }
   std::sort(kept_nodes.begin(), kept_nodes.end());
   std::sort(kept_edges.begin(), kept_edges.end());
-  auto subtract_outside = [&](const std::vector<std::pair<int, int>>& kept, int count, bool nodes) {
+  auto subtract_outside = [&](SmallVector<std::pair<int, int>>& kept, int count, bool nodes) {
     int k = 0;
-    for (const auto& [from, to] : kept) {
+    for (const auto& [from, to] : kept) {  // sorted, disjoint
       for (; k < from; ++k) nodes ? AddNode(old_view, k, -1, &sums) : AddEdge(old_view, k, -1, &sums);
       k = std::max(k, to);
     }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <numeric>
 
 #include "kd_tree_2d.h"
@@ -20,6 +21,8 @@ void Validate(const SegmentationOptions& o) {
   if (!(o.min_segment_length_m > 0)) fail("min_segment_length_m", o.min_segment_length_m, "> 0");
   if (!(o.max_height_step_diameters > 0)) fail("max_height_step_diameters", o.max_height_step_diameters, "> 0");
   if (!(o.max_width_diameters > 0)) fail("max_width_diameters", o.max_width_diameters, "> 0");
+  if (!(o.shadow_drop_diameters >= 0)) fail("shadow_drop_diameters", o.shadow_drop_diameters, ">= 0");
+  if (!(o.shadow_radius_diameters > 0)) fail("shadow_radius_diameters", o.shadow_radius_diameters, "> 0");
   if (o.min_points < 2) fail("min_points", o.min_points, ">= 2");
 }
 
@@ -115,16 +118,24 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
   const double radius = std::min(std::max(2.5 * result.point_spacing_m, 0.25 * d), 0.6 * d);
   const double max_step = options.max_height_step_diameters * d;
 
-  // Neighbour lists (CSR), only between points of similar height.
+  // Neighbour lists (CSR), only between points of similar height, and the shadowed points.
   std::vector<int> start(n + 1, 0), neighbours;
+  std::vector<char> shadowed(n, 0);
   neighbours.reserve(static_cast<std::size_t>(n) * 12);
   {
+    const bool shadows = options.shadow_drop_diameters > 0;
+    const double query = shadows ? std::max(radius, options.shadow_radius_diameters * d) : radius;
+    const double radius_sq = radius * radius, drop = options.shadow_drop_diameters * d;
     std::vector<std::pair<std::uint32_t, double>> found;
     for (int i = 0; i < n; ++i) {
-      index.Radius(points[i].x(), points[i].y(), radius, &found);
-      for (const auto& [j, d2] : found)
-        if (static_cast<int>(j) != i && std::abs(points[j].z() - points[i].z()) <= max_step)
+      index.Radius(points[i].x(), points[i].y(), query, &found);
+      double highest = points[i].z();
+      for (const auto& [j, d2] : found) {
+        highest = std::max(highest, points[j].z());
+        if (d2 <= radius_sq && static_cast<int>(j) != i && std::abs(points[j].z() - points[i].z()) <= max_step)
           neighbours.push_back(static_cast<int>(j));
+      }
+      shadowed[i] = shadows && highest - points[i].z() > drop;
       start[i + 1] = static_cast<int>(neighbours.size());
     }
   }
@@ -132,6 +143,13 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
   // Region growing, seeded along the rope: each new segment starts at a point on the
   // boundary of the previous ones, so segments follow each other like beads.
   std::vector<int> label(n, -1);
+  // Shadowed points join no segment: a label that no segment has.
+  const int kShadow = std::numeric_limits<int>::max();
+  for (int i = 0; i < n; ++i)
+    if (shadowed[i]) {
+      label[i] = kShadow;
+      ++result.dropped_points;
+    }
   std::vector<std::vector<int>> raw;
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);

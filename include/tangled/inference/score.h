@@ -110,6 +110,11 @@ class Scorer {
   const Vec3& Exit(const OrderedSegment& s) const { return entry_[2 * s.segment + !s.reversed]; }
   const Vec2& Center(int segment) const { return center_[segment]; }
   Vec2 Direction(const OrderedSegment& s) const { return s.reversed ? Vec2(-dir_[s.segment]) : dir_[s.segment]; }
+  // The segments nearest to `segment` (by the closest pair of their end points), nearest
+  // first: where a move looks for places to put it.
+  const std::vector<int>& Neighbours(int segment) const { return neighbours_[segment]; }
+  // How many neighbours each segment keeps.
+  static constexpr int kNeighbours = 8;
 
  private:
   template <class View>
@@ -123,6 +128,7 @@ class Scorer {
   double inverse_diameter_ = 1;
   std::vector<Vec3> entry_;  // a_W, b_W of each segment, interleaved
   std::vector<Vec2> center_, dir_;
+  std::vector<std::vector<int>> neighbours_;
 };
 
 }  // namespace tangled::inference

@@ -32,12 +32,18 @@ struct SegmentationOptions {
   double rope_diameter_m = 0;
   // Target segment length as a multiple of the rope diameter, bounded below by
   // min_segment_length_m.
-  double segment_length_diameters = 1.5;
-  double min_segment_length_m = 0.008;
+  double segment_length_diameters = 2.5;
+  double min_segment_length_m = 0.012;
   // Neighbouring points whose heights differ by more than this multiple of the
   // diameter are not joined (the over strand at a crossing stands >= 0.5 d above the
-  // visible under strand).
-  double max_height_step_diameters = 0.3;
+  // visible under strand; 0.3 let the draping over strand leak into the under strand).
+  double max_height_step_diameters = 0.2;
+  // Points lower by more than shadow_drop_diameters (times d) than the highest point
+  // within shadow_radius_diameters (times d) lie beside a higher strand: the under strand
+  // next to a crossing or the low flank of the over strand. They are left out of the
+  // segments (0 = keep them), so that no segment joins the two strands of a crossing.
+  double shadow_drop_diameters = 0.6;
+  double shadow_radius_diameters = 0.75;
   // A segment wider than this multiple of the diameter holds two strands side by side
   // and is split across its axis.
   double max_width_diameters = 1.5;
@@ -53,7 +59,7 @@ struct SegmentSet {
   double rope_diameter_m = 0;     // as given or estimated
   double segment_length_m = 0;    // the target length used
   double point_spacing_m = 0;     // median distance between neighbouring points
-  int dropped_points = 0;         // points in segments below min_points
+  int dropped_points = 0;         // points in segments below min_points or shadowed
 };
 
 // Splits `points_W` (table frame, meters; z = height above the table) into segments.
