@@ -117,7 +117,7 @@ std::vector<KnotTable::Candidate> KnotTable::Candidates(const Laurent& jones,
       primes.push_back({v.name, {{v.index, v.star}}});
     }
   }
-  if (!primes.empty()) return primes;
+  // Composites too: a sum can share both polynomials with a prime (4_1#5_2 and 9_12).
   std::set<std::string> names;
   for (int v1 = 0; v1 < static_cast<int>(variants_.size()); ++v1) {
     const Variant& a = variants_[v1];
@@ -136,7 +136,8 @@ std::vector<KnotTable::Candidate> KnotTable::Candidates(const Laurent& jones,
       }
     }
   }
-  return composites;
+  primes.insert(primes.end(), composites.begin(), composites.end());
+  return primes;
 }
 
 std::string KnotTable::Join(const std::vector<Candidate>& candidates) {

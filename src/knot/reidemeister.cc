@@ -196,12 +196,23 @@ GaussCode RandomReidemeisterMove(const GaussCode& code, std::mt19937_64& rng, do
 }
 
 GaussCode Scramble(const GaussCode& code, int min_crossings, int min_moves, std::mt19937_64& rng) {
+  // Grow with RI/RII additions, then mix: RIII moves hide the additions, with an RII
+  // addition now and then (never removals, which would only undo the scramble).
   GaussCode cur = code;
-  for (int moves = 0; moves < min_moves || cur.NumCrossings() < min_crossings; ++moves) {
-    // Mostly RIII once the diagram is big enough, so the result is well mixed.
-    const double grow = cur.NumCrossings() < min_crossings ? 0.6 : 0.15;
-    cur = RandomReidemeisterMove(cur, rng, grow);
-    if (moves > 100000) break;
+  int moves = 0;
+  while (cur.NumCrossings() < min_crossings && moves < 100000) {
+    cur = RandomReidemeisterMove(cur, rng, 1.0);
+    ++moves;
+  }
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  for (int mix = 0; mix < min_moves; ++mix) {
+    const auto r3 = FindReidemeisterIII(cur);
+    if (!r3.empty() && u01(rng) < 0.85) {
+      std::uniform_int_distribution<int> pick(0, static_cast<int>(r3.size()) - 1);
+      cur = ApplyReidemeisterIII(cur, r3[pick(rng)]);
+    } else {
+      cur = RandomReidemeisterMove(cur, rng, 1.0);
+    }
   }
   return cur;
 }

@@ -45,8 +45,8 @@ GaussCode AddReidemeisterII(const GaussCode& code, int dart1, int dart2, bool fi
 // toward additions. For scrambling diagrams in tests.
 GaussCode RandomReidemeisterMove(const GaussCode& code, std::mt19937_64& rng, double grow);
 
-// Scrambles until the diagram has at least `min_crossings` crossings and at least
-// `min_moves` moves were applied.
+// Scrambles: RI/RII additions until the diagram has at least `min_crossings` crossings,
+// then `min_moves` mixing moves (mostly RIII, some RI/RII additions).
 GaussCode Scramble(const GaussCode& code, int min_crossings, int min_moves, std::mt19937_64& rng);
 
 struct SimplifyOptions {
