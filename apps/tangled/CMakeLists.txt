@@ -1,5 +1,6 @@
 add_executable(tangled
   main.cc
-  cmd_cloud.cc)
-target_link_libraries(tangled PRIVATE tangled::core tangled::io CLI11::CLI11 nlohmann_json::nlohmann_json)
+  cmd_cloud.cc
+  cmd_infer.cc)
+target_link_libraries(tangled PRIVATE tangled::core tangled::io tangled::inference CLI11::CLI11 nlohmann_json::nlohmann_json)
 tangled_warnings(tangled)

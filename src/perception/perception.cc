@@ -137,24 +137,38 @@ PerceptionResult Perceive(const io::PointCloud& cloud, const PerceptionOptions& 
   const bool organised = cloud.organized() && static_cast<std::size_t>(cloud.width) * cloud.height == n;
   const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
   float window[9];
+  auto smoothed = [&](std::size_t i) {
+    if (!organised) return height[i];
+    const int v = static_cast<int>(i) / w, u = static_cast<int>(i) % w;
+    int count = 0;
+    for (int dv = -1; dv <= 1; ++dv)
+      for (int du = -1; du <= 1; ++du) {
+        const int vv = v + dv, uu = u + du;
+        if (vv < 0 || vv >= h || uu < 0 || uu >= w) continue;
+        const float x = height[static_cast<std::size_t>(vv) * w + uu];
+        if (std::isfinite(x)) window[count++] = x;
+      }
+    std::nth_element(window, window + count / 2, window + count);
+    return window[count / 2];
+  };
+  {
+    // The sensor's noise after smoothing, from a sample of table points.
+    double sum_sq = 0;
+    int count = 0;
+    const std::size_t step = std::max<std::size_t>(1, n / 5000);
+    for (std::size_t i = 0; i < n; i += step) {
+      if (!(std::abs(height[i]) < inlier)) continue;
+      const double hs = smoothed(i);
+      sum_sq += hs * hs;
+      ++count;
+    }
+    result.height_noise_m = count > 0 ? std::sqrt(sum_sq / count) : 0;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const float hr = height[i];
     // Smoothing lowers a height by a few noise sigmas at most; skip what cannot pass.
     if (!(hr > 0.5f * lo && hr < 2 * hi)) continue;
-    float hs = hr;
-    if (organised) {
-      const int v = static_cast<int>(i) / w, u = static_cast<int>(i) % w;
-      int count = 0;
-      for (int dv = -1; dv <= 1; ++dv)
-        for (int du = -1; du <= 1; ++du) {
-          const int vv = v + dv, uu = u + du;
-          if (vv < 0 || vv >= h || uu < 0 || uu >= w) continue;
-          const float x = height[static_cast<std::size_t>(vv) * w + uu];
-          if (std::isfinite(x)) window[count++] = x;
-        }
-      std::nth_element(window, window + count / 2, window + count);
-      hs = window[count / 2];
-    }
+    const float hs = smoothed(i);
     if (!(hs >= lo && hs <= hi)) continue;
     const Eigen::Vector3d p = X_WC * (*xyz)[i].cast<double>();
     if (!footprint.Near(p.x(), p.y(), 2) || tall.Near(p.x(), p.y(), 1)) continue;
@@ -168,7 +182,9 @@ PerceptionResult Perceive(const io::PointCloud& cloud, const PerceptionOptions& 
   }
 
   t0 = Clock::now();
-  result.segments = SegmentRope(result.rope_points_W, options.segmentation);
+  SegmentationOptions segmentation = options.segmentation;
+  if (segmentation.height_noise_m == 0) segmentation.height_noise_m = result.height_noise_m;
+  result.segments = SegmentRope(result.rope_points_W, segmentation);
   result.segmentation_ms = MsSince(t0);
   result.status = result.segments.segments.size() < 2 ? PerceptionStatus::kNoRope : PerceptionStatus::kOk;
   return result;

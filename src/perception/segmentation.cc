@@ -23,6 +23,9 @@ void Validate(const SegmentationOptions& o) {
   if (!(o.max_width_diameters > 0)) fail("max_width_diameters", o.max_width_diameters, "> 0");
   if (!(o.shadow_drop_diameters >= 0)) fail("shadow_drop_diameters", o.shadow_drop_diameters, ">= 0");
   if (!(o.shadow_radius_diameters > 0)) fail("shadow_radius_diameters", o.shadow_radius_diameters, "> 0");
+  if (!(o.min_component_extent_diameters >= 0))
+    fail("min_component_extent_diameters", o.min_component_extent_diameters, ">= 0");
+  if (!(o.height_noise_m >= 0 && o.height_noise_m < 0.05)) fail("height_noise_m", o.height_noise_m, "in [0, 0.05)");
   if (o.min_points < 2) fail("min_points", o.min_points, ">= 2");
 }
 
@@ -116,12 +119,19 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
   result.segment_length_m = length;
   // Join points across holes of a pixel or two (missing depth), never across a strand.
   const double radius = std::min(std::max(2.5 * result.point_spacing_m, 0.25 * d), 0.6 * d);
-  const double max_step = options.max_height_step_diameters * d;
+  const double max_step = std::max(options.max_height_step_diameters * d, 3.5 * options.height_noise_m);
 
   // Neighbour lists (CSR), only between points of similar height, and the shadowed points.
   std::vector<int> start(n + 1, 0), neighbours;
   std::vector<char> shadowed(n, 0);
   neighbours.reserve(static_cast<std::size_t>(n) * 12);
+  // Union-find over all close pairs (whatever their heights): the connected groups.
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto root = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
   {
     const bool shadows = options.shadow_drop_diameters > 0;
     const double query = shadows ? std::max(radius, options.shadow_radius_diameters * d) : radius;
@@ -132,6 +142,10 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
       double highest = points[i].z();
       for (const auto& [j, d2] : found) {
         highest = std::max(highest, points[j].z());
+        if (d2 <= radius_sq) {
+          const int a = root(i), b = root(static_cast<int>(j));
+          if (a != b) parent[a] = b;
+        }
         if (d2 <= radius_sq && static_cast<int>(j) != i && std::abs(points[j].z() - points[i].z()) <= max_step)
           neighbours.push_back(static_cast<int>(j));
       }
@@ -145,11 +159,23 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
   std::vector<int> label(n, -1);
   // Shadowed points join no segment: a label that no segment has.
   const int kShadow = std::numeric_limits<int>::max();
-  for (int i = 0; i < n; ++i)
-    if (shadowed[i]) {
-      label[i] = kShadow;
-      ++result.dropped_points;
+  {
+    std::vector<Eigen::Vector4d> box(n, Eigen::Vector4d(1e300, 1e300, -1e300, -1e300));
+    for (int i = 0; i < n; ++i) {
+      auto& b = box[root(i)];
+      b = Eigen::Vector4d(std::min(b[0], points[i].x()), std::min(b[1], points[i].y()), std::max(b[2], points[i].x()),
+                          std::max(b[3], points[i].y()));
     }
+    const double min_extent = options.min_component_extent_diameters * d;
+    for (int i = 0; i < n; ++i) {
+      const auto& b = box[root(i)];
+      const bool speck = std::hypot(b[2] - b[0], b[3] - b[1]) < min_extent;
+      if (shadowed[i] || speck) {
+        label[i] = kShadow;
+        ++result.dropped_points;
+      }
+    }
+  }
   std::vector<std::vector<int>> raw;
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);

@@ -45,6 +45,9 @@ struct PerceptionResult {
   TablePlane table;
   std::vector<Vec3> rope_points_W;   // table frame, meters
   std::vector<int> rope_cloud_index; // index of each rope point in the input cloud
+  // Spread (sigma) of the smoothed heights of table points: the sensor's noise as the
+  // segmentation sees it (meters).
+  double height_noise_m = 0;
   SegmentSet segments;
   // Wall time of each stage (milliseconds).
   double table_ms = 0, rope_points_ms = 0, segmentation_ms = 0;

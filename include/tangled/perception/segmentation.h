@@ -38,12 +38,18 @@ struct SegmentationOptions {
   // diameter are not joined (the over strand at a crossing stands >= 0.5 d above the
   // visible under strand; 0.3 let the draping over strand leak into the under strand).
   double max_height_step_diameters = 0.2;
+  // Spread (sigma, meters) of the points' heights from sensor noise; the height step
+  // allowed between neighbours is at least 3.5 sigma (2.5 sigma of a difference). 0 = none.
+  double height_noise_m = 0;
   // Points lower by more than shadow_drop_diameters (times d) than the highest point
   // within shadow_radius_diameters (times d) lie beside a higher strand: the under strand
   // next to a crossing or the low flank of the over strand. They are left out of the
   // segments (0 = keep them), so that no segment joins the two strands of a crossing.
   double shadow_drop_diameters = 0.6;
   double shadow_radius_diameters = 0.75;
+  // Connected groups of points spanning less than this many diameters (bounding-box
+  // diagonal in the table plane) are depth speckle, not rope, and are left out.
+  double min_component_extent_diameters = 1.5;
   // A segment wider than this multiple of the diameter holds two strands side by side
   // and is split across its axis.
   double max_width_diameters = 1.5;
