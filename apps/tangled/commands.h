@@ -17,6 +17,7 @@ using Action = std::function<int()>;
 // (one declaration per module with commands)
 void AddCloudCommands(CLI::App& app, Action& action);  // cmd_cloud.cc: cloud-info, cloud-convert
 void AddInferCommands(CLI::App& app, Action& action);  // cmd_infer.cc: infer
+void AddKnotCommands(CLI::App& app, Action& action);   // cmd_knot.cc: knot
 
 // Prints `document` as indented JSON to stdout, with a final newline.
 void PrintJson(const nlohmann::json& document);

@@ -13,6 +13,7 @@ tangled_library(knot
     invariants.cc
     knot_table.cc
     laurent.cc
+    polyline_csv.cc
     reidemeister.cc
     rope.cc
     ${CMAKE_CURRENT_BINARY_DIR}/knot_table_data.cc

@@ -166,7 +166,10 @@ std::string Laurent::ToString(const std::string& var) const {
     }
     if (mag != 1) out += std::to_string(mag);
     out += var;
-    if (p != 1) out += "^" + std::to_string(p);
+    if (p != 1) {
+      out += '^';
+      out += std::to_string(p);
+    }
   }
   return out;
 }
