@@ -1,5 +1,6 @@
 # tangled: the two commands are `make demo` and `make test`; each installs what is
 # missing (Debian packages listed in deps/debian-packages.txt) and builds first.
+MAKEFLAGS += --no-print-directory
 JOBS      ?= 2
 BUILD     ?= build
 BUILD_SAN ?= build-sanitize
