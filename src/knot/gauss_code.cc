@@ -270,26 +270,54 @@ GaussCode GaussFromPd(const PdCode& pd) {
   GaussCode code;
   code.closed = true;
   if (n == 0) return code;
-  // label -> its (crossing, slot) occurrences
-  std::map<int, std::vector<std::pair<int, int>>> where;
-  for (int c = 0; c < n; ++c)
-    for (int s = 0; s < 4; ++s) where[pd.crossings[c][s]].push_back({c, s});
-  for (const auto& [label, occ] : where) {
-    if (occ.size() != 2) {
-      throw Error("PD code: edge label " + std::to_string(label) + " appears " +
-                  std::to_string(occ.size()) + " time(s); every label must appear exactly twice");
+  // label -> its (crossing, slot) occurrences; labels are positive (ParsePdCode).
+  int max_label = 0;
+  for (const auto& x : pd.crossings)
+    for (int l : x) {
+      if (l <= 0) throw Error("PD code: edge labels must be positive");
+      max_label = std::max(max_label, l);
+    }
+  if (max_label > 8 * n + 64) {
+    // Sparse labels: renumber densely first (labels keep their identity).
+    std::map<int, int> dense;
+    for (const auto& x : pd.crossings)
+      for (int l : x) dense.emplace(l, 0);
+    int next = 0;
+    for (auto& [l, d] : dense) d = ++next;
+    PdCode renumbered = pd;
+    for (auto& x : renumbered.crossings)
+      for (int& l : x) l = dense[l];
+    return GaussFromPd(renumbered);
+  }
+  std::vector<std::array<std::pair<int, int>, 2>> where(max_label + 1);
+  std::vector<int> count(max_label + 1, 0);
+  for (int c = 0; c < n; ++c) {
+    for (int s = 0; s < 4; ++s) {
+      const int l = pd.crossings[c][s];
+      if (count[l] < 2) where[l][count[l]] = {c, s};
+      ++count[l];
     }
   }
-  if (static_cast<int>(where.size()) != 2 * n) {
+  int distinct = 0;
+  for (int l = 1; l <= max_label; ++l) {
+    if (count[l] == 0) continue;
+    ++distinct;
+    if (count[l] != 2) {
+      throw Error("PD code: edge label " + std::to_string(l) + " appears " +
+                  std::to_string(count[l]) + " time(s); every label must appear exactly twice");
+    }
+  }
+  if (distinct != 2 * n) {
     throw Error("PD code: " + std::to_string(n) + " crossings need " + std::to_string(2 * n) +
-                " distinct edge labels, found " + std::to_string(where.size()));
+                " distinct edge labels, found " + std::to_string(distinct));
   }
   code.signs.assign(n, 0);
   std::vector<int> id(n, -1);  // PD crossing -> Gauss crossing id (order of first visit)
   std::vector<int> visited(n, 0);
+  int next_id = 0;
   int cx = 0, slot = 0;  // entering crossing 0 through its incoming under-strand
   for (int step = 0; step < 2 * n; ++step) {
-    if (id[cx] < 0) id[cx] = static_cast<int>(std::count_if(id.begin(), id.end(), [](int v) { return v >= 0; }));
+    if (id[cx] < 0) id[cx] = next_id++;
     if (++visited[cx] > 2) break;
     const bool over = slot % 2 == 1;
     if (over) {

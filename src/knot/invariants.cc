@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
-#include <unordered_map>
 
 #include "tangled/core/error.h"
 
@@ -58,7 +57,8 @@ std::vector<int> ContractionOrder(const PdCode& pd) {
   const int num_labels = 2 * n + 1;
   std::vector<int> best_order;
   double best_cost = 0;
-  const int starts = std::min(n, 24);
+  // Small diagrams contract fast in any reasonable order: one greedy pass per variant.
+  const int starts = n <= 16 ? 1 : std::min(n, 8);
   std::vector<char> used(n), open(num_labels);
   std::vector<int> opened_at(num_labels);
   for (int variant = 0; variant < 2; ++variant) {
@@ -132,7 +132,9 @@ Laurent BracketOfPd(const PdCode& pd) {
   std::vector<int> partner, new_partner, link_a, link_b;
   std::vector<char> seen;
   std::vector<Key> next_keys;
-  std::unordered_map<Key, int, KeyHash> index;
+  // Open-addressing map key -> index into next_keys (slots hold index + 1).
+  std::vector<int> slots;
+  std::size_t slot_mask = 0;
   struct Transition {
     int src, dst, loops, shift;
   };
@@ -158,7 +160,12 @@ Laurent BracketOfPd(const PdCode& pd) {
     for (int s = 0; s < 4; ++s) new_position[x[s]] = -1;
     for (std::size_t i = 0; i < new_boundary.size(); ++i) new_position[new_boundary[i]] = static_cast<int>(i);
 
-    index.clear();
+    {
+      std::size_t cap = 16;
+      while (cap < 4 * keys.size() + 8) cap <<= 1;
+      slots.assign(cap, 0);
+      slot_mask = cap - 1;
+    }
     next_keys.clear();
     transitions.clear();
     // Node ids for the walk: old boundary positions 0..B-1, then crossing slots B..B+3.
@@ -223,9 +230,13 @@ Laurent BracketOfPd(const PdCode& pd) {
         }
         TANGLED_CHECK(loops <= 2, "a crossing closes at most two loops");
         const Key key = Encode(new_partner);
-        auto [it, inserted] = index.emplace(key, static_cast<int>(next_keys.size()));
-        if (inserted) next_keys.push_back(key);
-        transitions.push_back({static_cast<int>(st), it->second, loops, smoothing == 0 ? 1 : -1});
+        std::size_t h = KeyHash()(key) & slot_mask;
+        while (slots[h] != 0 && next_keys[slots[h] - 1] != key) h = (h + 1) & slot_mask;
+        if (slots[h] == 0) {
+          next_keys.push_back(key);
+          slots[h] = static_cast<int>(next_keys.size());
+        }
+        transitions.push_back({static_cast<int>(st), slots[h] - 1, loops, smoothing == 0 ? 1 : -1});
       }
     }
     // poly * A^(±1) * d^loops, d = -A^2 - A^-2.

@@ -1,6 +1,7 @@
 #include "tangled/knot/knot_table.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <map>
 #include <set>
 #include <sstream>
@@ -30,6 +31,15 @@ std::vector<std::string> SplitCsvLine(const std::string& line) {
   }
   out.push_back(cur);
   return out;
+}
+
+std::int64_t AtMinusOne(const Laurent& p) {
+  std::int64_t v = 0;
+  for (int e = p.LowestPower(); e <= p.HighestPower(); ++e) {
+    const std::int64_t c = p.Coefficient(e);
+    v += (e % 2 == 0) ? c : -c;
+  }
+  return v;
 }
 
 std::string Key(const Laurent& jones, const Laurent& alexander) {
@@ -82,6 +92,8 @@ KnotTable KnotTable::Parse(const std::string& csv_text, const std::string& sourc
 }
 
 void KnotTable::BuildIndex() {
+  dets_.clear();
+  for (const auto& e : entries_) dets_.push_back(std::max<std::int64_t>(1, std::llabs(AtMinusOne(e.alexander))));
   variants_.clear();
   by_key_.clear();
   for (int i = 0; i < static_cast<int>(entries_.size()); ++i) {
@@ -119,8 +131,14 @@ std::vector<KnotTable::Candidate> KnotTable::Candidates(const Laurent& jones,
   }
   // Composites too: a sum can share both polynomials with a prime (4_1#5_2 and 9_12).
   std::set<std::string> names;
+  // Cheap necessary conditions first: the determinant |Δ(-1)| and the degree of Δ
+  // are multiplicative / additive under connected sum.
+  const std::int64_t det = std::llabs(AtMinusOne(alexander));
+  const int degree = alexander.HighestPower();
   for (int v1 = 0; v1 < static_cast<int>(variants_.size()); ++v1) {
     const Variant& a = variants_[v1];
+    const KnotTableEntry& ea = entries_[a.index];
+    if (ea.alexander.HighestPower() > degree || det % dets_[a.index] != 0) continue;
     Laurent alex_rest, jones_rest;
     if (!alexander.DivideExactly(entries_[a.index].alexander, &alex_rest)) continue;
     if (!jones.DivideExactly(a.jones, &jones_rest)) continue;
@@ -190,7 +208,10 @@ std::string KnotTable::Identify(const Laurent& jones, const Laurent& alexander,
           if (c.factors[i].second) g = Mirror(g);
           sum = i == 0 ? g : ConnectedSum(sum, g);
         }
-        value = TwoCableJones(sum);
+        std::lock_guard<std::mutex> lock(*cable_mutex_);
+        auto it = sum_cables_.find(c.name);
+        if (it == sum_cables_.end()) it = sum_cables_.emplace(c.name, TwoCableJones(sum)).first;
+        value = it->second;
       }
       if (value == cable) kept.push_back(c);
     }

@@ -72,6 +72,8 @@ class KnotTable {
   // Lazily computed 2-cable invariants of the entries (tie-breaking only).
   mutable std::shared_ptr<std::mutex> cable_mutex_ = std::make_shared<std::mutex>();
   mutable std::vector<std::unique_ptr<Laurent>> cables_;
+  mutable std::map<std::string, Laurent> sum_cables_;
+  std::vector<std::int64_t> dets_;  // |Δ(-1)| of each entry
 };
 
 }  // namespace tangled::knot
