@@ -1,2 +1,3 @@
 tangled_test(score DEPS tangled::inference)
 tangled_test(moves DEPS tangled::inference)
+tangled_test(infer DEPS tangled::inference tangled::io nlohmann_json::nlohmann_json)

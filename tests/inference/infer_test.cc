@@ -1,0 +1,196 @@
+// The whole inference on synthetic views of ropes (tests/perception/synthetic_scene.h):
+// Gauss codes, crossing positions and over/under against the truth, and the command line
+// on good and bad input.
+#include "tangled/inference/infer.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "perception/synthetic_scene.h"
+#include "tangled/core/error.h"
+#include "tangled/inference/overlay_svg.h"
+#include "tangled/io/point_cloud.h"
+#include "tangled/knot/rope.h"
+#include "test_util.h"
+
+namespace tangled::inference {
+namespace {
+
+using synthetic::Stacking;
+
+struct TestScene {
+  synthetic::Scene scene;
+  Polyline3 centerline;
+  std::string kind;
+};
+
+// Scene `seed` of a mix: loops, open overhand knots (trefoil projections) and random
+// smooth curves with random over/under at up to six crossings; rope diameters 6-14 mm,
+// camera tilts 0-25 degrees.
+TestScene MakeScene(std::uint32_t seed) {
+  TestScene t;
+  synthetic::SceneOptions o;
+  o.seed = seed;
+  o.rope_diameter_m = 0.006 + 0.002 * (seed % 5);
+  o.camera_tilt_deg = 5.0 * (seed % 6);
+  synthetic::Curve2 curve;
+  const int kind = seed % 3;
+  if (kind == 0) {
+    curve = synthetic::Loop(0.1 + 0.005 * (seed % 4));
+    t.kind = "loop";
+  } else if (kind == 1) {
+    curve = synthetic::Trefoil(0.045 + 0.003 * (seed % 4));
+    t.kind = "overhand";
+  } else {
+    for (std::uint32_t s = seed * 1000;; ++s) {
+      curve = synthetic::RandomCurve(s, 0.8 + 0.05 * (seed % 5));
+      const auto crossings = synthetic::SelfCrossings(curve.points);
+      if (!crossings.empty() && crossings.size() <= 6 && synthetic::WellSeparated(curve.points, o.rope_diameter_m))
+        break;
+    }
+    t.kind = "random curve";
+  }
+  t.centerline = synthetic::LayOnTable(curve, o.rope_diameter_m,
+                                       kind == 2 ? Stacking::kRandom : Stacking::kAlternating, seed);
+  t.scene = synthetic::Render(t.centerline, o);
+  return t;
+}
+
+// Over 30 seeded scenes never used while developing (seeds 1000-1029), the inferred Gauss
+// code equals the truth up to reversal in at least 27 (we saw 40 of 40 on seeds 500-539),
+// and in those every crossing lies within two rope diameters of its true position.
+TEST(InferRope, GaussCodesMatchTheTruthOverSeededSyntheticScenes) {
+  int same = 0, scenes = 0;
+  for (std::uint32_t seed = 1000; seed < 1030; ++seed) {
+    const TestScene t = MakeScene(seed);
+    const auto truth = knot::AnalyzeRope(t.centerline);
+    InferOptions options;
+    options.filter.seed = seed;
+    const InferResult r = InferRope(t.scene.cloud, DefaultModel(), options);
+    ++scenes;
+    ASSERT_TRUE(r.ok()) << seed;
+    if (!knot::SameGaussCodeUpToReversal(r.knot.gauss_code, truth.gauss_code)) {
+      ADD_FAILURE() << "seed " << seed << " (" << t.kind << "): " << r.knot.gauss_code << " vs " << truth.gauss_code
+                    << " (not fatal alone)";
+      continue;
+    }
+    ++same;
+    // Our table frame differs from the scene's by a rigid motion in the plane: map
+    // through the camera frame.
+    const Eigen::Isometry3d X_truth_ours = t.scene.X_WC * r.perception.table.X_WC.inverse();
+    for (const auto& c : r.knot.crossings) {
+      const Vec3 p = X_truth_ours * Vec3(c.p_xy_m.x(), c.p_xy_m.y(), 0);
+      double nearest = 1e9;
+      for (const auto& tc : truth.crossings) nearest = std::min(nearest, (tc.p_xy_m - p.head<2>()).norm());
+      EXPECT_LT(nearest, 2 * t.scene.rope_diameter_m) << "seed " << seed << " crossing " << c.label;
+    }
+  }
+  EXPECT_EQ(scenes, 30);
+  EXPECT_GE(same, 27);
+}
+
+TEST(InferRope, ReportsSceneOutcomesWithoutThrowing) {
+  io::PointCloud empty;
+  EXPECT_EQ(InferRope(empty, DefaultModel()).perception.status, perception::PerceptionStatus::kEmptyCloud);
+  synthetic::SceneOptions o;
+  o.table_only = true;
+  const auto table = synthetic::Render({}, o);
+  const InferResult r = InferRope(table.cloud, DefaultModel());
+  EXPECT_EQ(r.perception.status, perception::PerceptionStatus::kNoRope);
+  EXPECT_TRUE(r.rope_W.empty());
+  EXPECT_NE(OverlaySvg(r).find("no rope"), std::string::npos);
+}
+
+TEST(InferRope, OverlayShowsTheOrderingAndEveryCrossing) {
+  const TestScene t = MakeScene(1000);  // an overhand knot
+  const InferResult r = InferRope(t.scene.cloud, DefaultModel());
+  const auto truth = knot::AnalyzeRope(t.centerline);
+  const std::string svg = OverlaySvg(r);
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_NE(svg.find(">A</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">B</text>"), std::string::npos);
+  for (const auto& c : r.knot.crossings)
+    EXPECT_NE(svg.find(">" + std::to_string(c.label) + "</text>"), std::string::npos) << c.label;
+  EXPECT_EQ(r.knot.crossings.size(), truth.crossings.size());
+  EXPECT_GE(r.knot.crossings.size(), 3u);
+}
+
+class InferCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::filesystem::path(testing_util::FreshDir("infer_cli"));
+    const TestScene t = MakeScene(1000);
+    truth_crossings_ = knot::AnalyzeRope(t.centerline).crossings.size();
+    io::WritePcd(*dir_ / "knot.pcd", t.scene.cloud, io::Encoding::kBinary);
+    io::PointCloud mm = t.scene.cloud;
+    for (auto& p : mm.xyz) p *= 1000.0f;
+    io::WritePcd(*dir_ / "knot_mm.pcd", mm, io::Encoding::kBinary);
+    synthetic::SceneOptions o;
+    o.table_only = true;
+    io::WritePcd(*dir_ / "table.pcd", synthetic::Render({}, o).cloud, io::Encoding::kBinary);
+  }
+  static void TearDownTestSuite() {
+    std::filesystem::remove_all(*dir_);
+    delete dir_;
+  }
+  static std::string Path(const std::string& name) { return (*dir_ / name).string(); }
+  static std::filesystem::path* dir_;
+  static std::size_t truth_crossings_;
+};
+std::filesystem::path* InferCli::dir_ = nullptr;
+std::size_t InferCli::truth_crossings_ = 0;
+
+TEST_F(InferCli, JsonHasTheDocumentedKeysAndTheOverlayIsWritten) {
+  const auto r = testing_util::RunCli("infer " + Path("knot.pcd") + " --json --svg " + Path("knot.svg") + " --seed 4");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"segments", "ordering", "rope_m", "crossings", "gauss_code", "knot", "untangled",
+                          "stop_reason", "timing_ms"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["crossings"].size(), truth_crossings_);
+  EXPECT_TRUE(j["crossings"][0].contains("p_m"));
+  EXPECT_TRUE(j["crossings"][0].contains("over"));
+  EXPECT_EQ(j["ordering"][0].size(), 2u);
+  EXPECT_TRUE(j["timing_ms"].contains("total"));
+  EXPECT_TRUE(std::filesystem::exists(Path("knot.svg")));
+  // Same seed, same bytes.
+  const auto again = testing_util::RunCli("infer " + Path("knot.pcd") + " --json --seed 4");
+  auto a = nlohmann::json::parse(again.out), b = j;
+  a.erase("timing_ms");
+  b.erase("timing_ms");
+  a.erase("cloud");
+  b.erase("cloud");
+  EXPECT_EQ(a, b);
+}
+
+TEST_F(InferCli, MillimetreCloudsGiveTheSameKnot) {
+  const auto m = testing_util::RunCli("infer " + Path("knot.pcd") + " --json");
+  const auto mm = testing_util::RunCli("infer " + Path("knot_mm.pcd") + " --json");
+  ASSERT_EQ(mm.exit_code, 0) << mm.err;
+  const auto jm = nlohmann::json::parse(m.out), jmm = nlohmann::json::parse(mm.out);
+  EXPECT_TRUE(jmm["input_in_millimetres"].get<bool>());
+  EXPECT_EQ(jm["gauss_code"], jmm["gauss_code"]);
+}
+
+TEST_F(InferCli, BadInputFailsWithOneLineAndNoOutputFile) {
+  auto expect_error = [](const std::string& args, const std::string& words) {
+    const auto r = testing_util::RunCli(args);
+    EXPECT_EQ(r.exit_code, 1) << args;
+    EXPECT_NE(r.err.find(words), std::string::npos) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  };
+  expect_error("infer " + Path("table.pcd") + " --svg " + Path("table.svg"), "no rope");
+  EXPECT_FALSE(std::filesystem::exists(Path("table.svg")));
+  expect_error("infer " + Path("missing.pcd"), "missing.pcd");
+  {
+    std::ofstream(Path("bad_model.json")) << R"({"format":"tangled-inference-model","version":1,"weights":{}})";
+  }
+  expect_error("infer " + Path("knot.pcd") + " --model " + Path("bad_model.json"), "phi1");
+  EXPECT_EQ(testing_util::RunCli("infer").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace tangled::inference
