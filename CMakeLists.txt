@@ -54,6 +54,7 @@ add_subdirectory(src/io)
 add_subdirectory(src/perception)
 add_subdirectory(src/inference)
 add_subdirectory(src/learning)
+add_subdirectory(src/sim)
 
 add_subdirectory(apps/tangled)
 if(TANGLED_TESTS)

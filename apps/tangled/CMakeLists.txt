@@ -2,6 +2,7 @@ add_executable(tangled
   main.cc
   cmd_knot.cc
   cmd_cloud.cc
+  cmd_sim.cc
   cmd_infer.cc)
-target_link_libraries(tangled PRIVATE tangled::core tangled::knot tangled::io tangled::inference CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(tangled PRIVATE tangled::core tangled::knot tangled::io tangled::sim tangled::inference CLI11::CLI11 nlohmann_json::nlohmann_json)
 tangled_warnings(tangled)

@@ -16,6 +16,7 @@ using Action = std::function<int()>;
 
 // (one declaration per module with commands)
 void AddCloudCommands(CLI::App& app, Action& action);  // cmd_cloud.cc: cloud-info, cloud-convert
+void AddSimCommands(CLI::App& app, Action& action);    // cmd_sim.cc: simulate, dataset
 void AddInferCommands(CLI::App& app, Action& action);  // cmd_infer.cc: infer
 void AddKnotCommands(CLI::App& app, Action& action);   // cmd_knot.cc: knot
 

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   Action action;
   // Subcommands, in the order of the pipeline.
   AddCloudCommands(app, action);
+  AddSimCommands(app, action);
   AddKnotCommands(app, action);
   AddInferCommands(app, action);
 

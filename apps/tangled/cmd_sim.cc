@@ -1,0 +1,226 @@
+// simulate and dataset: scenes of the simulator (rope on a table seen by a Kinect-like
+// camera, with ground truth), one at a time or as the paper's 5 ropes x 10 knots grid.
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "commands.h"
+#include "tangled/core/atomic_file.h"
+#include "tangled/core/error.h"
+#include "tangled/core/progress.h"
+#include "tangled/sim/scene.h"
+
+namespace tangled::cli {
+namespace {
+
+struct SimulateOptions {
+  std::string knot;
+  std::string curve;
+  std::string rope = "nylon";
+  std::uint64_t seed = 1;
+  std::string out;
+  bool json = false;
+};
+
+struct DatasetOptions {
+  std::string out;
+  int per_cell = 1;
+  std::uint64_t seed = 1;
+  int jobs = 2;
+  bool check = false;
+  bool json = false;
+};
+
+nlohmann::json SceneSummary(const sim::Scene& scene, const sim::SceneTruth& truth) {
+  return {{"knot", truth.knot.knot},
+          {"intended_knot", scene.intended_knot()},
+          {"knot_as_intended", truth.knot.knot == scene.intended_knot()},
+          {"crossings", truth.knot.crossings.size()},
+          {"gauss_code", truth.knot.gauss_code},
+          {"ends_in_view", truth.ends_in_view},
+          {"ends_on_table", truth.ends_on_table},
+          {"settled", scene.initial_settle().settled},
+          {"rope", sim::ToString(scene.spec().rope)},
+          {"seed", scene.spec().seed}};
+}
+
+int RunSimulate(const SimulateOptions& o) {
+  if (o.knot.empty() == o.curve.empty()) {
+    throw Error("simulate needs exactly one of --knot N|NAME and --curve FILE.csv");
+  }
+  sim::SceneSpec spec;
+  spec.rope = sim::ParseRopeType(o.rope);
+  spec.seed = o.seed;
+  if (!o.knot.empty()) {
+    spec.configuration = sim::FindConfiguration(o.knot).id;
+  } else {
+    spec.configuration = 0;
+    spec.curve_W = sim::ReadCurveCsv(o.curve);
+  }
+  const sim::Scene scene(spec);
+  const sim::SceneTruth truth = scene.WriteFolder(o.out);
+  nlohmann::json summary = SceneSummary(scene, truth);
+  summary["out"] = o.out;
+  if (o.json) {
+    PrintJson(summary);
+  } else {
+    std::cout << "knot " << truth.knot.knot << " (intended " << scene.intended_knot() << "), "
+              << truth.knot.crossings.size() << " crossings, " << sim::ToString(spec.rope)
+              << " rope; wrote " << o.out << "\n";
+  }
+  return 0;
+}
+
+int RunDataset(const DatasetOptions& o) {
+  if (o.per_cell < 1 || o.per_cell > 1000) {
+    throw Error("--per-cell " + std::to_string(o.per_cell) + " must be in 1..1000");
+  }
+  if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
+  const std::filesystem::path out = o.out;
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec || !std::filesystem::is_directory(out)) {
+    throw Error("cannot create output folder '" + o.out + "'");
+  }
+  struct Cell {
+    sim::RopeType rope;
+    int configuration;
+    int index;
+  };
+  std::vector<Cell> cells;
+  for (sim::RopeType rope : sim::AllRopeTypes()) {
+    for (const auto& config : sim::KnotConfigurations()) {
+      for (int k = 0; k < o.per_cell; ++k) cells.push_back({rope, config.id, k});
+    }
+  }
+  std::vector<nlohmann::json> results(cells.size());
+  Progress progress("dataset", static_cast<long>(cells.size()));
+  std::mutex mutex;
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    while (true) {
+      const std::size_t i = next++;
+      if (i >= cells.size()) return;
+      const Cell& cell = cells[i];
+      const auto& config = sim::FindConfiguration(std::to_string(cell.configuration));
+      char name[64];
+      std::snprintf(name, sizeof(name), "%02d-%s", config.id, config.slug.c_str());
+      const std::string rel = sim::ToString(cell.rope) + "/" + name + "/" + std::to_string(cell.index);
+      sim::SceneSpec spec;
+      spec.rope = cell.rope;
+      spec.configuration = cell.configuration;
+      spec.seed = sim::CellSeed(o.seed, cell.rope, cell.configuration, cell.index);
+      nlohmann::json r;
+      try {
+        const sim::Scene scene(spec);
+        const sim::SceneTruth truth = scene.WriteFolder(out / rel);
+        r = SceneSummary(scene, truth);
+      } catch (const sim::SimulationError& e) {
+        // One scene's physics failure is reported in the index, not fatal for the rest.
+        r = {{"error", e.what()}, {"knot_as_intended", false}, {"ends_in_view", false},
+             {"ends_on_table", false}, {"rope", sim::ToString(cell.rope)}, {"seed", spec.seed}};
+      }
+      r["path"] = rel;
+      r["configuration"] = config.id;
+      r["configuration_name"] = config.name;
+      r["difficulty"] = config.difficulty;
+      std::lock_guard<std::mutex> lock(mutex);
+      results[i] = r;
+      progress.Advance(1, rel);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < o.jobs; ++t) threads.emplace_back(work);
+  for (auto& t : threads) t.join();
+  progress.Finish();
+
+  int as_intended = 0, in_view = 0, ok = 0;
+  nlohmann::json failures = nlohmann::json::array();
+  for (const auto& r : results) {
+    const bool knot_ok = r.value("knot_as_intended", false);
+    const bool view_ok = r.value("ends_in_view", false) && r.value("ends_on_table", false);
+    as_intended += knot_ok;
+    in_view += view_ok;
+    ok += knot_ok && view_ok;
+    if (!(knot_ok && view_ok)) {
+      failures.push_back({{"path", r["path"]},
+                          {"reason", r.contains("error") ? r["error"].get<std::string>()
+                                     : !knot_ok ? "knot " + r.value("knot", std::string("?")) +
+                                                      " instead of " + r.value("intended_knot", std::string("?"))
+                                                : "an end left the table or the camera's view"}});
+    }
+  }
+  nlohmann::json summary = {{"scenes", results.size()},
+                            {"knot_as_intended", as_intended},
+                            {"ends_in_view_on_table", in_view},
+                            {"all_checks_pass", ok},
+                            {"failures", failures}};
+  nlohmann::json index = {{"seed", o.seed}, {"per_cell", o.per_cell}, {"summary", summary},
+                          {"scenes", results}};
+  WriteFileAtomically(out / "index.json", index.dump(1) + "\n");
+  if (o.json) {
+    PrintJson(summary);
+  } else {
+    std::cout << results.size() << " scenes in " << o.out << ": knot type as intended "
+              << as_intended << "/" << results.size() << ", ends on the table in view " << in_view
+              << "/" << results.size() << ", both " << ok << "/" << results.size() << "\n";
+    for (const auto& f : failures) {
+      std::cout << "  " << f["path"].get<std::string>() << ": " << f["reason"].get<std::string>() << "\n";
+    }
+  }
+  return (o.check && ok != static_cast<int>(results.size())) ? 1 : 0;
+}
+
+}  // namespace
+
+void AddSimCommands(CLI::App& app, Action& action) {
+  auto simulate_options = std::make_shared<SimulateOptions>();
+  CLI::App* simulate = app.add_subcommand(
+      "simulate",
+      "Simulate one rope on the table (a knot configuration or a curve) and write what the "
+      "Kinect-like camera sees with the ground truth: cloud.pcd depth.png rgb.png camera.json "
+      "truth.json scene.svg");
+  auto* knot = simulate->add_option("--knot", simulate_options->knot,
+                                    "Knot configuration: 1..10 or its name (e.g. figure-eight)");
+  auto* curve = simulate->add_option("--curve", simulate_options->curve,
+                                     "Rope curve CSV: x,y,z rows in meters from end A to end B");
+  knot->excludes(curve);
+  simulate->add_option("--rope", simulate_options->rope, "nylon | hose | manila | poly | power")
+      ->capture_default_str();
+  simulate->add_option("--seed", simulate_options->seed, "Seed of every random choice")
+      ->capture_default_str();
+  simulate->add_option("--out", simulate_options->out, "Output folder (created if missing)")
+      ->required();
+  simulate->add_flag("--json", simulate_options->json, "Print the summary as JSON");
+  simulate->callback([simulate_options, &action] {
+    action = [simulate_options] { return RunSimulate(*simulate_options); };
+  });
+
+  auto dataset_options = std::make_shared<DatasetOptions>();
+  CLI::App* dataset = app.add_subcommand(
+      "dataset",
+      "Simulate 5 ropes x 10 knot configurations x K scenes into OUT/<rope>/<NN-knot>/<k>/ "
+      "with an index.json; prints how many kept their intended knot type with both ends on "
+      "the table in view");
+  dataset->add_option("--out", dataset_options->out, "Output folder (created if missing)")
+      ->required();
+  dataset->add_option("--per-cell", dataset_options->per_cell, "Scenes per rope x knot cell (K)")
+      ->capture_default_str();
+  dataset->add_option("--seed", dataset_options->seed,
+                      "Dataset seed; each scene's seed is derived from it and its cell")
+      ->capture_default_str();
+  dataset->add_option("--jobs", dataset_options->jobs, "Scenes simulated in parallel")
+      ->capture_default_str();
+  dataset->add_flag("--check", dataset_options->check,
+                    "Exit 1 unless every scene kept its knot type with its ends in view");
+  dataset->add_flag("--json", dataset_options->json, "Print the summary as JSON");
+  dataset->callback([dataset_options, &action] {
+    action = [dataset_options] { return RunDataset(*dataset_options); };
+  });
+}
+
+}  // namespace tangled::cli

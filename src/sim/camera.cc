@@ -1,0 +1,349 @@
+#include "tangled/sim/camera.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "tangled/core/error.h"
+
+namespace tangled::sim {
+namespace {
+
+// Counter-based random numbers: the same (seed, stream, index) always gives the same
+// value, so every pixel's noise is independent of the order pixels are visited in.
+std::uint64_t Mix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+double Uniform01(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
+  const std::uint64_t h = Mix(Mix(seed ^ (stream * 0xD1B54A32D192ED03ull)) + index);
+  return (static_cast<double>(h >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+}
+double Gaussian(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
+  // Box-Muller on two independent uniforms.
+  const double u1 = Uniform01(seed, stream, 2 * index);
+  const double u2 = Uniform01(seed, stream, 2 * index + 1);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+enum Stream : std::uint64_t {
+  kDepthNoise = 1,
+  kEdgeDropout,
+  kSurfaceBlock,
+  kSurfacePixel,
+  kColourNoise,
+  kTableTexture,
+};
+
+// Ray o + t d (|d| = 1) against the capsule a-b of radius r: the smallest t > 0, or
+// +inf. Cylinder body by the quadratic in t, end caps as spheres.
+double RayCapsule(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, double r) {
+  const Vec3 ba = b - a, oa = o - a;
+  const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa);
+  const double rdoa = d.dot(oa), oaoa = oa.dot(oa);
+  const double qa = baba - bard * bard;
+  const double qb = baba * rdoa - baoa * bard;
+  const double qc = baba * oaoa - baoa * baoa - r * r * baba;
+  const double h = qb * qb - qa * qc;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (h < 0) return kInf;
+  if (qa > 1e-18) {
+    const double t = (-qb - std::sqrt(h)) / qa;
+    const double y = baoa + t * bard;
+    if (y > 0 && y < baba) return t > 0 ? t : kInf;
+  }
+  // End caps: the sphere at the end the body's hit projected beyond.
+  double best = kInf;
+  for (const Vec3* c : {&a, &b}) {
+    const Vec3 oc = o - *c;
+    const double bb = d.dot(oc), cc = oc.dot(oc) - r * r;
+    const double hh = bb * bb - cc;
+    if (hh < 0) continue;
+    const double t = -bb - std::sqrt(hh);
+    if (t > 0) best = std::min(best, t);
+  }
+  return best;
+}
+
+}  // namespace
+
+void CameraOptions::Validate() const {
+  auto fail = [](const std::string& field, double v, const std::string& need) {
+    throw Error("CameraOptions::" + field + " = " + std::to_string(v) + "; must be " + need);
+  };
+  if (width_px < 8 || width_px > 8192) fail("width_px", width_px, "in [8, 8192]");
+  if (height_px < 8 || height_px > 8192) fail("height_px", height_px, "in [8, 8192]");
+  if (!(fx_px > 0)) fail("fx_px", fx_px, "> 0");
+  if (!(fy_px > 0)) fail("fy_px", fy_px, "> 0");
+  if (!(min_height_m > 0.1)) fail("min_height_m", min_height_m, "> 0.1");
+  if (!(max_height_m >= min_height_m)) fail("max_height_m", max_height_m, ">= min_height_m");
+  if (!(max_tilt_rad >= 0 && max_tilt_rad < 1.0)) fail("max_tilt_rad", max_tilt_rad, "in [0, 1)");
+  if (!(axial_noise_per_m >= 0)) fail("axial_noise_per_m", axial_noise_per_m, ">= 0");
+  if (!(baseline_m > 0)) fail("baseline_m", baseline_m, "> 0");
+  if (!(disparity_step_px >= 0)) fail("disparity_step_px", disparity_step_px, ">= 0");
+  if (!(edge_jump_m > 0)) fail("edge_jump_m", edge_jump_m, "> 0");
+  if (!(edge_dropout >= 0 && edge_dropout <= 1)) fail("edge_dropout", edge_dropout, "in [0, 1]");
+  if (!(max_rgb_offset_px >= 0 && max_rgb_offset_px <= 20)) {
+    fail("max_rgb_offset_px", max_rgb_offset_px, "in [0, 20]");
+  }
+  if (!(min_range_m > 0 && max_range_m > min_range_m)) {
+    fail("min_range_m/max_range_m", min_range_m, "0 < min_range_m < max_range_m");
+  }
+}
+
+CameraSetup SampleCamera(const CameraOptions& options, std::uint64_t seed, const Vec3& target_W) {
+  options.Validate();
+  std::mt19937_64 rng(Mix(seed ^ 0xC0FFEEull));
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double h = options.min_height_m + (options.max_height_m - options.min_height_m) * u01(rng);
+  const double tilt = options.max_tilt_rad * std::sqrt(u01(rng));
+  const double azimuth = 2 * M_PI * u01(rng);
+  const double yaw = 2 * M_PI * u01(rng);
+  const Vec3 up(std::sin(tilt) * std::cos(azimuth), std::sin(tilt) * std::sin(azimuth),
+                std::cos(tilt));
+  const Vec3 position = target_W + (h / std::cos(tilt)) * up;
+  const Vec3 z_C = -up;
+  const Vec3 a(std::cos(yaw), std::sin(yaw), 0);
+  const Vec3 x_C = (a - a.dot(z_C) * z_C).normalized();
+  const Vec3 y_C = z_C.cross(x_C);
+  CameraSetup camera;
+  camera.intrinsics.fx = options.fx_px;
+  camera.intrinsics.fy = options.fy_px;
+  camera.intrinsics.cx = 0.5 * (options.width_px - 1);
+  camera.intrinsics.cy = 0.5 * (options.height_px - 1);
+  camera.intrinsics.width = options.width_px;
+  camera.intrinsics.height = options.height_px;
+  camera.intrinsics.depth_scale_m = 0.001;
+  camera.X_WC.setIdentity();
+  camera.X_WC.block<3, 1>(0, 0) = x_C;
+  camera.X_WC.block<3, 1>(0, 1) = y_C;
+  camera.X_WC.block<3, 1>(0, 2) = z_C;
+  camera.X_WC.block<3, 1>(0, 3) = position;
+  return camera;
+}
+
+bool ProjectToPixel(const CameraSetup& camera, const Vec3& p_W, Vec2* pixel) {
+  const Eigen::Matrix3d R = camera.X_WC.block<3, 3>(0, 0);
+  const Vec3 t = camera.X_WC.block<3, 1>(0, 3);
+  const Vec3 p_C = R.transpose() * (p_W - t);
+  if (p_C.z() <= 1e-6) return false;
+  *pixel = Vec2(camera.intrinsics.fx * p_C.x() / p_C.z() + camera.intrinsics.cx,
+                camera.intrinsics.fy * p_C.y() / p_C.z() + camera.intrinsics.cy);
+  return true;
+}
+
+RayCastImage RayCast(const std::vector<Capsule>& capsules_W, const CameraSetup& camera) {
+  const auto& K = camera.intrinsics;
+  const int w = K.width, h = K.height;
+  RayCastImage image;
+  image.width = w;
+  image.height = h;
+  image.depth_m.assign(static_cast<std::size_t>(w) * h, 0.0f);
+  image.link.assign(static_cast<std::size_t>(w) * h, -2);
+  image.arclength_m.assign(static_cast<std::size_t>(w) * h, 0.0f);
+  image.normal_W.assign(static_cast<std::size_t>(w) * h, Eigen::Vector3f::Zero());
+  const Eigen::Matrix3d R = camera.X_WC.block<3, 3>(0, 0);
+  const Vec3 o = camera.X_WC.block<3, 1>(0, 3);
+  const Vec3 n_C = R.transpose() * Vec3::UnitZ();  // table normal in the camera frame
+  const double plane_offset = o.z();               // camera height above the table plane
+
+  // Table: z_C along a pixel's ray (x', y', 1) hits z_W = 0 where o.z + z (R ray).z = 0.
+  for (int v = 0; v < h; ++v) {
+    const double yv = (v - K.cy) / K.fy;
+    for (int u = 0; u < w; ++u) {
+      const double xu = (u - K.cx) / K.fx;
+      const double denom = n_C.x() * xu + n_C.y() * yv + n_C.z();
+      if (denom >= -1e-9) continue;  // ray parallel to or away from the table
+      const double z = -plane_offset / denom;
+      const std::size_t i = static_cast<std::size_t>(v) * w + u;
+      image.depth_m[i] = static_cast<float>(z);
+      image.link[i] = -1;
+      image.normal_W[i] = Eigen::Vector3f::UnitZ();
+    }
+  }
+  // Capsules, each over the pixels of its screen bounding box.
+  for (std::size_t c = 0; c < capsules_W.size(); ++c) {
+    const Capsule& cap = capsules_W[c];
+    const Vec3 lo = cap.p0_W.cwiseMin(cap.p1_W).array() - cap.radius_m;
+    const Vec3 hi = cap.p0_W.cwiseMax(cap.p1_W).array() + cap.radius_m;
+    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+    bool behind = false;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3 p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
+                   (corner & 4) ? hi.z() : lo.z());
+      Vec2 px;
+      if (!ProjectToPixel(camera, p, &px)) {
+        behind = true;
+        break;
+      }
+      umin = std::min(umin, px.x());
+      umax = std::max(umax, px.x());
+      vmin = std::min(vmin, px.y());
+      vmax = std::max(vmax, px.y());
+    }
+    if (behind) continue;  // a rope behind the camera is never seen
+    const int u0 = std::max(0, static_cast<int>(std::floor(umin)));
+    const int u1 = std::min(w - 1, static_cast<int>(std::ceil(umax)));
+    const int v0 = std::max(0, static_cast<int>(std::floor(vmin)));
+    const int v1 = std::min(h - 1, static_cast<int>(std::ceil(vmax)));
+    const Vec3 ba = cap.p1_W - cap.p0_W;
+    const double baba = std::max(ba.squaredNorm(), 1e-18);
+    for (int v = v0; v <= v1; ++v) {
+      for (int u = u0; u <= u1; ++u) {
+        const Vec3 ray_C((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
+        const double ray_norm = ray_C.norm();
+        const Vec3 d = R * (ray_C / ray_norm);
+        const double t = RayCapsule(o, d, cap.p0_W, cap.p1_W, cap.radius_m);
+        if (!std::isfinite(t)) continue;
+        const double z = t / ray_norm;  // depth along the optical axis
+        const std::size_t i = static_cast<std::size_t>(v) * w + u;
+        if (image.link[i] >= 0 && image.depth_m[i] <= z) continue;
+        if (image.link[i] == -1 && image.depth_m[i] < z) continue;  // below the table
+        const Vec3 p = o + t * d;
+        const double along = std::clamp((p - cap.p0_W).dot(ba) / baba, 0.0, 1.0);
+        const Vec3 axis_point = cap.p0_W + along * ba;
+        image.depth_m[i] = static_cast<float>(z);
+        image.link[i] = static_cast<int>(c);
+        image.arclength_m[i] = static_cast<float>(cap.s0_m + along * cap.length_m);
+        image.normal_W[i] = ((p - axis_point) / cap.radius_m).cast<float>();
+      }
+    }
+  }
+  return image;
+}
+
+RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopeParameters& rope,
+                          const CameraSetup& camera, const CameraOptions& options,
+                          std::uint64_t seed) {
+  options.Validate();
+  const RayCastImage cast = RayCast(capsules_W, camera);
+  const int w = cast.width, h = cast.height;
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  const double fb = camera.intrinsics.fx * options.baseline_m;  // disparity = fb / z (px)
+
+  std::vector<float> z = cast.depth_m;  // what the sensor reports (m), 0 = none
+  std::vector<std::uint8_t> valid(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    valid[i] = cast.link[i] != -2 && z[i] >= options.min_range_m && z[i] <= options.max_range_m;
+  }
+  if (options.noise) {
+    // Edges: a 4-neighbour more than edge_jump_m away in depth.
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * w + u;
+        if (!valid[i]) continue;
+        bool edge = false;
+        const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+        for (int k = 0; k < 4 && !edge; ++k) {
+          const int uu = u + du[k], vv = v + dv[k];
+          if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+          const std::size_t j = static_cast<std::size_t>(vv) * w + uu;
+          edge = cast.link[j] != -2 && std::abs(cast.depth_m[j] - cast.depth_m[i]) > options.edge_jump_m;
+        }
+        if (edge && Uniform01(seed, kEdgeDropout, i) < options.edge_dropout) valid[i] = 0;
+      }
+    }
+    // Projector shadow: the projector sits baseline_m along +x of the camera, so a raised
+    // surface hides the pixels just to its +u side on the deeper surface behind it.
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * w + u;
+        if (cast.link[i] < 0) continue;
+        const double zf = cast.depth_m[i];
+        for (int k = 1; k <= 4 && u + k < w; ++k) {
+          const std::size_t j = i + k;
+          const double zb = cast.depth_m[j];
+          if (zb <= zf + options.edge_jump_m) continue;
+          if (k < fb * (1.0 / zf - 1.0 / zb)) valid[j] = 0;
+        }
+      }
+    }
+    // Dark surfaces: blotches of 3x3 pixel blocks plus single pixels.
+    if (rope.surface_dropout > 0) {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (cast.link[i] < 0 || !valid[i]) continue;
+        const int u = static_cast<int>(i % w), v = static_cast<int>(i / w);
+        const std::uint64_t block = static_cast<std::uint64_t>(v / 3) * 100003ull + u / 3;
+        const bool dropped = Uniform01(seed, kSurfaceBlock, block) < 0.7 * rope.surface_dropout ||
+                             Uniform01(seed, kSurfacePixel, i) < 0.3 * rope.surface_dropout;
+        if (dropped) valid[i] = 0;
+      }
+    }
+  }
+  RenderedFrame frame;
+  frame.camera = camera;
+  frame.depth.width = w;
+  frame.depth.height = h;
+  frame.depth.depth.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!valid[i]) continue;
+    double depth = z[i];
+    if (options.noise) {
+      // Total sigma as measured on the sensor; the quantisation supplies q^2 / 12 of it.
+      const double factor = cast.link[i] >= 0 ? rope.depth_noise_factor : 1.0;
+      const double sigma = factor * options.axial_noise_per_m * depth * depth;
+      const double q = options.disparity_step_px > 0 ? depth * depth / fb * options.disparity_step_px : 0;
+      const double sigma_add = std::sqrt(std::max(sigma * sigma - q * q / 12.0, 0.0));
+      depth += sigma_add * Gaussian(seed, kDepthNoise, i);
+      if (options.disparity_step_px > 0 && depth > 0) {
+        const double disparity = fb / depth;
+        const double quantised =
+            std::max(options.disparity_step_px,
+                     std::round(disparity / options.disparity_step_px) * options.disparity_step_px);
+        depth = fb / quantised;
+      }
+    }
+    const long mm = std::lround(depth * 1000.0);
+    if (mm <= 0 || mm > 65535) continue;
+    frame.depth.depth[i] = static_cast<std::uint16_t>(mm);
+    if (cast.link[i] >= 0) frame.rope_pixels.emplace_back(static_cast<int>(i), cast.arclength_m[i]);
+  }
+
+  // RGB: Lambert shading under a light from above, registered a few pixels off.
+  std::mt19937_64 rng(seed ^ 0x5EEDull);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  int dx = 0, dy = 0;
+  if (options.noise && options.max_rgb_offset_px >= 2) {
+    const double r = 2.0 + (options.max_rgb_offset_px - 2.0) * u01(rng);
+    const double a = 2 * M_PI * u01(rng);
+    dx = static_cast<int>(std::lround(r * std::cos(a)));
+    dy = static_cast<int>(std::lround(r * std::sin(a)));
+  }
+  frame.rgb_offset_px = {dx, dy};
+  frame.rgb.width = w;
+  frame.rgb.height = h;
+  frame.rgb.rgb.assign(3 * n, 0);
+  const Eigen::Vector3f light = Eigen::Vector3f(0.3f, -0.2f, 1.0f).normalized();
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const int su = std::clamp(u - dx, 0, w - 1), sv = std::clamp(v - dy, 0, h - 1);
+      const std::size_t src = static_cast<std::size_t>(sv) * w + su;
+      const std::size_t dst = static_cast<std::size_t>(v) * w + u;
+      double rgb[3] = {30, 30, 30};  // beyond the table
+      if (cast.link[src] == -1) {
+        // Light wood with a faint grain along the table's x.
+        const double grain = 6.0 * (Uniform01(seed, kTableTexture, src / 4) - 0.5);
+        rgb[0] = 196 + grain;
+        rgb[1] = 178 + grain;
+        rgb[2] = 150 + grain;
+      } else if (cast.link[src] >= 0) {
+        const double shade = 0.45 + 0.55 * std::max(0.0f, cast.normal_W[src].dot(light));
+        for (int k = 0; k < 3; ++k) rgb[k] = rope.color_rgb[k] * shade;
+      }
+      for (int k = 0; k < 3; ++k) {
+        const double noise = options.noise ? 3.0 * Gaussian(seed, kColourNoise, 3 * dst + k) : 0.0;
+        frame.rgb.rgb[3 * dst + k] =
+            static_cast<std::uint8_t>(std::clamp(std::lround(rgb[k] + noise), 0L, 255L));
+      }
+    }
+  }
+  frame.cloud = io::CloudFromDepth(frame.depth, camera.intrinsics, &frame.rgb);
+  return frame;
+}
+
+}  // namespace tangled::sim
