@@ -77,11 +77,24 @@ std::vector<GaussCode> DiagramsWithCrossings(int n) {
   std::vector<GaussCode> out;
   const auto& entries = KnotTable::Builtin().entries();
   std::mt19937_64 rng(static_cast<std::uint64_t>(n) * 7919);
-  for (int attempt = 0; attempt < 2000 && out.size() < 16; ++attempt) {
-    const auto& e = entries[attempt % entries.size()];
+  for (int attempt = 0; attempt < 64 && out.size() < 16; ++attempt) {
+    const auto& e = entries[(attempt * 37) % entries.size()];
     if (e.crossing_number > n) continue;
-    const GaussCode g = Scramble(GaussFromPd(ParsePdCode(e.pd_text)), n, 3 * n, rng);
-    if (g.NumCrossings() == n) out.push_back(g);
+    GaussCode g = GaussFromPd(ParsePdCode(e.pd_text));
+    while (g.NumCrossings() < n) {
+      if (n - g.NumCrossings() == 1) {
+        std::uniform_int_distribution<int> edge(0, 2 * g.NumCrossings() - 1);
+        g = AddReidemeisterI(g, edge(rng), rng() % 2 == 0, rng() % 2 == 0 ? 1 : -1);
+      } else {
+        g = RandomReidemeisterMove(g, rng, 1.0);
+      }
+    }
+    for (int mix = 0; mix < 3 * n; ++mix) {  // RIII only: the count stays n
+      const auto r3 = FindReidemeisterIII(g);
+      if (r3.empty()) break;
+      g = ApplyReidemeisterIII(g, r3[rng() % r3.size()]);
+    }
+    out.push_back(g);
   }
   return out;
 }
