@@ -53,7 +53,8 @@ BENCHMARK(BM_TableParseInvariantsIdentify)->Unit(benchmark::kMillisecond);
 void BM_TableAnalyzeClosedDiagram(benchmark::State& state) {
   const auto& pds = TablePds();
   for (auto _ : state) {
-    for (const std::string& pd : pds) benchmark::DoNotOptimize(AnalyzeClosedDiagram(GaussFromPd(ParsePdCode(pd))));
+    for (const std::string& pd : pds)
+      benchmark::DoNotOptimize(AnalyzeClosedDiagram(GaussFromPd(ParsePdCode(pd))));
   }
 }
 BENCHMARK(BM_TableAnalyzeClosedDiagram)->Unit(benchmark::kMillisecond);
@@ -111,7 +112,11 @@ void BM_JonesByCrossings(benchmark::State& state) {
     i = (i + 1) % diagrams.size();
   }
 }
-BENCHMARK(BM_JonesByCrossings)->DenseRange(4, 30, 2)->Arg(40)->Arg(60)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_JonesByCrossings)
+    ->DenseRange(4, 30, 2)
+    ->Arg(40)
+    ->Arg(60)
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_AlexanderByCrossings(benchmark::State& state) {
   const std::vector<GaussCode> diagrams = DiagramsWithCrossings(static_cast<int>(state.range(0)));

@@ -76,7 +76,8 @@ int RunKnot(const KnotOptions& options, int which) {
     j["alexander"] = PolynomialJson(a.closure_a.alexander);
     j["knot"] = a.closure_a.knot;
     j["knot_from_b"] = a.closure_b.knot;
-    j["untangled"] = {{"paper", a.untangled_paper}, {"rigorous", knot::ToString(a.untangled_rigorous)}};
+    j["untangled"] = {{"paper", a.untangled_paper},
+                      {"rigorous", knot::ToString(a.untangled_rigorous)}};
     j["optimal_moves"] = a.plan.moves;
     j["optimal_plan"] = a.plan.steps;
     if (which == 2) j["crossing_details"] = crossings_detail;
@@ -93,7 +94,8 @@ int RunKnot(const KnotOptions& options, int which) {
       plan = "not found within the search budget";
     } else {
       plan = std::to_string(a.plan.moves) + (a.plan.moves == 1 ? " move" : " moves");
-      for (std::size_t i = 0; i < a.plan.steps.size(); ++i) plan += (i == 0 ? ": " : ", ") + a.plan.steps[i];
+      for (std::size_t i = 0; i < a.plan.steps.size(); ++i)
+        plan += (i == 0 ? ": " : ", ") + a.plan.steps[i];
     }
     line("optimal untangling plan", plan);
   }
@@ -114,10 +116,10 @@ void AddKnotCommands(CLI::App& app, Action& action) {
       "Knot structure of a closed diagram (--pd) or an open rope (--gauss, --polyline): "
       "crossings, Jones and Alexander polynomials, knot type, untangled tests and, for "
       "ropes, the optimal untangling plan (docs/KNOTS.md)");
-  CLI::Option* pd = sub->add_option(
-      "--pd", options->pd,
-      "closed diagram as a PD code: 'X[1,5,2,4] X[3,1,4,6] X[5,3,6,2]' or "
-      "'[[1,5,2,4],[3,1,4,6],[5,3,6,2]]' (KnotInfo convention)");
+  CLI::Option* pd =
+      sub->add_option("--pd", options->pd,
+                      "closed diagram as a PD code: 'X[1,5,2,4] X[3,1,4,6] X[5,3,6,2]' or "
+                      "'[[1,5,2,4],[3,1,4,6],[5,3,6,2]]' (KnotInfo convention)");
   CLI::Option* gauss = sub->add_option(
       "--gauss", options->gauss,
       "open rope as a Gauss code from end A: 'O1+ U2+ O3+ U1+ O2+ U3+' (O/U, label, sign)");

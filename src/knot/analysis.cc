@@ -14,9 +14,12 @@ namespace tangled::knot {
 
 std::string ToString(Verdict v) {
   switch (v) {
-    case Verdict::kYes: return "yes";
-    case Verdict::kNo: return "no";
-    case Verdict::kUndecided: return "undecided";
+    case Verdict::kYes:
+      return "yes";
+    case Verdict::kNo:
+      return "no";
+    case Verdict::kUndecided:
+      return "undecided";
   }
   return "undecided";
 }
@@ -30,7 +33,8 @@ bool IsMonotone(const GaussCode& code, bool descending) {
   if (m == 0) return true;
   const int n = code.NumCrossings();
   std::vector<int> over_pos(n), under_pos(n);
-  for (int k = 0; k < m; ++k) (code.visits[k].over ? over_pos : under_pos)[code.visits[k].crossing] = k;
+  for (int k = 0; k < m; ++k)
+    (code.visits[k].over ? over_pos : under_pos)[code.visits[k].crossing] = k;
   // Base point r (just before visit r) works for crossing c iff r is in the cyclic range
   // (first-wrong, first-right]: (u, o] for descending.
   std::vector<int> diff(m + 1, 0);
@@ -75,7 +79,7 @@ ClosedAnalysis AnalyzeClosedDiagram(const GaussCode& closed_code) {
   const bool trivial_invariants = a.jones == one && a.alexander == one;
   if (trivial_invariants && a.simplified.NumCrossings() > 0 && !IsMonotone(a.simplified)) {
     // Possibly the unknot: try harder to prove it, with several seeded detours.
-    for (std::uint64_t seed = 1; seed <= 4 && a.simplified.NumCrossings() > 0; ++seed) {
+    for (std::uint64_t seed = 1; seed <= 3 && a.simplified.NumCrossings() > 0; ++seed) {
       SimplifyOptions heavy;
       heavy.seed = seed;
       GaussCode s = Simplify(a.simplified, heavy);
@@ -159,7 +163,8 @@ GaussCode UnderClosure(const GaussCode& open_code) { return Closure(open_code, f
 UntanglePlan OptimalUntanglingPlan(const GaussCode& open_code, const PlanOptions& options) {
   TANGLED_CHECK(!open_code.closed, "plans are for open ropes");
   if (options.max_states <= 0) {
-    throw Error("PlanOptions::max_states = " + std::to_string(options.max_states) + "; must be > 0");
+    throw Error("PlanOptions::max_states = " + std::to_string(options.max_states) +
+                "; must be > 0");
   }
   struct Node {
     GaussCode code;
@@ -205,7 +210,8 @@ UntanglePlan OptimalUntanglingPlan(const GaussCode& open_code, const PlanOptions
     const GaussCode cur = nodes[idx].code;
     const std::vector<int> lab = nodes[idx].label;
     std::vector<std::pair<std::vector<int>, std::string>> moves;
-    for (int c : FindReidemeisterI(cur)) moves.push_back({{c}, "RI(" + std::to_string(lab[c]) + ")"});
+    for (int c : FindReidemeisterI(cur))
+      moves.push_back({{c}, "RI(" + std::to_string(lab[c]) + ")"});
     for (auto [x, y] : FindReidemeisterII(cur)) {
       const int lx = std::min(lab[x], lab[y]), ly = std::max(lab[x], lab[y]);
       moves.push_back({{x, y}, "RII(" + std::to_string(lx) + "," + std::to_string(ly) + ")"});

@@ -19,7 +19,8 @@ std::string StructureProblem(const GaussCode& code) {
   }
   for (int c = 0; c < n; ++c) {
     if (overs[c] != 1 || unders[c] != 1) {
-      return "crossing " + std::to_string(c + 1) + " is not visited exactly once over and once under";
+      return "crossing " + std::to_string(c + 1) +
+             " is not visited exactly once over and once under";
     }
     if (code.signs[c] != 1 && code.signs[c] != -1) {
       return "crossing " + std::to_string(c + 1) + " has a sign other than +1/-1";

@@ -12,9 +12,7 @@ namespace tangled::knot {
 
 namespace {
 
-std::string Shorten(const std::string& s) {
-  return s.size() <= 40 ? s : s.substr(0, 37) + "...";
-}
+std::string Shorten(const std::string& s) { return s.size() <= 40 ? s : s.substr(0, 37) + "..."; }
 
 }  // namespace
 
@@ -28,8 +26,9 @@ void ValidateGaussCode(const GaussCode& code) {
   const std::string problem = internal::StructureProblem(code);
   if (!problem.empty()) throw Error("Gauss code " + problem);
   if (!IsPlanar(code)) {
-    throw Error("Gauss code is not planar: no diagram in the plane has these crossings "
-                "with these signs in this order");
+    throw Error(
+        "Gauss code is not planar: no diagram in the plane has these crossings "
+        "with these signs in this order");
   }
 }
 
@@ -51,16 +50,17 @@ GaussCode ParseGaussCode(const std::string& text, bool closed) {
     const std::size_t start = i;
     const char ou = static_cast<char>(std::toupper(static_cast<unsigned char>(text[i])));
     if (ou != 'O' && ou != 'U') {
-      throw Error("Gauss code: expected O or U at character " + std::to_string(i + 1) +
-                  " in '" + Shorten(text.substr(start)) + "' (tokens look like O1+ U2-)");
+      throw Error("Gauss code: expected O or U at character " + std::to_string(i + 1) + " in '" +
+                  Shorten(text.substr(start)) + "' (tokens look like O1+ U2-)");
     }
     ++i;
     long label = 0;
     const std::size_t digits = i;
     while (i < text.size() && std::isdigit(static_cast<unsigned char>(text[i]))) {
       label = label * 10 + (text[i] - '0');
-      if (label > 1000000) throw Error("Gauss code: crossing label too large at character " +
-                                       std::to_string(digits + 1));
+      if (label > 1000000)
+        throw Error("Gauss code: crossing label too large at character " +
+                    std::to_string(digits + 1));
       ++i;
     }
     if (i == digits || label <= 0) {
@@ -259,8 +259,8 @@ std::string ToString(const PdCode& pd) {
   std::string out;
   for (const auto& x : pd.crossings) {
     if (!out.empty()) out += ' ';
-    out += "X[" + std::to_string(x[0]) + "," + std::to_string(x[1]) + "," +
-           std::to_string(x[2]) + "," + std::to_string(x[3]) + "]";
+    out += "X[" + std::to_string(x[0]) + "," + std::to_string(x[1]) + "," + std::to_string(x[2]) +
+           "," + std::to_string(x[3]) + "]";
   }
   return out;
 }
@@ -342,8 +342,9 @@ GaussCode GaussFromPd(const PdCode& pd) {
     slot = other.second;
     if (cx == 0 && slot == 0) {
       if (step + 1 != 2 * n) {
-        throw Error("PD code: describes a link of more than one component (only knots are "
-                    "supported)");
+        throw Error(
+            "PD code: describes a link of more than one component (only knots are "
+            "supported)");
       }
       break;
     }

@@ -22,7 +22,8 @@ constexpr int kMaxBoundary = 25;  // 5 bits per position in a 128-bit key
 
 struct KeyHash {
   std::size_t operator()(Key k) const {
-    const std::uint64_t lo = static_cast<std::uint64_t>(k), hi = static_cast<std::uint64_t>(k >> 64);
+    const std::uint64_t lo = static_cast<std::uint64_t>(k),
+                        hi = static_cast<std::uint64_t>(k >> 64);
     return std::hash<std::uint64_t>()(lo ^ (hi * 0x9E3779B97F4A7C15ull));
   }
 };
@@ -40,7 +41,8 @@ void Decode(Key k, int size, std::vector<int>* partner) {
 
 std::int64_t AddChecked(std::int64_t a, std::int64_t b) {
   std::int64_t r;
-  if (__builtin_add_overflow(a, b, &r)) throw Error("Kauffman bracket coefficient overflows 64 bits");
+  if (__builtin_add_overflow(a, b, &r))
+    throw Error("Kauffman bracket coefficient overflows 64 bits");
   return r;
 }
 
@@ -81,7 +83,8 @@ std::vector<int> ContractionOrder(const PdCode& pd) {
             for (int s = 0; s < 4; ++s) {
               const int l = pd.crossings[c][s];
               score += open[l] ? 1 : -1;
-              if (open[l]) age = variant == 0 ? std::min(age, opened_at[l]) : std::max(age, opened_at[l]);
+              if (open[l])
+                age = variant == 0 ? std::min(age, opened_at[l]) : std::max(age, opened_at[l]);
             }
             const bool better_age = variant == 0 ? age < best_age : age > best_age;
             if (score > best_score || (score == best_score && better_age)) {
@@ -158,7 +161,8 @@ Laurent BracketOfPd(const PdCode& pd) {
     }
     for (int label : boundary) new_position[label] = -1;
     for (int s = 0; s < 4; ++s) new_position[x[s]] = -1;
-    for (std::size_t i = 0; i < new_boundary.size(); ++i) new_position[new_boundary[i]] = static_cast<int>(i);
+    for (std::size_t i = 0; i < new_boundary.size(); ++i)
+      new_position[new_boundary[i]] = static_cast<int>(i);
 
     {
       std::size_t cap = 16;
@@ -412,7 +416,9 @@ Laurent AlexanderPolynomial(const GaussCode& closed_code) {
   for (int p = 0; p < k; ++p) {
     int pivot = -1;
     for (int r = p; r < k; ++r) {
-      if (!a[r][p].IsZero() && (pivot < 0 || a[r][p].Coefficients().size() < a[pivot][p].Coefficients().size())) pivot = r;
+      if (!a[r][p].IsZero() &&
+          (pivot < 0 || a[r][p].Coefficients().size() < a[pivot][p].Coefficients().size()))
+        pivot = r;
     }
     if (pivot < 0) return Laurent();  // determinant 0 (not a knot diagram)
     if (pivot != p) {

@@ -93,7 +93,8 @@ KnotTable KnotTable::Parse(const std::string& csv_text, const std::string& sourc
 
 void KnotTable::BuildIndex() {
   dets_.clear();
-  for (const auto& e : entries_) dets_.push_back(std::max<std::int64_t>(1, std::llabs(AtMinusOne(e.alexander))));
+  for (const auto& e : entries_)
+    dets_.push_back(std::max<std::int64_t>(1, std::llabs(AtMinusOne(e.alexander))));
   variants_.clear();
   by_key_.clear();
   for (int i = 0; i < static_cast<int>(entries_.size()); ++i) {
@@ -119,8 +120,8 @@ const KnotTableEntry* KnotTable::Find(const std::string& name) const {
 }
 
 std::vector<KnotTable::Candidate> KnotTable::Candidates(const Laurent& jones,
-                                                       const Laurent& alexander,
-                                                       int diagram_crossings) const {
+                                                        const Laurent& alexander,
+                                                        int diagram_crossings) const {
   std::vector<Candidate> primes, composites;
   auto range = by_key_.equal_range(Key(jones, alexander));
   for (auto it = range.first; it != range.second; ++it) {
@@ -182,8 +183,8 @@ const Laurent& KnotTable::TableCable(int index) const {
   std::lock_guard<std::mutex> lock(*cable_mutex_);
   if (cables_.size() != entries_.size()) cables_.resize(entries_.size());
   if (!cables_[index]) {
-    cables_[index] = std::make_unique<Laurent>(
-        TwoCableJones(GaussFromPd(ParsePdCode(entries_[index].pd_text))));
+    cables_[index] =
+        std::make_unique<Laurent>(TwoCableJones(GaussFromPd(ParsePdCode(entries_[index].pd_text))));
   }
   return *cables_[index];
 }

@@ -35,7 +35,9 @@ Laurent::Laurent(int lowest_power, std::vector<std::int64_t> coefficients)
   Trim();
 }
 
-Laurent Laurent::Monomial(std::int64_t coefficient, int power) { return Laurent(power, {coefficient}); }
+Laurent Laurent::Monomial(std::int64_t coefficient, int power) {
+  return Laurent(power, {coefficient});
+}
 
 void Laurent::Trim() {
   std::size_t first = 0;
@@ -48,7 +50,8 @@ void Laurent::Trim() {
   std::size_t last = coefficients_.size();
   while (coefficients_[last - 1] == 0) --last;
   if (first > 0 || last < coefficients_.size()) {
-    coefficients_ = std::vector<std::int64_t>(coefficients_.begin() + first, coefficients_.begin() + last);
+    coefficients_ =
+        std::vector<std::int64_t>(coefficients_.begin() + first, coefficients_.begin() + last);
   }
   lowest_ += static_cast<int>(first);
 }
@@ -154,7 +157,8 @@ std::string Laurent::ToString(const std::string& var) const {
     const std::int64_t c = coefficients_[i];
     if (c == 0) continue;
     const int p = lowest_ + i;
-    const std::uint64_t mag = c < 0 ? static_cast<std::uint64_t>(-(c + 1)) + 1 : static_cast<std::uint64_t>(c);
+    const std::uint64_t mag =
+        c < 0 ? static_cast<std::uint64_t>(-(c + 1)) + 1 : static_cast<std::uint64_t>(c);
     if (out.empty()) {
       if (c < 0) out += "-";
     } else {

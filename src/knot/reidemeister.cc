@@ -84,7 +84,8 @@ std::vector<std::array<int, 3>> FindReidemeisterIII(const GaussCode& code) {
       crossings.push_back(p.crossing);
       crossings.push_back(q.crossing);
     }
-    if (!ok || !has_top || edges[0] == edges[1] || edges[1] == edges[2] || edges[0] == edges[2]) continue;
+    if (!ok || !has_top || edges[0] == edges[1] || edges[1] == edges[2] || edges[0] == edges[2])
+      continue;
     std::sort(crossings.begin(), crossings.end());
     crossings.erase(std::unique(crossings.begin(), crossings.end()), crossings.end());
     if (crossings.size() != 3) continue;
@@ -247,7 +248,7 @@ bool HasRemoval(const GaussCode& c) {
 }
 
 // Breadth-first over RIII moves from `code` to a diagram with an RI or RII removal.
-std::optional<GaussCode> SearchRIII(const GaussCode& code, int max_states) {
+std::optional<GaussCode> SearchRIII(const GaussCode& code, int max_states, long* total) {
   std::unordered_set<std::string> seen{ClosedKey(code)};
   std::deque<GaussCode> queue{code};
   int expanded = 0;
@@ -255,6 +256,7 @@ std::optional<GaussCode> SearchRIII(const GaussCode& code, int max_states) {
     GaussCode cur = std::move(queue.front());
     queue.pop_front();
     ++expanded;
+    ++*total;
     for (const auto& tri : FindReidemeisterIII(cur)) {
       GaussCode next = ApplyReidemeisterIII(cur, tri);
       if (!seen.insert(ClosedKey(next)).second) continue;
@@ -265,7 +267,7 @@ std::optional<GaussCode> SearchRIII(const GaussCode& code, int max_states) {
   return std::nullopt;
 }
 
-GaussCode ReduceLocal(GaussCode cur, int max_r3_states) {
+GaussCode ReduceLocal(GaussCode cur, int max_r3_states, long* total) {
   while (true) {
     if (const auto r1 = FindReidemeisterI(cur); !r1.empty()) {
       cur = RemoveCrossings(cur, {r1[0]});
@@ -276,7 +278,7 @@ GaussCode ReduceLocal(GaussCode cur, int max_r3_states) {
       continue;
     }
     if (max_r3_states > 0 && cur.NumCrossings() >= 3) {
-      if (auto next = SearchRIII(cur, max_r3_states)) {
+      if (auto next = SearchRIII(cur, max_r3_states, total)) {
         cur = std::move(*next);
         continue;
       }
@@ -289,11 +291,12 @@ GaussCode ReduceLocal(GaussCode cur, int max_r3_states) {
 
 GaussCode Simplify(const GaussCode& closed_code, const SimplifyOptions& options) {
   TANGLED_CHECK(closed_code.closed, "Simplify takes closed codes");
-  GaussCode cur = ReduceLocal(closed_code, options.max_r3_states);
+  long total = 0;  // diagrams expanded by all RIII searches together
+  GaussCode cur = ReduceLocal(closed_code, options.max_r3_states, &total);
   std::mt19937_64 rng(options.seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   int budget = options.max_up_moves;
-  while (budget > 0 && cur.NumCrossings() > 0) {
+  while (budget > 0 && cur.NumCrossings() > 0 && total < options.max_total_states) {
     // A detour: one RII addition between two edges of a face, then reduce again.
     --budget;
     const internal::Embedding emb = internal::BuildEmbedding(cur);
@@ -307,7 +310,8 @@ GaussCode Simplify(const GaussCode& closed_code, const SimplifyOptions& options)
     // The new bigon is removable at once; reduce with RIII first so it is not undone.
     bool improved = false;
     for (const auto& tri : FindReidemeisterIII(trial)) {
-      GaussCode moved = ReduceLocal(ApplyReidemeisterIII(trial, tri), options.max_r3_states / 4);
+      GaussCode moved =
+          ReduceLocal(ApplyReidemeisterIII(trial, tri), options.max_r3_states / 4, &total);
       if (moved.NumCrossings() < cur.NumCrossings()) {
         cur = std::move(moved);
         improved = true;

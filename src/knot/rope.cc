@@ -33,7 +33,8 @@ struct CurvePoint {
 };
 
 double Hash01(std::uint64_t i, std::uint64_t salt) {
-  std::uint64_t x = i * 0x9E3779B97F4A7C15ull + salt * 0xBF58476D1CE4E5B9ull + 0x94D049BB133111EBull;
+  std::uint64_t x =
+      i * 0x9E3779B97F4A7C15ull + salt * 0xBF58476D1CE4E5B9ull + 0x94D049BB133111EBull;
   x ^= x >> 30;
   x *= 0xBF58476D1CE4E5B9ull;
   x ^= x >> 27;
@@ -42,9 +43,7 @@ double Hash01(std::uint64_t i, std::uint64_t salt) {
   return static_cast<double>(x >> 11) * (1.0 / 9007199254740992.0);
 }
 
-GridPoint Snap(double x, double y) {
-  return {std::llround(x / kGridM), std::llround(y / kGridM)};
-}
+GridPoint Snap(double x, double y) { return {std::llround(x / kGridM), std::llround(y / kGridM)}; }
 
 CurvePoint MakePoint(const Vec3& p, std::uint64_t index) {
   CurvePoint c;
@@ -65,7 +64,8 @@ void ValidateRope(const Polyline3& rope_W) {
     for (int k = 0; k < 3; ++k) {
       const double v = rope_W[i][k];
       if (!std::isfinite(v)) {
-        throw Error("rope polyline point " + std::to_string(i + 1) + " has a non-finite coordinate");
+        throw Error("rope polyline point " + std::to_string(i + 1) +
+                    " has a non-finite coordinate");
       }
       if (std::abs(v) > kMaxCoordinateM) {
         throw Error("rope polyline point " + std::to_string(i + 1) +
@@ -78,7 +78,8 @@ void ValidateRope(const Polyline3& rope_W) {
 __extension__ typedef __int128 Int128;
 
 Int128 Orient(const GridPoint& a, const GridPoint& b, const GridPoint& c) {
-  return static_cast<Int128>(b.x - a.x) * (c.y - a.y) - static_cast<Int128>(b.y - a.y) * (c.x - a.x);
+  return static_cast<Int128>(b.x - a.x) * (c.y - a.y) -
+         static_cast<Int128>(b.y - a.y) * (c.x - a.x);
 }
 
 // Treating 0 as positive keeps the side of a shared vertex the same for both of its
@@ -170,7 +171,8 @@ GaussCode CodeFromRaw(const std::vector<RawCrossing>& raw, bool closed) {
   code.closed = closed;
   code.signs.resize(raw.size());
   for (std::size_t r = 0; r < raw.size(); ++r) code.signs[r] = raw[r].sign;
-  for (const CurveVisit& v : SortedVisits(raw)) code.visits.push_back({v.raw, raw[v.raw].over == v.strand});
+  for (const CurveVisit& v : SortedVisits(raw))
+    code.visits.push_back({v.raw, raw[v.raw].over == v.strand});
   return Canonical(code);
 }
 
@@ -252,7 +254,8 @@ IntersectionGraph BuildIntersectionGraph(const Polyline3& rope_W,
 }
 
 GaussCode RopeClosure(const Polyline3& rope_W, char lifted_end) {
-  if (lifted_end != 'A' && lifted_end != 'B') throw Error("RopeClosure: lifted end must be 'A' or 'B'");
+  if (lifted_end != 'A' && lifted_end != 'B')
+    throw Error("RopeClosure: lifted end must be 'A' or 'B'");
   std::vector<CurvePoint> pts = RopePoints(rope_W);
   const CurvePoint a = pts.front(), b = pts.back();
   double z_min = a.z, z_max = a.z;
@@ -291,7 +294,8 @@ GaussCode RopeClosure(const Polyline3& rope_W, char lifted_end) {
   double delta = angle_a - angle_b;
   while (delta > std::numbers::pi) delta -= 2 * std::numbers::pi;
   while (delta < -std::numbers::pi) delta += 2 * std::numbers::pi;
-  const int steps = std::max(2, static_cast<int>(std::ceil(std::abs(delta) / (std::numbers::pi / 18))));
+  const int steps =
+      std::max(2, static_cast<int>(std::ceil(std::abs(delta) / (std::numbers::pi / 18))));
   for (int k = 0; k <= steps; ++k) pts.push_back(far_point(angle_b + delta * k / steps, z_at_b));
   pts.push_back(above(pts.back(), z_at_a));  // change height far outside everything
   pts.push_back(above(a, z_at_a));           // then the closing segment drops onto A

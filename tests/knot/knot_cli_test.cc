@@ -20,7 +20,8 @@ nlohmann::json Json(const std::string& args) {
 }
 
 TEST(KnotCli, PdCodeInBothSyntaxesGivesTheTrefoil) {
-  for (const char* pd : {"'X[1,5,2,4] X[3,1,4,6] X[5,3,6,2]'", "'[[1,5,2,4],[3,1,4,6],[5,3,6,2]]'"}) {
+  for (const char* pd :
+       {"'X[1,5,2,4] X[3,1,4,6] X[5,3,6,2]'", "'[[1,5,2,4],[3,1,4,6],[5,3,6,2]]'"}) {
     const nlohmann::json j = Json(std::string("--pd ") + pd);
     EXPECT_EQ(j["crossings"], 3);
     EXPECT_EQ(j["knot"], "3_1");

@@ -48,16 +48,22 @@ TEST(PdCode, OneCrossingCurlIsAccepted) {
 }
 
 TEST(PdCode, MalformedCodesSayWhatIsWrong) {
-  EXPECT_NE(ErrorOf([] { ParsePdCode("X[1,5,2] X[3,1,4,6]"); }).find("exactly 4 labels"), std::string::npos);
-  EXPECT_NE(ErrorOf([] { ParsePdCode("X[1,5,2,4] X[3,1,4,6] X[5,3,6,7]"); }).find("exactly twice"), std::string::npos);
-  EXPECT_NE(ErrorOf([] { ParsePdCode("X[1,5,2,4 X[3,1,4,6]"); }).find("PD code"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParsePdCode("X[1,5,2] X[3,1,4,6]"); }).find("exactly 4 labels"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParsePdCode("X[1,5,2,4] X[3,1,4,6] X[5,3,6,7]"); }).find("exactly twice"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParsePdCode("X[1,5,2,4 X[3,1,4,6]"); }).find("PD code"),
+            std::string::npos);
   EXPECT_NE(ErrorOf([] { ParsePdCode("hello"); }).find("expected"), std::string::npos);
-  EXPECT_NE(ErrorOf([] { ParsePdCode("[[1,5,2,4],[3,1,4,6],[5,3,6,2]] junk"); }).find("unexpected"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParsePdCode("[[1,5,2,4],[3,1,4,6],[5,3,6,2]] junk"); }).find("unexpected"),
+            std::string::npos);
   EXPECT_NE(ErrorOf([] { ParsePdCode("X[0,5,2,4]"); }).find("positive"), std::string::npos);
   // Two separate curls: a two-component link.
-  EXPECT_NE(ErrorOf([] { ParsePdCode("X[1,1,2,2] X[3,3,4,4]"); }).find("more than one component"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParsePdCode("X[1,1,2,2] X[3,3,4,4]"); }).find("more than one component"),
+            std::string::npos);
   // Orientation: an under-strand that leaves through its own incoming position.
-  EXPECT_NE(ErrorOf([] { ParsePdCode("X[2,5,1,4] X[3,1,4,6] X[5,3,6,2]"); }).find("orientation"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParsePdCode("X[2,5,1,4] X[3,1,4,6] X[5,3,6,2]"); }).find("orientation"),
+            std::string::npos);
 }
 
 TEST(PdCode, NonPlanarCodesAreRejected) {
@@ -82,16 +88,20 @@ TEST(GaussCode, ReversalRelabelsFromTheOtherEnd) {
 }
 
 TEST(GaussCode, MalformedCodesSayWhatIsWrong) {
-  EXPECT_NE(ErrorOf([] { ParseGaussCode("O1+ U1+ O2+", false); }).find("exactly twice"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParseGaussCode("O1+ U1+ O2+", false); }).find("exactly twice"),
+            std::string::npos);
   EXPECT_NE(ErrorOf([] { ParseGaussCode("O1+ O1+", false); }).find("once over"), std::string::npos);
-  EXPECT_NE(ErrorOf([] { ParseGaussCode("O1+ U1-", false); }).find("different signs"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParseGaussCode("O1+ U1-", false); }).find("different signs"),
+            std::string::npos);
   EXPECT_NE(ErrorOf([] { ParseGaussCode("O1 U1", false); }).find("sign"), std::string::npos);
   EXPECT_NE(ErrorOf([] { ParseGaussCode("X1+ U1+", false); }).find("O or U"), std::string::npos);
   EXPECT_NE(ErrorOf([] { ParseGaussCode("O+ U1+", false); }).find("label"), std::string::npos);
   // The virtual trefoil as a closed code: not planar; the same word is a planar open rope
   // with suitable signs only.
-  EXPECT_NE(ErrorOf([] { ParseGaussCode("O1- O2- U1- U2-", true); }).find("planar"), std::string::npos);
-  EXPECT_NE(ErrorOf([] { ParseGaussCode("O1+ U2- U1+ O2-", false); }).find("planar"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParseGaussCode("O1- O2- U1- U2-", true); }).find("planar"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParseGaussCode("O1+ U2- U1+ O2-", false); }).find("planar"),
+            std::string::npos);
   EXPECT_NO_THROW(ParseGaussCode("O1+ U2+ U1+ O2+", false));
 }
 

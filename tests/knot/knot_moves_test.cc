@@ -83,8 +83,9 @@ TEST(Reidemeister, MirrorsInvertJonesAndKeepAlexander) {
 }
 
 TEST(Reidemeister, ConnectedSumsMultiplyInvariantsAndIdentifyAsSums) {
-  const std::vector<std::pair<std::string, std::string>> pairs = {
-      {"3_1", "3_1"}, {"3_1", "4_1"}, {"4_1", "5_2"}, {"5_1", "6_2"}, {"3_1", "7_4"}, {"4_1", "4_1"}};
+  const std::vector<std::pair<std::string, std::string>> pairs = {{"3_1", "3_1"}, {"3_1", "4_1"},
+                                                                  {"4_1", "5_2"}, {"5_1", "6_2"},
+                                                                  {"3_1", "7_4"}, {"4_1", "4_1"}};
   for (const auto& [x, y] : pairs) {
     for (int star = 0; star < 2; ++star) {
       const GaussCode a = TableDiagram(x);
@@ -95,8 +96,10 @@ TEST(Reidemeister, ConnectedSumsMultiplyInvariantsAndIdentifyAsSums) {
       EXPECT_EQ(AlexanderPolynomial(sum), AlexanderPolynomial(a) * AlexanderPolynomial(b));
       std::mt19937_64 rng(77 + star);
       const GaussCode scrambled = Scramble(sum, sum.NumCrossings() + 4, 30, rng);
-      const std::string yname = star && !(JonesPolynomial(b) == JonesPolynomial(TableDiagram(y))) ? y + "*" : y;
-      EXPECT_EQ(AnalyzeClosedDiagram(scrambled).knot, x + "#" + yname) << x << " # " << y << " star " << star;
+      const std::string yname =
+          star && !(JonesPolynomial(b) == JonesPolynomial(TableDiagram(y))) ? y + "*" : y;
+      EXPECT_EQ(AnalyzeClosedDiagram(scrambled).knot, x + "#" + yname)
+          << x << " # " << y << " star " << star;
     }
   }
 }

@@ -47,7 +47,8 @@ Vec3 Trefoil(double t) {  // 5 cm lobes, heights ±1 cm above a 2 cm rest height
 }
 
 Vec3 FigureEight(double t) {
-  return 0.05 * Vec3((2 + std::cos(2 * t)) * std::cos(3 * t), (2 + std::cos(2 * t)) * std::sin(3 * t), 0) +
+  return 0.05 * Vec3((2 + std::cos(2 * t)) * std::cos(3 * t),
+                     (2 + std::cos(2 * t)) * std::sin(3 * t), 0) +
          Vec3(0, 0, 0.02 + 0.01 * std::sin(4 * t));
 }
 
@@ -119,7 +120,7 @@ TEST(RopeCrossings, IntersectionGraphHasEndsAndEdgesWithC) {
 
 TEST(RopeCrossings, CrossingThroughAVertexIsCountedOnce) {
   // Strand 1 has a vertex exactly where strand 2 crosses it.
-  const Polyline3 rope = {{0, 0, 0.01}, {0.1, 0, 0.01}, {0.2, 0, 0.01}, {0.2, 0.1, 0.02},
+  const Polyline3 rope = {{0, 0, 0.01},     {0.1, 0, 0.01},    {0.2, 0, 0.01},    {0.2, 0.1, 0.02},
                           {0.1, 0.1, 0.03}, {0.1, -0.1, 0.03}, {0.05, -0.2, 0.03}};
   const std::vector<RopeCrossing> cs = FindRopeCrossings(rope);
   ASSERT_EQ(cs.size(), 1u);
@@ -131,12 +132,12 @@ TEST(RopeCrossings, CrossingThroughAVertexIsCountedOnce) {
 
 TEST(RopeCrossings, VertexOnVertexAndTouchingStrandsGiveConsistentCodes) {
   // Both strands have a vertex at the crossing point.
-  const Polyline3 x = {{0, 0, 0.01}, {0.1, 0, 0.01}, {0.2, 0, 0.01}, {0.2, 0.1, 0.01},
+  const Polyline3 x = {{0, 0, 0.01},     {0.1, 0, 0.01}, {0.2, 0, 0.01},   {0.2, 0.1, 0.01},
                        {0.1, 0.1, 0.02}, {0.1, 0, 0.02}, {0.1, -0.1, 0.02}};
   EXPECT_EQ(FindRopeCrossings(x).size(), 1u);
   // Strand 2 touches strand 1 at a vertex and turns back: 0 crossings (or a removable
   // pair), never an odd count.
-  const Polyline3 touch = {{0, 0, 0.01}, {0.2, 0, 0.01}, {0.2, 0.1, 0.01},
+  const Polyline3 touch = {{0, 0, 0.01},       {0.2, 0, 0.01}, {0.2, 0.1, 0.01},
                            {0.05, -0.1, 0.02}, {0.1, 0, 0.02}, {0.15, -0.1, 0.02}};
   const std::size_t n = FindRopeCrossings(touch).size();
   EXPECT_EQ(n % 2, 0u);
@@ -261,7 +262,8 @@ TEST(OpenRope, ClosuresArePlanarAndCombinatorialMatchesGeometric) {
   EXPECT_NO_THROW(ValidateGaussCode(OverClosure(open)));
   EXPECT_NO_THROW(ValidateGaussCode(UnderClosure(open)));
   EXPECT_NO_THROW(ValidateGaussCode(RopeClosure(rope, 'A')));
-  EXPECT_EQ(AnalyzeClosedDiagram(OverClosure(open)).knot, AnalyzeClosedDiagram(RopeClosure(rope, 'A')).knot);
+  EXPECT_EQ(AnalyzeClosedDiagram(OverClosure(open)).knot,
+            AnalyzeClosedDiagram(RopeClosure(rope, 'A')).knot);
 }
 
 TEST(OpenRope, TheTenConfigurationsOfThePaperGetTheirNames) {

@@ -1,5 +1,7 @@
 // The whole KnotInfo table: invariants from each PD code equal the table's, and each
 // diagram identifies as itself.
+#include "tangled/knot/knot_table.h"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -7,7 +9,6 @@
 
 #include "tangled/knot/analysis.h"
 #include "tangled/knot/invariants.h"
-#include "tangled/knot/knot_table.h"
 
 namespace tangled::knot {
 namespace {
@@ -22,7 +23,8 @@ std::string ReadText(const std::string& path) {
 TEST(KnotTable, BuiltinTableIsTheShippedCsvWith249Knots) {
   const KnotTable& table = KnotTable::Builtin();
   EXPECT_EQ(table.entries().size(), 249u);
-  const KnotTable shipped = KnotTable::Parse(ReadText(TANGLED_DATA_DIR "/knotinfo/knots.csv"), "knots.csv");
+  const KnotTable shipped =
+      KnotTable::Parse(ReadText(TANGLED_DATA_DIR "/knotinfo/knots.csv"), "knots.csv");
   ASSERT_EQ(shipped.entries().size(), table.entries().size());
   for (std::size_t i = 0; i < shipped.entries().size(); ++i) {
     EXPECT_EQ(shipped.entries()[i].name, table.entries()[i].name);
@@ -50,8 +52,8 @@ TEST(KnotTable, EveryPdCodeGivesTheTablesJonesAndAlexander) {
     const Laurent jones = JonesPolynomial(code);
     const Laurent alexander = AlexanderPolynomial(code);
     EXPECT_EQ(jones, e.jones) << e.name << ": " << jones.ToString() << " vs " << e.jones.ToString();
-    EXPECT_EQ(alexander, e.alexander) << e.name << ": " << alexander.ToString() << " vs "
-                                      << e.alexander.ToString();
+    EXPECT_EQ(alexander, e.alexander)
+        << e.name << ": " << alexander.ToString() << " vs " << e.alexander.ToString();
     jones_ok += jones == e.jones;
     alexander_ok += alexander == e.alexander;
   }

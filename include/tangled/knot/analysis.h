@@ -35,8 +35,9 @@ ClosedAnalysis AnalyzeClosedDiagram(const GaussCode& closed_code);
 
 // Budget of the optimal-plan search.
 struct PlanOptions {
-  // Distinct diagrams the breadth-first search may expand before giving up.
-  int max_states = 200000;
+  // Distinct diagrams the breadth-first search may expand before giving up (tens of µs
+  // each for ropes of ~15 crossings).
+  int max_states = 50000;
 };
 
 // The optimal untangling plan: fewest moves of the paper's three kinds (RI, RII, node
@@ -58,8 +59,8 @@ GaussCode OverClosure(const GaussCode& open_code);
 GaussCode UnderClosure(const GaussCode& open_code);
 
 struct OpenRopeAnalysis {
-  ClosedAnalysis closure_a;  // the closure lifting end A (knot type reported for the rope)
-  ClosedAnalysis closure_b;  // the closure lifting end B
+  ClosedAnalysis closure_a;      // the closure lifting end A (knot type reported for the rope)
+  ClosedAnalysis closure_b;      // the closure lifting end B
   bool untangled_paper = false;  // at most one O/U change along the rope
   // Rigorous: yes if a closure simplifies to 0 crossings; no if both closures have Jones
   // or Alexander ≠ 1; undecided otherwise.

@@ -14,11 +14,11 @@
 namespace tangled::knot {
 
 struct KnotTableEntry {
-  std::string name;          // "3_1", "10_165"
-  int crossing_number = 0;   // from the name
-  std::string pd_text;       // the table's PD code, as written there
-  Laurent jones;             // V(t) of the table's diagram
-  Laurent alexander;         // Δ(t), normalised
+  std::string name;         // "3_1", "10_165"
+  int crossing_number = 0;  // from the name
+  std::string pd_text;      // the table's PD code, as written there
+  Laurent jones;            // V(t) of the table's diagram
+  Laurent alexander;        // Δ(t), normalised
 };
 
 class KnotTable {
@@ -40,8 +40,7 @@ class KnotTable {
   //  else a connected sum "K1#K2" of two table knots (products of both invariants);
   //  several candidates are all listed, sorted, joined by '|';
   //  "unknown" if nothing matches.
-  std::string Identify(const Laurent& jones, const Laurent& alexander,
-                       int diagram_crossings) const;
+  std::string Identify(const Laurent& jones, const Laurent& alexander, int diagram_crossings) const;
   // Same, for a closed diagram whose invariants these are; where several table knots (or
   // sums) share both polynomials, the Jones polynomial of the 0-framed 2-cable
   // (invariants.h, TwoCableJones) of the diagram and of each candidate's table diagram

@@ -11,7 +11,7 @@ namespace tangled::knot {
 
 class Laurent {
  public:
-  Laurent() = default;                     // the zero polynomial
+  Laurent() = default;                      // the zero polynomial
   explicit Laurent(std::int64_t constant);  // a constant
   // Σ coefficients[i] t^(lowest_power + i); trailing/leading zeros are trimmed.
   Laurent(int lowest_power, std::vector<std::int64_t> coefficients);
@@ -34,8 +34,8 @@ class Laurent {
   // Exact division: *this = q * divisor with q a Laurent polynomial with integer
   // coefficients; returns false (and leaves q unspecified) if there is no such q.
   bool DivideExactly(const Laurent& divisor, Laurent* q) const;
-  Laurent Shifted(int k) const;             // times t^k
-  Laurent InverseVariable() const;          // t -> 1/t
+  Laurent Shifted(int k) const;     // times t^k
+  Laurent InverseVariable() const;  // t -> 1/t
   // Normalised: times ±t^k so the lowest power is 0 and the value at t = 1 is >= 0.
   Laurent Normalised() const;
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <random>
 #include <utility>
 #include <vector>
@@ -55,6 +56,9 @@ struct SimplifyOptions {
   int max_r3_states = 3000;
   // Randomised rounds of (RII addition + RIII search) tried when the RIII search is stuck.
   int max_up_moves = 60;
+  // Diagrams all RIII searches of one call may expand together; bounds the worst case
+  // (about 20 µs per diagram of 15 crossings).
+  long max_total_states = 20000;
   std::uint64_t seed = 1;
 };
 

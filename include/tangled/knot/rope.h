@@ -13,25 +13,25 @@
 namespace tangled::knot {
 
 struct RopeCrossing {
-  int label = 0;                // L of the paper's Eq. (4): order of first visit from end A
-                                // (the ends are not crossings; crossing labels are 1..n)
-  Vec2 p_xy_m = Vec2::Zero();   // where the projections cross, table plane (m)
-  double s_over_m = 0;          // arc length from end A of the over strand at the crossing
-  double s_under_m = 0;         // arc length from end A of the under strand
+  int label = 0;                       // L of the paper's Eq. (4): order of first visit from end A
+                                       // (the ends are not crossings; crossing labels are 1..n)
+  Vec2 p_xy_m = Vec2::Zero();          // where the projections cross, table plane (m)
+  double s_over_m = 0;                 // arc length from end A of the over strand at the crossing
+  double s_under_m = 0;                // arc length from end A of the under strand
   double z_over_m = 0, z_under_m = 0;  // heights of the two strands there
-  int sign = 0;                 // +1 / -1, right-hand rule with the rope oriented A -> B
+  int sign = 0;                        // +1 / -1, right-hand rule with the rope oriented A -> B
 };
 
 // One vertex of the intersection graph 𝒢 (paper §V): an end or a crossing.
 struct GraphVertex {
-  int label = 0;        // 0 = end A, 1..n = crossings by first visit from A (Eq. 4), n+1 = end B
+  int label = 0;  // 0 = end A, 1..n = crossings by first visit from A (Eq. 4), n+1 = end B
   bool is_end = false;
   Vec2 p_xy_m = Vec2::Zero();  // position on the table plane (m)
 };
 
 // One edge of 𝒢: the rope piece between consecutive vertices v1 -> v2 (walking A -> B).
 struct GraphEdge {
-  int v1 = 0, v2 = 0;   // vertex labels as above
+  int v1 = 0, v2 = 0;  // vertex labels as above
   // C(e) = (X(v2, v1), X(v1, v2)) of the paper: +1 if the edge is over at that end
   // (or that end is a rope end), -1 if under. c.first is the v1 end, c.second the v2 end.
   int c_first = 0, c_second = 0;
@@ -48,7 +48,7 @@ struct RopeKnotSummary {
   std::string knot;                     // "unknot", "3_1", "3_1*", "3_1#4_1", "unknown", ...
   bool untangled_paper = false;         // the paper's test (at most one O/U change)
   Verdict untangled_rigorous = Verdict::kUndecided;
-  int optimal_moves = -1;               // fewest RI/RII/node-deletion moves; -1 = not found
+  int optimal_moves = -1;  // fewest RI/RII/node-deletion moves; -1 = not found
   // --- beyond the contract ---
   std::vector<std::string> optimal_plan;  // the moves, e.g. "RII(2,3)", "delete@A(1)"
   std::string knot_from_b;                // knot type of the closure lifting end B instead
