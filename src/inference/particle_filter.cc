@@ -59,9 +59,10 @@ struct Best {
   bool found = false;
 };
 
-void Consider(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const std::vector<Piece>& pieces,
-              Best* best) {
-  const FeatureSums after = scorer.SumsAfter(base, sums, pieces);
+// `phi4` holds the turns of `base` (Scorer::Phi4Cache), computed once per move.
+void Consider(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const std::vector<double>& phi4,
+              const std::vector<Piece>& pieces, Best* best) {
+  const FeatureSums after = scorer.SumsAfter(base, sums, pieces, &phi4);
   const double score = scorer.Score(after);
   if (score > best->score) {
     best->score = score;
@@ -94,12 +95,13 @@ bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& 
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
   Best best;
+  const std::vector<double> phi4 = scorer.Phi4Cache(base);
   std::vector<Piece> pieces;
   for (int k = 0; k < n; ++k) {
     pieces.clear();
     AddRun(&pieces, 0, k);
     AddRun(&pieces, k + 1, n);
-    Consider(scorer, base, sums, pieces, &best);
+    Consider(scorer, base, sums, phi4, pieces, &best);
   }
   return Finish(scorer, base, best, out);
 }
@@ -139,6 +141,7 @@ bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& 
     if (pos[i] < 0) excluded.push_back(i);
   if (excluded.empty()) return false;
   Best best;
+  const std::vector<double> phi4 = scorer.Phi4Cache(base);
   std::vector<Piece> pieces;
   std::vector<int> places;
   for (int t = 0; t < tries; ++t) {
@@ -150,7 +153,7 @@ bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& 
         AddRun(&pieces, 0, q);
         pieces.push_back(Piece::Single(e, rev));
         AddRun(&pieces, q, n);
-        Consider(scorer, base, sums, pieces, &best);
+        Consider(scorer, base, sums, phi4, pieces, &best);
       }
   }
   return Finish(scorer, base, best, out);
@@ -160,7 +163,8 @@ bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
   const int n = static_cast<int>(base.size());
   if (n < 3) return false;
   Best best;
-  for (int k = 1; k < n; ++k) Consider(scorer, base, sums, {Piece::Run(k, n), Piece::Run(0, k)}, &best);
+  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  for (int k = 1; k < n; ++k) Consider(scorer, base, sums, phi4, {Piece::Run(k, n), Piece::Run(0, k)}, &best);
   return Finish(scorer, base, best, out);
 }
 
@@ -170,6 +174,7 @@ bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums
   if (n < 3) return false;
   const std::vector<int> pos = Positions(base, scorer.num_segments());
   Best best;
+  const std::vector<double> phi4 = scorer.Phi4Cache(base);
   std::vector<Piece> pieces;
   std::vector<int> places, more;
   for (int t = 0; t < tries; ++t) {
@@ -199,7 +204,7 @@ bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums
           pieces.push_back(block);
           AddRun(&pieces, q + len, n);
         }
-        Consider(scorer, base, sums, pieces, &best);
+        Consider(scorer, base, sums, phi4, pieces, &best);
       }
   }
   return Finish(scorer, base, best, out);
@@ -210,6 +215,7 @@ bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& s
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
   Best best;
+  const std::vector<double> phi4 = scorer.Phi4Cache(base);
   std::vector<Piece> pieces;
   for (int t = 0; t < 4 * tries; ++t) {
     const int l1 = BlockLength(rng, n / 2), l2 = BlockLength(rng, n / 2);
@@ -222,7 +228,7 @@ bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& s
     AddRun(&pieces, i + l1, j);
     AddRun(&pieces, i, i + l1);
     AddRun(&pieces, j + l2, n);
-    Consider(scorer, base, sums, pieces, &best);
+    Consider(scorer, base, sums, phi4, pieces, &best);
   }
   return Finish(scorer, base, best, out);
 }
@@ -233,6 +239,7 @@ bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums&
   if (n < 1) return false;
   const std::vector<int> pos = Positions(base, scorer.num_segments());
   Best best;
+  const std::vector<double> phi4 = scorer.Phi4Cache(base);
   std::vector<Piece> pieces;
   std::vector<int> ends;
   for (int t = 0; t < tries; ++t) {
@@ -252,7 +259,7 @@ bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums&
       AddRun(&pieces, 0, i);
       AddRun(&pieces, i, j, true);
       AddRun(&pieces, j, n);
-      Consider(scorer, base, sums, pieces, &best);
+      Consider(scorer, base, sums, phi4, pieces, &best);
     }
   }
   return Finish(scorer, base, best, out);
@@ -275,13 +282,14 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
     const std::vector<int> pos = Positions(current, scorer.num_segments());
     PlacesNear(scorer, base[k].segment, pos, m, [](int p) { return p; }, &places);
     Best best;
+    const std::vector<double> phi4 = scorer.Phi4Cache(current);
     for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
         pieces.clear();
         AddRun(&pieces, 0, q);
         pieces.push_back(Piece::Single(base[k].segment, rev ? !base[k].reversed : base[k].reversed));
         AddRun(&pieces, q, m);
-        Consider(scorer, current, current_sums, pieces, &best);
+        Consider(scorer, current, current_sums, phi4, pieces, &best);
       }
     current = Scorer::Assemble(current, best.pieces);
     current_sums = best.sums;

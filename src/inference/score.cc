@@ -13,11 +13,17 @@ namespace {
 
 const char* const kFeatureNames[kNumFeatures] = {"phi1", "phi2", "phi3", "phi4", "phi5", "phi6", "phi7", "phi8"};
 
-// Plain view of an ordering.
+// Plain view of an ordering, with its phi4 values when known.
 struct VectorView {
   const Ordering& items;
+  const std::vector<double>* phi4 = nullptr;
   int size() const { return static_cast<int>(items.size()); }
   const OrderedSegment& at(int k) const { return items[k]; }
+  bool Cached(int k, double* v) const {
+    if (!phi4) return false;
+    *v = (*phi4)[k];
+    return true;
+  }
 };
 
 // A vector that keeps up to 16 elements inline: moves evaluate thousands of candidates of
@@ -50,7 +56,8 @@ class SmallVector {
 // View of the ordering made of pieces of a base ordering, without building it.
 class PieceView {
  public:
-  PieceView(const Ordering& base, const std::vector<Scorer::Piece>& pieces) : base_(base), pieces_(pieces) {
+  PieceView(const Ordering& base, const std::vector<Scorer::Piece>& pieces, const std::vector<double>* phi4)
+      : base_(base), pieces_(pieces), phi4_(phi4) {
     int total = 0;
     for (const auto& p : pieces) {
       starts_.push_back(total);
@@ -60,6 +67,17 @@ class PieceView {
   }
   int size() const { return starts_.back(); }
   int piece_start(std::size_t i) const { return starts_[i]; }
+  // A position inside a run (not at its ends) turns as it did in the base.
+  bool Cached(int k, double* v) const {
+    if (!phi4_) return false;
+    std::size_t i = 0;
+    while (starts_[i + 1] <= k) ++i;
+    const auto& p = pieces_[i];
+    const int o = k - starts_[i], len = p.size();
+    if (p.segment >= 0 || o < 1 || o > len - 2) return false;
+    *v = (*phi4_)[p.reversed ? p.end - 1 - o : p.begin + o];
+    return true;
+  }
   OrderedSegment at(int k) const {
     std::size_t i = 0;
     while (starts_[i + 1] <= k) ++i;
@@ -75,6 +93,7 @@ class PieceView {
  private:
   const Ordering& base_;
   const std::vector<Scorer::Piece>& pieces_;
+  const std::vector<double>* phi4_;
   SmallVector<int> starts_;
 };
 
@@ -200,6 +219,8 @@ Scorer::Scorer(const perception::SegmentSet& segments, const Model& model) : mod
 
 template <class View>
 double Scorer::Phi4(const View& view, int k) const {
+  double cached;
+  if (view.Cached(k, &cached)) return cached;
   const int n = view.size();
   if (n == 1) return 1.0;
   const OrderedSegment s = view.at(k);
@@ -254,15 +275,22 @@ double Scorer::Score(const FeatureSums& sums) const {
   return psi;
 }
 
-FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums,
-                              const std::vector<Piece>& pieces) const {
+std::vector<double> Scorer::Phi4Cache(const Ordering& ordering) const {
+  const VectorView view{ordering};
+  std::vector<double> phi4(ordering.size());
+  for (int k = 0; k < view.size(); ++k) phi4[k] = Phi4(view, k);
+  return phi4;
+}
+
+FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces,
+                              const std::vector<double>* phi4_cache) const {
   // A node's features depend on its neighbours, an edge's on the nodes next to its two
   // ends. Inside a run (forward or reversed) at least one item away from its ends, a
   // node keeps its features; an edge keeps them two items away. Everything else is
   // subtracted as it was in `base` and added as it is in the new ordering.
   FeatureSums sums = base_sums;
   const int n_old = static_cast<int>(base.size());
-  const VectorView old_view{base};
+  const VectorView old_view{base, phi4_cache};
   SmallVector<std::pair<int, int>> kept_nodes, kept_edges;  // [from, to) in base
   for (const auto& p : pieces) {
     if (p.segment >= 0) continue;
@@ -282,7 +310,7 @@ FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums
   subtract_outside(kept_nodes, n_old, true);
   subtract_outside(kept_edges, n_old - 1, false);
 
-  const PieceView view(base, pieces);
+  const PieceView view(base, pieces, phi4_cache);
   const int n_new = view.size();
   for (std::size_t i = 0; i < pieces.size(); ++i) {
     const int len = pieces[i].size(), start = view.piece_start(i);

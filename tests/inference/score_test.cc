@@ -141,6 +141,10 @@ TEST(Scorer, IncrementalSumsEqualFullRescoringForRandomPieces) {
     const FeatureSums incremental = scorer.SumsAfter(base, scorer.Sums(base), pieces);
     const Ordering after = Scorer::Assemble(base, pieces);
     ExpectSumsNear(incremental, scorer.Sums(after), "trial " + std::to_string(t));
+    // The same with the base's turns cached, as the moves use it.
+    const std::vector<double> phi4 = scorer.Phi4Cache(base);
+    ExpectSumsNear(scorer.SumsAfter(base, scorer.Sums(base), pieces, &phi4), scorer.Sums(after),
+                   "cached trial " + std::to_string(t));
   }
 }
 

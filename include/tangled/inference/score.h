@@ -101,7 +101,12 @@ class Scorer {
   // `base`, in time proportional to the number of pieces plus the base items dropped:
   // only features near the pieces' boundaries are recomputed. Each base item may appear
   // in at most one run.
-  FeatureSums SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces) const;
+  // `phi4_cache`, if given, holds Phi4Cache(base): moves that score many candidates of one
+  // base pass it to skip recomputing the turns inside runs.
+  FeatureSums SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces,
+                        const std::vector<double>* phi4_cache = nullptr) const;
+  // phi4 at every position of `ordering`.
+  std::vector<double> Phi4Cache(const Ordering& ordering) const;
   // The ordering made of `pieces` of `base`.
   static Ordering Assemble(const Ordering& base, const std::vector<Piece>& pieces);
 

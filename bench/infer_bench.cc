@@ -1,0 +1,101 @@
+// Timing of `tangled infer` on 640x480 synthetic frames (tests/perception/synthetic_scene.h),
+// single thread: each stage alone, the whole pipeline, and how the ordering's time grows
+// with the rope's length (segment count). The target is 33 ms per frame (a 30 Hz camera).
+// Counters: segments, ordered segments, particle-filter iterations, peak resident memory.
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+
+#include <map>
+
+#include "perception/synthetic_scene.h"
+#include "tangled/inference/infer.h"
+#include "tangled/perception/perception.h"
+
+namespace tangled {
+namespace {
+
+const synthetic::Scene& Frame(int kind) {
+  static std::map<int, synthetic::Scene> frames;
+  auto it = frames.find(kind);
+  if (it != frames.end()) return it->second;
+  synthetic::SceneOptions o;
+  o.seed = 7;
+  o.rope_diameter_m = 0.008;
+  o.camera_tilt_deg = 10;
+  synthetic::Curve2 curve;
+  if (kind == 0) {
+    curve = synthetic::Trefoil(0.05);
+  } else {
+    // Random curves of growing length (kind x 0.4 m) with well separated crossings.
+    for (std::uint32_t s = 100 * kind;; ++s) {
+      curve = synthetic::RandomCurve(s, 0.4 * kind);
+      if (synthetic::WellSeparated(curve.points, o.rope_diameter_m)) break;
+    }
+  }
+  return frames[kind] = synthetic::Render(synthetic::LayOnTable(curve, o.rope_diameter_m, synthetic::Stacking::kRandom), o);
+}
+
+double PeakRssMb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // Linux reports kilobytes
+}
+
+void BM_TablePlane(benchmark::State& state) {
+  const auto& frame = Frame(0);
+  for (auto _ : state) benchmark::DoNotOptimize(perception::FitTablePlane(frame.cloud.xyz));
+}
+BENCHMARK(BM_TablePlane)->Unit(benchmark::kMillisecond);
+
+// Table + rope points + segmentation, with each stage's own time as a counter.
+void BM_Perception(benchmark::State& state) {
+  const auto& frame = Frame(0);
+  double table = 0, points = 0, segmentation = 0, segments = 0;
+  for (auto _ : state) {
+    const auto r = perception::Perceive(frame.cloud);
+    table += r.table_ms;
+    points += r.rope_points_ms;
+    segmentation += r.segmentation_ms;
+    segments = static_cast<double>(r.segments.segments.size());
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["table_ms"] = table / n;
+  state.counters["rope_points_ms"] = points / n;
+  state.counters["segmentation_ms"] = segmentation / n;
+  state.counters["segments"] = segments;
+}
+BENCHMARK(BM_Perception)->Unit(benchmark::kMillisecond);
+
+// The particle filter alone on the frame's segments.
+void BM_Ordering(benchmark::State& state) {
+  const auto& frame = Frame(static_cast<int>(state.range(0)));
+  const auto perceived = perception::Perceive(frame.cloud);
+  const inference::Scorer scorer(perceived.segments, inference::DefaultModel());
+  double iterations = 0, ordered = 0;
+  for (auto _ : state) {
+    const auto r = inference::RunParticleFilter(scorer, perceived.segments);
+    iterations += r.summary.iterations;
+    ordered = static_cast<double>(r.best.size());
+  }
+  state.counters["segments"] = static_cast<double>(perceived.segments.segments.size());
+  state.counters["ordered"] = ordered;
+  state.counters["iterations"] = iterations / static_cast<double>(state.iterations());
+}
+// 0: the overhand knot; 1..5: random ropes 0.4 m .. 2.0 m long.
+BENCHMARK(BM_Ordering)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Arg(5)->Unit(benchmark::kMillisecond);
+
+// Everything `tangled infer` does after reading the file.
+void BM_InferTotal(benchmark::State& state) {
+  const auto& frame = Frame(0);
+  double crossings = 0;
+  for (auto _ : state) {
+    const auto r = inference::InferRope(frame.cloud, inference::DefaultModel());
+    crossings = static_cast<double>(r.knot.crossings.size());
+  }
+  state.counters["crossings"] = crossings;
+  state.counters["peak_rss_MB"] = PeakRssMb();
+}
+BENCHMARK(BM_InferTotal)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace tangled
