@@ -153,6 +153,28 @@ TEST(Reidemeister, UnknotsStuckForRIAndRIIAreStillProvenUnknots) {
   EXPECT_EQ(proven, stuck);
 }
 
+TEST(Reidemeister, BothKindsOfRIIAreFoundAndKeepTheKnot) {
+  // Bigons whose strands run the same way and the opposite way both occur in random
+  // diagrams; removing either keeps Jones.
+  int same = 0, opposite = 0;
+  for (int seed = 0; seed < 40; ++seed) {
+    std::mt19937_64 rng(300 + seed);
+    GaussCode g = Scramble(TableDiagram("3_1"), 9, 10, rng);
+    const Laurent jones = JonesPolynomial(g);
+    for (const auto& [x, y] : FindReidemeisterII(g)) {
+      // Positions of x and y on each strand: same kind if both strands meet x first.
+      std::vector<int> order;
+      for (const Visit& v : g.visits)
+        if (v.crossing == x || v.crossing == y) order.push_back(v.crossing);
+      const bool same_direction = order[0] == order[2] || order[1] == order[3];
+      (same_direction ? same : opposite)++;
+      EXPECT_EQ(JonesPolynomial(RemoveCrossings(g, {x, y})), jones);
+    }
+  }
+  EXPECT_GE(same, 5);
+  EXPECT_GE(opposite, 5);
+}
+
 TEST(Reidemeister, SimplifierUndoesTwistsAndBigons) {
   GaussCode code = TableDiagram("4_1");
   code = AddReidemeisterI(code, 3, true, 1);
