@@ -237,7 +237,15 @@ std::vector<std::uint8_t> AsciiToRecords(std::string_view bytes, const PcdHeader
         if (p == end || *p == '\n') {
           throw line_error(std::to_string(got) + " values; expected " + std::to_string(expected));
         }
-        const char* q = internal::ParseScalar(p, end, f.scalar, record + f.offset + k * size);
+        std::uint8_t* value = record + f.offset + k * size;
+        const char* q = nullptr;
+        if (f.slot == internal::Slot::kRgbPacked && f.scalar == Scalar::kF32) {
+          // PCL writes a float rgb field in ASCII as the integer of its bits (the float
+          // itself is often NaN: alpha 255 sets the exponent); take such integers as bits.
+          q = internal::ParseScalar(p, end, Scalar::kU32, value);
+          if (q != nullptr && q < end && !internal::IsSpace(*q)) q = nullptr;
+        }
+        if (q == nullptr) q = internal::ParseScalar(p, end, f.scalar, value);
         if (q == nullptr || (q < end && !internal::IsSpace(*q))) {
           const char* token_end = p;
           while (token_end < end && !internal::IsSpace(*token_end)) ++token_end;

@@ -126,6 +126,10 @@ TEST(Pcd, ReadsPackedRgbWrittenAsFloatOrUint) {
   std::uint32_t expected_word;
   std::memcpy(&expected_word, &expected, 4);
   EXPECT_EQ(from_float, (std::vector<std::uint32_t>{expected_word}));
+  // PCL's ASCII writer prints a float rgb as the integer of its bits.
+  const std::string ascii_bits =
+      "FIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\nWIDTH 1\nPOINTS 1\nDATA ascii\n1 2 3 4291305000\n";
+  EXPECT_EQ(ParsePcd(ascii_bits, "bits_rgb.pcd").rgba, (std::vector<std::uint32_t>{0xFFC81E28u}));
 }
 
 TEST(Pcd, SkipsUnderscorePaddingInBinaryAndInBothAsciiForms) {
