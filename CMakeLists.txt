@@ -55,6 +55,7 @@ add_subdirectory(src/perception)
 add_subdirectory(src/inference)
 add_subdirectory(src/learning)
 add_subdirectory(src/sim)
+add_subdirectory(src/manipulation)
 
 add_subdirectory(apps/tangled)
 if(TANGLED_TESTS)

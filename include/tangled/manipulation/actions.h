@@ -1,0 +1,94 @@
+// Untangling actions of the Tangled paper (§VI): Reidemeister I and II moves and node
+// deletion at a rope end, each made concrete as a pick point (grasped and dragged), a
+// drop point and a hold point (the other strand, held by the second gripper so it is
+// not dragged along), scored by Γ = ωᵀχ over candidate drop points.
+//
+// Works on the rope as perceived (or as the simulator's ground truth): an ordered
+// polyline from end A to end B in the table frame and its knot summary.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "tangled/core/geometry.h"
+#include "tangled/knot/rope.h"
+
+namespace tangled::manipulation {
+
+enum class MoveType { kReidemeisterI, kReidemeisterII, kNodeDeletion };
+std::string ToString(MoveType type);  // "reidemeister_1", "reidemeister_2", "node_deletion"
+
+// The features χ of one action. χ1–χ5 are the paper's; χ6 and χ7 go beyond it:
+//  χ1 distance from the drop point to the nearest rope not manipulated (rope diameters)
+//  χ2 1 / χ1
+//  χ3 cos α, α between the drag (pick → drop) and the rope just after the pick point
+//     (towards end B; towards end A for a node deletion at B)
+//  χ4 χ3 / χ1
+//  χ5 pieces of rope not manipulated that the straight drag line crosses
+//  χ6 closest approach of the dragging gripper's path to the hold point (diameters,
+//     capped at 20): the paper's failures were mostly arm collisions
+//  χ7 1 if the move is a first step of a fewest-move untangling plan, else 0
+inline constexpr int kNumActionFeatures = 7;
+using ActionFeatures = std::array<double, kNumActionFeatures>;
+
+// ω, the weights of Γ = ωᵀχ.
+struct ActionModel {
+  ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0};
+  std::string description = "hand-set";
+};
+
+struct Action {
+  MoveType type = MoveType::kNodeDeletion;
+  // Crossing labels (Eq. 4) the move is meant to remove.
+  std::vector<int> removes;
+  char end = 0;  // 'A' or 'B' for a node deletion, else 0
+  double pick_s_m = 0;  // arc length from end A of the picked rope point
+  double hold_s_m = 0;  // arc length from end A of the held rope point
+  Vec3 pick_W = Vec3::Zero();
+  Vec3 hold_W = Vec3::Zero();
+  Vec2 drop_xy_m = Vec2::Zero();  // where the picked point is put down (table plane)
+  // The arc-length interval [begin, end] of the rope the move displaces.
+  double moved_begin_s_m = 0, moved_end_s_m = 0;
+  ActionFeatures chi = {};
+  double score = 0;  // Γ
+  bool feasible = true;
+  std::string infeasible_reason;  // why not, when !feasible
+};
+
+struct CandidateOptions {
+  // Rope diameter (m): the unit of χ1 and χ6 and of the margins below.
+  double rope_diameter_m = 0.008;
+  // Scales of the drop offset tried per move (multiples of the move's natural offset).
+  std::vector<double> drop_scales = {0.8, 1.0, 1.3};
+  // Rotations of the drop offset tried per move (radians).
+  std::vector<double> drop_rotations_rad = {-0.45, 0.0, 0.45};
+  // How far past a crossing along the rope the pick (node deletion) or hold point sits
+  // (rope diameters), so that a gripper never closes on two strands.
+  double crossing_clearance_diameters = 3.0;
+  // Extra pull beyond the end piece's length for a node deletion (m).
+  double pull_margin_m = 0.04;
+  // Feasibility: the drop must lie in this table rectangle (m, table frame).
+  Vec2 workspace_min_m = Vec2(-0.45, -0.35);
+  Vec2 workspace_max_m = Vec2(0.45, 0.35);
+  // Feasibility: the straight distance from the drop to the hold point may be at most
+  // this fraction of the rope length between pick and hold (the rope would be stretched
+  // and the simulated rope explodes).
+  double max_stretch = 0.9;
+  // Budget of the plan search behind χ7 (diagrams expanded per candidate move).
+  int plan_max_states = 20000;
+};
+
+// Throws tangled::Error naming the field when an option is out of range.
+void Validate(const CandidateOptions& options);
+
+// Every candidate action for the rope: each RI loop, each RII bigon (moving either
+// strand) and a node deletion at each end that has an under-crossing, each with its
+// candidate drops and holds, featurised, scored with `model`, feasibility checked, sorted
+// best first (feasible ones before infeasible ones). Empty when the rope has no crossing.
+// Throws tangled::Error for a rope of fewer than 2 points or invalid options.
+std::vector<Action> CandidateActions(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,
+                                     const ActionModel& model = {},
+                                     const CandidateOptions& options = {});
+
+}  // namespace tangled::manipulation

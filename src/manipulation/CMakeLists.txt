@@ -1,0 +1,3 @@
+tangled_library(manipulation
+  SOURCES actions.cc
+  DEPS tangled::core tangled::knot)

@@ -1,0 +1,307 @@
+#include "tangled/manipulation/actions.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "tangled/core/error.h"
+#include "tangled/knot/analysis.h"
+#include "tangled/knot/reidemeister.h"
+#include "rope_curve.h"
+
+namespace tangled::manipulation {
+namespace {
+
+constexpr double kMinClearanceDiameters = 0.05;  // floor of χ1, so χ2 stays finite
+constexpr double kMaxClearanceDiameters = 50.0;  // cap of χ1 (no other rope at all)
+constexpr double kMaxArmGapDiameters = 20.0;     // cap of χ6
+constexpr int kApexSamples = 48;                 // samples of a loop searched for its apex
+
+Vec2 Rotate(const Vec2& v, double angle_rad) {
+  const double c = std::cos(angle_rad), s = std::sin(angle_rad);
+  return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
+}
+
+// The open-rope Gauss code with crossing id = label - 1, built from the summary's
+// crossings so that ids and labels agree by construction.
+knot::GaussCode CodeOf(const knot::RopeKnotSummary& summary) {
+  struct Passage {
+    double s;
+    int id;
+    bool over;
+  };
+  std::vector<Passage> passages;
+  knot::GaussCode code;
+  code.signs.resize(summary.crossings.size());
+  for (const knot::RopeCrossing& c : summary.crossings) {
+    TANGLED_CHECK(c.label >= 1 && c.label <= static_cast<int>(summary.crossings.size()),
+                  "crossing labels must be 1..n");
+    passages.push_back({c.s_over_m, c.label - 1, true});
+    passages.push_back({c.s_under_m, c.label - 1, false});
+    code.signs[c.label - 1] = c.sign;
+  }
+  std::sort(passages.begin(), passages.end(),
+            [](const Passage& a, const Passage& b) { return a.s < b.s; });
+  for (const Passage& p : passages) code.visits.push_back({p.id, p.over});
+  return code;
+}
+
+// A move before its drops are chosen: what it removes and where it grips.
+struct MoveSite {
+  MoveSite(MoveType t, std::vector<int> ids, char e = 0) : type(t), removes_ids(std::move(ids)), end(e) {}
+  MoveType type;
+  std::vector<int> removes_ids;  // crossing ids (label - 1)
+  char end = 0;
+  double pick_s = 0;
+  std::vector<double> hold_s;
+  Vec2 base_xy = Vec2::Zero();    // the drop is base + R(θ) · offset · scale
+  Vec2 offset_xy = Vec2::Zero();
+  Vec2 after_dir = Vec2::UnitX(); // "the rope after u" for χ3
+  double moved_begin = 0, moved_end = 0;
+};
+
+class CandidateBuilder {
+ public:
+  CandidateBuilder(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,
+                   const ActionModel& model, const CandidateOptions& options)
+      : curve_(rope_W), summary_(summary), model_(model), options_(options),
+        d_(options.rope_diameter_m), code_(CodeOf(summary)) {
+    clear_m_ = options.crossing_clearance_diameters * d_;
+    knot::PlanOptions plan;
+    plan.max_states = options.plan_max_states;
+    plan_moves_ = knot::OptimalUntanglingPlan(code_, plan).moves;
+  }
+
+  std::vector<Action> Build() {
+    std::vector<MoveSite> sites;
+    AddReidemeisterI(&sites);
+    AddReidemeisterII(&sites);
+    AddNodeDeletion('A', &sites);
+    AddNodeDeletion('B', &sites);
+    std::vector<Action> actions;
+    for (const MoveSite& site : sites) {
+      const double on_plan = OnOptimalPlan(site.removes_ids) ? 1.0 : 0.0;
+      for (double hold_s : site.hold_s) {
+        for (double scale : options_.drop_scales) {
+          for (double angle : options_.drop_rotations_rad) {
+            actions.push_back(MakeAction(site, hold_s, site.base_xy + Rotate(site.offset_xy, angle) * scale,
+                                         on_plan));
+          }
+        }
+      }
+    }
+    std::stable_sort(actions.begin(), actions.end(), [](const Action& a, const Action& b) {
+      if (a.feasible != b.feasible) return a.feasible;
+      return a.score > b.score;
+    });
+    return actions;
+  }
+
+ private:
+  const knot::RopeCrossing& Crossing(int id) const { return summary_.crossings[id]; }
+
+  bool OnOptimalPlan(const std::vector<int>& removes_ids) const {
+    if (plan_moves_ <= 0) return false;
+    knot::PlanOptions plan;
+    plan.max_states = options_.plan_max_states;
+    const int after = knot::OptimalUntanglingPlan(knot::RemoveCrossings(code_, removes_ids), plan).moves;
+    return after >= 0 && after == plan_moves_ - 1;
+  }
+
+  // Keeps a hold point only if it lies on the rope.
+  void AddHold(double s, MoveSite* site) const {
+    if (s >= 0 && s <= curve_.length()) site->hold_s.push_back(s);
+  }
+
+  void AddReidemeisterI(std::vector<MoveSite>* sites) const {
+    for (int id : knot::FindReidemeisterI(code_)) {
+      const knot::RopeCrossing& c = Crossing(id);
+      const double s1 = std::min(c.s_over_m, c.s_under_m), s2 = std::max(c.s_over_m, c.s_under_m);
+      // The loop's apex, farthest from the crossing: dragged through the crossing to the
+      // other side, the loop shrinks to nothing there (RI).
+      double apex_s = 0.5 * (s1 + s2), apex_gap = -1;
+      for (int k = 1; k < kApexSamples; ++k) {
+        const double s = s1 + (s2 - s1) * k / kApexSamples;
+        const double gap = (curve_.PointAt(s).head<2>() - c.p_xy_m).norm();
+        if (gap > apex_gap) apex_gap = gap, apex_s = s;
+      }
+      MoveSite site{MoveType::kReidemeisterI, {id}};
+      site.pick_s = apex_s;
+      site.base_xy = c.p_xy_m;
+      site.offset_xy = c.p_xy_m - curve_.PointAt(apex_s).head<2>();
+      site.after_dir = curve_.TangentAt(apex_s);
+      site.moved_begin = s1;
+      site.moved_end = s2;
+      AddHold(s1 - clear_m_, &site);
+      AddHold(s2 + clear_m_, &site);
+      if (!site.hold_s.empty()) sites->push_back(site);
+    }
+  }
+
+  void AddReidemeisterII(std::vector<MoveSite>* sites) const {
+    for (auto [x, y] : knot::FindReidemeisterII(code_)) {
+      const knot::RopeCrossing &cx = Crossing(x), &cy = Crossing(y);
+      const double over_lo = std::min(cx.s_over_m, cy.s_over_m), over_hi = std::max(cx.s_over_m, cy.s_over_m);
+      const double under_lo = std::min(cx.s_under_m, cy.s_under_m), under_hi = std::max(cx.s_under_m, cy.s_under_m);
+      // Either strand of the bigon may be moved off the other: the picked arc's middle
+      // is carried across the held arc's middle to its far side.
+      for (int moving_over = 1; moving_over >= 0; --moving_over) {
+        const double lo = moving_over ? over_lo : under_lo, hi = moving_over ? over_hi : under_hi;
+        const double other_lo = moving_over ? under_lo : over_lo, other_hi = moving_over ? under_hi : over_hi;
+        MoveSite site{MoveType::kReidemeisterII, {x, y}};
+        site.pick_s = 0.5 * (lo + hi);
+        const double hold = 0.5 * (other_lo + other_hi);
+        const Vec2 held_xy = curve_.PointAt(hold).head<2>();
+        site.base_xy = held_xy;
+        site.offset_xy = held_xy - curve_.PointAt(site.pick_s).head<2>();
+        if (site.offset_xy.norm() < 2 * d_) {
+          // The arcs' middles nearly coincide: push across the held strand instead.
+          const Vec2 t = curve_.TangentAt(hold);
+          site.offset_xy = Vec2(-t.y(), t.x()) * (4 * d_);
+        }
+        site.after_dir = curve_.TangentAt(site.pick_s);
+        site.moved_begin = lo;
+        site.moved_end = hi;
+        AddHold(hold, &site);
+        sites->push_back(site);
+      }
+    }
+  }
+
+  void AddNodeDeletion(char end, std::vector<MoveSite>* sites) const {
+    const int m = static_cast<int>(code_.visits.size());
+    std::vector<double> passage_s;  // arc length of each visit, in code order
+    for (const knot::Visit& v : code_.visits) {
+      const knot::RopeCrossing& c = Crossing(v.crossing);
+      passage_s.push_back(v.over ? c.s_over_m : c.s_under_m);
+    }
+    int k = -1;
+    if (end == 'A') {
+      for (int i = 0; i < m && k < 0; ++i)
+        if (!code_.visits[i].over) k = i;
+    } else {
+      for (int i = m - 1; i >= 0 && k < 0; --i)
+        if (!code_.visits[i].over) k = i;
+    }
+    if (k < 0) return;
+    MoveSite site{MoveType::kNodeDeletion, {}, end};
+    const int lo = end == 'A' ? 0 : k, hi = end == 'A' ? k : m - 1;
+    for (int i = lo; i <= hi; ++i) site.removes_ids.push_back(code_.visits[i].crossing);
+    std::sort(site.removes_ids.begin(), site.removes_ids.end());
+    site.removes_ids.erase(std::unique(site.removes_ids.begin(), site.removes_ids.end()),
+                           site.removes_ids.end());
+    const double s_under = passage_s[k];
+    const double length = curve_.length();
+    // Pull on the side of the crossing away from the end, along the rope, farther than
+    // the end piece is long, so that the end slides out under the held strand.
+    const double sign = end == 'A' ? 1.0 : -1.0;
+    site.pick_s = s_under + sign * clear_m_;
+    if (site.pick_s < 0 || site.pick_s > length) return;
+    const double end_piece = end == 'A' ? s_under : length - s_under;
+    site.after_dir = curve_.TangentAt(site.pick_s) * sign;
+    site.base_xy = curve_.PointAt(site.pick_s).head<2>();
+    site.offset_xy = site.after_dir * (end_piece + clear_m_ + options_.pull_margin_m);
+    site.moved_begin = end == 'A' ? 0.0 : site.pick_s;
+    site.moved_end = end == 'A' ? site.pick_s : length;
+    const knot::RopeCrossing& c = Crossing(code_.visits[k].crossing);
+    AddHold(c.s_over_m - clear_m_, &site);
+    AddHold(c.s_over_m + clear_m_, &site);
+    if (!site.hold_s.empty()) sites->push_back(site);
+  }
+
+  Action MakeAction(const MoveSite& site, double hold_s, const Vec2& drop_xy, double on_plan) const {
+    Action a;
+    a.type = site.type;
+    for (int id : site.removes_ids) a.removes.push_back(id + 1);
+    a.end = site.end;
+    a.pick_s_m = site.pick_s;
+    a.hold_s_m = hold_s;
+    a.pick_W = curve_.PointAt(site.pick_s);
+    a.hold_W = curve_.PointAt(hold_s);
+    a.drop_xy_m = drop_xy;
+    a.moved_begin_s_m = site.moved_begin;
+    a.moved_end_s_m = site.moved_end;
+
+    const Vec2 pick_xy = a.pick_W.head<2>(), hold_xy = a.hold_W.head<2>();
+    const double clearance =
+        std::clamp(curve_.DistanceOutside(drop_xy, site.moved_begin, site.moved_end) / d_,
+                   kMinClearanceDiameters, kMaxClearanceDiameters);
+    const Vec2 drag = drop_xy - pick_xy;
+    const double cos_alpha = drag.norm() > 0 ? drag.normalized().dot(site.after_dir) : 0.0;
+    a.chi[0] = clearance;
+    a.chi[1] = 1.0 / clearance;
+    a.chi[2] = cos_alpha;
+    a.chi[3] = cos_alpha / clearance;
+    a.chi[4] = curve_.CrossingsOutside(pick_xy, drop_xy, site.moved_begin, site.moved_end);
+    a.chi[5] = std::min(DistanceToSegment(hold_xy, pick_xy, drop_xy) / d_, kMaxArmGapDiameters);
+    a.chi[6] = on_plan;
+    a.score = 0;
+    for (int i = 0; i < kNumActionFeatures; ++i) a.score += model_.omega[i] * a.chi[i];
+
+    // Feasibility, judged before anything moves.
+    const double rope_between = std::abs(site.pick_s - hold_s);
+    if ((drop_xy.array() < options_.workspace_min_m.array()).any() ||
+        (drop_xy.array() > options_.workspace_max_m.array()).any()) {
+      a.feasible = false;
+      a.infeasible_reason = "drop point outside the workspace";
+    } else if ((drop_xy - hold_xy).norm() > options_.max_stretch * rope_between) {
+      a.feasible = false;
+      a.infeasible_reason = "would stretch the rope between the grippers";
+    } else if (rope_between < 2 * clear_m_) {
+      a.feasible = false;
+      a.infeasible_reason = "pick and hold points too close along the rope";
+    }
+    return a;
+  }
+
+  RopeCurve curve_;
+  const knot::RopeKnotSummary& summary_;
+  const ActionModel& model_;
+  const CandidateOptions& options_;
+  double d_;
+  double clear_m_ = 0;
+  knot::GaussCode code_;
+  int plan_moves_ = -1;
+};
+
+}  // namespace
+
+std::string ToString(MoveType type) {
+  switch (type) {
+    case MoveType::kReidemeisterI: return "reidemeister_1";
+    case MoveType::kReidemeisterII: return "reidemeister_2";
+    case MoveType::kNodeDeletion: return "node_deletion";
+  }
+  return "unknown";
+}
+
+void Validate(const CandidateOptions& o) {
+  auto fail = [](const std::string& field, double value, const std::string& rule) {
+    std::ostringstream text;
+    text << "CandidateOptions::" << field << " = " << value << "; must be " << rule;
+    throw Error(text.str());
+  };
+  if (!(o.rope_diameter_m > 0)) fail("rope_diameter_m", o.rope_diameter_m, "> 0");
+  if (o.drop_scales.empty()) throw Error("CandidateOptions::drop_scales is empty; give at least one");
+  for (double s : o.drop_scales)
+    if (!(s > 0)) fail("drop_scales[]", s, "> 0");
+  if (o.drop_rotations_rad.empty())
+    throw Error("CandidateOptions::drop_rotations_rad is empty; give at least one");
+  if (!(o.crossing_clearance_diameters > 0))
+    fail("crossing_clearance_diameters", o.crossing_clearance_diameters, "> 0");
+  if (!(o.pull_margin_m >= 0)) fail("pull_margin_m", o.pull_margin_m, ">= 0");
+  if (!(o.max_stretch > 0 && o.max_stretch <= 1)) fail("max_stretch", o.max_stretch, "in (0, 1]");
+  if ((o.workspace_min_m.array() >= o.workspace_max_m.array()).any())
+    throw Error("CandidateOptions::workspace_min_m must be below workspace_max_m");
+  if (o.plan_max_states < 1) fail("plan_max_states", o.plan_max_states, ">= 1");
+}
+
+std::vector<Action> CandidateActions(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,
+                                     const ActionModel& model, const CandidateOptions& options) {
+  Validate(options);
+  if (rope_W.size() < 2) throw Error("rope polyline has fewer than 2 points");
+  if (summary.crossings.empty()) return {};
+  return CandidateBuilder(rope_W, summary, model, options).Build();
+}
+
+}  // namespace tangled::manipulation

@@ -1,0 +1,1 @@
+tangled_test(actions DEPS tangled::manipulation)

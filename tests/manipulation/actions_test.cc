@@ -1,0 +1,239 @@
+#include "tangled/manipulation/actions.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "tangled/core/error.h"
+
+namespace tangled::manipulation {
+namespace {
+
+constexpr double kDiameter = 0.008;
+constexpr double kLow = 0.004;   // centre height of a strand lying on the table
+constexpr double kHigh = 0.012;  // centre height of a strand lying on another
+
+// Appends the straight piece to `to` (excluded start, included end), `n` steps.
+void LineTo(Polyline3* rope, const Vec3& to, int n = 20) {
+  const Vec3 from = rope->back();
+  for (int i = 1; i <= n; ++i) rope->push_back(from + (to - from) * (static_cast<double>(i) / n));
+}
+
+// A rope with one curl: a prolate cycloid (x = R t - D sin t, D = 2R) loops once around
+// t = 0; the pass after the loop (t > 0) lies on the pass before it.
+Polyline3 CurlRope() {
+  Polyline3 rope = {{-0.3, 0.12, kLow}};
+  const int n = 400;
+  for (int i = 0; i <= n; ++i) {
+    const double t = -std::numbers::pi + 2 * std::numbers::pi * i / n;
+    rope.push_back({0.03 * t - 0.06 * std::sin(t), 0.06 * (1 - std::cos(t)), t > 0 ? kHigh : kLow});
+  }
+  LineTo(&rope, {0.3, 0.12, kLow});
+  return rope;
+}
+
+// A strand along y = 0 with a second one dipping across it twice on top: an RII bigon.
+Polyline3 BigonRope() {
+  Polyline3 rope = {{-0.3, 0, kLow}};
+  LineTo(&rope, {0.3, 0, kLow}, 60);
+  LineTo(&rope, {0.3, 0.15, kLow});
+  LineTo(&rope, {0.08, 0.15, kLow});
+  LineTo(&rope, {0.0, -0.06, kHigh});
+  LineTo(&rope, {-0.08, 0.15, kLow});
+  LineTo(&rope, {-0.3, 0.15, kLow});
+  return rope;
+}
+
+// An overhand knot: the standard trefoil (x = sin t + 2 sin 2t, y = cos t - 2 cos 2t,
+// z = -sin 3t) cut open at the tip of a lobe (t = π/3, radius 3), both ends led straight
+// out along that lobe's direction.
+Polyline3 OverhandRope() {
+  Polyline3 rope;
+  const int n = 600;
+  const double t0 = std::numbers::pi / 3 + 0.25, t1 = t0 + 2 * std::numbers::pi - 0.5;
+  for (int i = 0; i <= n; ++i) {
+    const double t = t0 + (t1 - t0) * i / n;
+    const double x = std::sin(t) + 2 * std::sin(2 * t);
+    const double y = std::cos(t) - 2 * std::cos(2 * t);
+    rope.push_back({0.04 * x, 0.04 * y, kLow + 0.004 * (1 - std::sin(3 * t))});
+  }
+  const Vec3 out(0.866 * 0.12, 0.5 * 0.12, 0);
+  rope.insert(rope.begin(), Vec3(rope.front() + out));
+  rope.front().z() = kLow;
+  LineTo(&rope, rope.back() + out);
+  rope.back().z() = kLow;
+  return rope;
+}
+
+// Moves the rope as a Reidemeister II action would, to first order: the moved arc goes
+// with the pick point, lifted above everything, and the rope beside it follows with a
+// weight falling to 0 over one arc length on each side. A geometric check of the drop
+// directions (an RI loop instead slides through its crossing, which this does not model).
+Polyline3 ApplyRoughly(const Polyline3& rope, const Action& a) {
+  std::vector<double> s(rope.size(), 0.0);
+  for (std::size_t i = 1; i < rope.size(); ++i) s[i] = s[i - 1] + (rope[i] - rope[i - 1]).norm();
+  const double span = std::max(a.moved_end_s_m - a.moved_begin_s_m, 0.02);
+  const Vec2 shift = a.drop_xy_m - a.pick_W.head<2>();
+  Polyline3 out = rope;
+  for (std::size_t i = 0; i < rope.size(); ++i) {
+    double w = 1.0;
+    if (s[i] < a.moved_begin_s_m) w = std::max(0.0, 1 - (a.moved_begin_s_m - s[i]) / span);
+    if (s[i] > a.moved_end_s_m) w = std::max(0.0, 1 - (s[i] - a.moved_end_s_m) / span);
+    out[i].head<2>() += w * shift;
+    if (w > 0) out[i].z() += 0.05 * w;
+  }
+  return out;
+}
+
+CandidateOptions Options() {
+  CandidateOptions options;
+  options.rope_diameter_m = kDiameter;
+  return options;
+}
+
+TEST(CandidateActions, CurlGetsAReidemeisterIThatRemovesItsCrossing) {
+  const Polyline3 rope = CurlRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  ASSERT_EQ(summary.crossings.size(), 1u);
+  const std::vector<Action> actions = CandidateActions(rope, summary, {}, Options());
+  ASSERT_FALSE(actions.empty());
+  const Action& best = actions.front();
+  EXPECT_TRUE(best.feasible) << best.infeasible_reason;
+  EXPECT_EQ(best.type, MoveType::kReidemeisterI);
+  EXPECT_EQ(best.removes, std::vector<int>({1}));
+  // The pick is on the loop, the hold outside it.
+  const knot::RopeCrossing& c = summary.crossings[0];
+  const double s1 = std::min(c.s_over_m, c.s_under_m), s2 = std::max(c.s_over_m, c.s_under_m);
+  EXPECT_GT(best.pick_s_m, s1);
+  EXPECT_LT(best.pick_s_m, s2);
+  EXPECT_TRUE(best.hold_s_m < s1 || best.hold_s_m > s2);
+  // The drop lies on the far side of the crossing from the loop's apex.
+  const Vec2 apex = best.pick_W.head<2>() - c.p_xy_m, drop = best.drop_xy_m - c.p_xy_m;
+  EXPECT_LT(apex.dot(drop), 0.0);
+}
+
+TEST(CandidateActions, BigonGetsReidemeisterIIMovesOfEitherStrand) {
+  const Polyline3 rope = BigonRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  ASSERT_EQ(summary.crossings.size(), 2u);
+  const std::vector<Action> actions = CandidateActions(rope, summary, {}, Options());
+  bool over_moved = false, under_moved = false;
+  for (const Action& a : actions) {
+    if (a.type != MoveType::kReidemeisterII) continue;
+    EXPECT_EQ(a.removes, std::vector<int>({1, 2}));
+    // Pick and hold on different strands: one on the dip (high), one on y = 0 (low).
+    EXPECT_GT(std::abs(a.pick_W.z() - a.hold_W.z()), 0.5 * (kHigh - kLow));
+    over_moved |= a.pick_W.z() > a.hold_W.z();
+    under_moved |= a.pick_W.z() < a.hold_W.z();
+  }
+  EXPECT_TRUE(over_moved);
+  EXPECT_TRUE(under_moved);
+}
+
+TEST(CandidateActions, BestRIIDropOfTheOverStrandClearsTheUnderStrand) {
+  const Polyline3 rope = BigonRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  const std::vector<Action> actions = CandidateActions(rope, summary, {}, Options());
+  int checked = 0;
+  for (const Action& a : actions) {
+    if (a.type != MoveType::kReidemeisterII || !a.feasible || a.pick_W.z() < 0.5 * (kLow + kHigh)) continue;
+    // The dip's middle goes above the strand along y = 0 (which it crossed twice).
+    EXPECT_GT(a.drop_xy_m.y(), 0.02);
+    EXPECT_EQ(knot::AnalyzeRope(ApplyRoughly(rope, a)).crossings.size(), 0u);
+    ++checked;
+  }
+  EXPECT_GT(checked, 0);
+}
+
+TEST(CandidateActions, OverhandOffersNodeDeletionsAtBothEnds) {
+  const Polyline3 rope = OverhandRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  ASSERT_EQ(summary.crossings.size(), 3u);
+  ASSERT_FALSE(summary.untangled_paper);
+  const std::vector<Action> actions = CandidateActions(rope, summary, {}, Options());
+  bool end_a = false, end_b = false;
+  for (const Action& a : actions) {
+    EXPECT_EQ(a.type, MoveType::kNodeDeletion);  // a trefoil has no RI loop or RII bigon
+    end_a |= a.end == 'A' && a.feasible;
+    end_b |= a.end == 'B' && a.feasible;
+    // The pick is beyond the crossing, away from its end: the end piece slides out.
+    const knot::RopeCrossing& c = summary.crossings[a.removes.back() - 1];
+    if (a.end == 'A') {
+      EXPECT_GT(a.pick_s_m, std::min(c.s_under_m, c.s_over_m));
+    }
+  }
+  EXPECT_TRUE(end_a);
+  EXPECT_TRUE(end_b);
+  EXPECT_TRUE(actions.front().feasible);
+  // One node deletion leaves one crossing with the rope over-then-under: untangled in
+  // the paper's sense, so each is a first step of a one-move plan.
+  EXPECT_EQ(summary.optimal_moves, 1);
+  EXPECT_EQ(actions.front().chi[6], 1.0);
+}
+
+TEST(CandidateActions, NoCrossingNoAction) {
+  Polyline3 rope = {{-0.2, 0, kLow}};
+  LineTo(&rope, {0.2, 0.05, kLow});
+  EXPECT_TRUE(CandidateActions(rope, knot::AnalyzeRope(rope), {}, Options()).empty());
+}
+
+TEST(CandidateActions, RandomRopesGiveSortedFeasibleActionsThatRespectTheLimits) {
+  // Random walks with random heights: whatever the tangle, every feasible action keeps
+  // its drop in the workspace and the grippers no farther apart than the rope allows.
+  std::mt19937 rng(424242);
+  std::uniform_real_distribution<double> turn(-0.9, 0.9), height(kLow, kHigh);
+  const CandidateOptions options = Options();
+  int with_actions = 0, with_crossings = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    Polyline3 rope = {{-0.1, 0, kLow}};
+    double heading = 0;
+    for (int i = 0; i < 60; ++i) {
+      heading += turn(rng);
+      const Vec3 step(0.012 * std::cos(heading), 0.012 * std::sin(heading), 0);
+      rope.push_back(rope.back() + step);
+      rope.back().z() = height(rng);
+    }
+    const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+    const std::vector<Action> actions = CandidateActions(rope, summary, {}, options);
+    with_actions += !actions.empty();
+    with_crossings += !summary.crossings.empty();
+    for (std::size_t i = 0; i < actions.size(); ++i) {
+      const Action& a = actions[i];
+      ASSERT_TRUE(std::isfinite(a.score));
+      if (i > 0 && actions[i - 1].feasible == a.feasible) {
+        EXPECT_GE(actions[i - 1].score, a.score);
+      }
+      if (i > 0) {
+        EXPECT_TRUE(actions[i - 1].feasible || !a.feasible);
+      }
+      if (!a.feasible) continue;
+      EXPECT_TRUE((a.drop_xy_m.array() >= options.workspace_min_m.array()).all());
+      EXPECT_TRUE((a.drop_xy_m.array() <= options.workspace_max_m.array()).all());
+      EXPECT_LE((a.drop_xy_m - a.hold_W.head<2>()).norm(),
+                options.max_stretch * std::abs(a.pick_s_m - a.hold_s_m) + 1e-12);
+      EXPECT_FALSE(a.removes.empty());
+      EXPECT_GE(a.chi[0], 0.05);
+    }
+  }
+  // Every rope with a crossing can be worked on: each crossing has an under passage, so
+  // a node deletion is always among the candidates.
+  EXPECT_EQ(with_actions, with_crossings);
+  EXPECT_GE(with_crossings, 5);
+}
+
+TEST(CandidateActions, InvalidOptionsNameTheField) {
+  CandidateOptions options = Options();
+  options.max_stretch = 1.5;
+  const Polyline3 rope = CurlRope();
+  try {
+    CandidateActions(rope, knot::AnalyzeRope(rope), {}, options);
+    FAIL() << "expected tangled::Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "CandidateOptions::max_stretch = 1.5; must be in (0, 1]");
+  }
+}
+
+}  // namespace
+}  // namespace tangled::manipulation
