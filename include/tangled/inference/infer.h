@@ -20,8 +20,8 @@ struct CrossingJudgementOptions {
   // Heights of a strand are read from rope points beside the crossing, between these
   // distances along the strand (in rope diameters): beyond the other strand's half
   // width, where the under strand is visible, and close enough to stay on the crossing.
-  double near_diameters = 0.7;
-  double far_diameters = 2.5;
+  double near_diameters = 1.0;
+  double far_diameters = 3.0;
   // Points within this lateral distance of the strand's line belong to it (diameters),
   // unless they are within `other_exclusion_diameters` of the other strand's line.
   double lateral_diameters = 0.5;
