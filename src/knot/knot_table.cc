@@ -221,4 +221,56 @@ std::string KnotTable::Identify(const Laurent& jones, const Laurent& alexander,
   return Join(found);
 }
 
+namespace {
+
+std::vector<std::string> Split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char ch : s) {
+    if (ch == sep) {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+}  // namespace
+
+std::string KnotTable::MirrorName(const std::string& name) const {
+  if (name == "unknot" || name == "unknown") return name;
+  std::vector<std::string> alternatives;
+  for (const std::string& alt : Split(name, '|')) {
+    std::vector<std::pair<int, bool>> factors;
+    for (std::string f : Split(alt, '#')) {
+      bool star = !f.empty() && f.back() == '*';
+      if (star) f.pop_back();
+      int index = -1;
+      for (int i = 0; i < static_cast<int>(entries_.size()); ++i)
+        if (entries_[i].name == f) index = i;
+      if (index < 0) throw Error("knot name '" + name + "': '" + f + "' is not in the table");
+      const bool symmetric = entries_[index].jones == entries_[index].jones.InverseVariable();
+      factors.push_back({index, symmetric ? false : !star});
+    }
+    std::sort(factors.begin(), factors.end());
+    std::string out;
+    for (const auto& [index, star] : factors) {
+      if (!out.empty()) out += "#";
+      out += entries_[index].name + (star ? "*" : "");
+    }
+    alternatives.push_back(out);
+  }
+  std::sort(alternatives.begin(), alternatives.end());
+  std::string out;
+  for (const auto& a : alternatives) out += (out.empty() ? "" : "|") + a;
+  return out;
+}
+
+bool KnotTable::SameUpToMirror(const std::string& a, const std::string& b) const {
+  return a == b || MirrorName(a) == b;
+}
+
 }  // namespace tangled::knot

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "tangled/core/error.h"
 #include "tangled/knot/analysis.h"
 #include "tangled/knot/invariants.h"
 #include "tangled/knot/knot_table.h"
@@ -110,6 +111,20 @@ TEST(Reidemeister, GrannyAndSquareKnotsAreToldApart) {
   EXPECT_EQ(AnalyzeClosedDiagram(ConnectedSum(Mirror(t), Mirror(t))).knot, "3_1*#3_1*");
   EXPECT_EQ(AnalyzeClosedDiagram(ConnectedSum(t, Mirror(t))).knot, "3_1#3_1*");
   EXPECT_EQ(AnalyzeClosedDiagram(ConnectedSum(Mirror(t), t)).knot, "3_1#3_1*");
+}
+
+TEST(KnotNames, MirrorNameMatchesTheIdentifiedMirror) {
+  const KnotTable& table = KnotTable::Builtin();
+  const GaussCode t = TableDiagram("3_1"), f = TableDiagram("4_1"), c = TableDiagram("5_2");
+  for (const GaussCode& g : {t, f, c, ConnectedSum(t, t), ConnectedSum(t, Mirror(t)),
+                             ConnectedSum(c, Mirror(t)), ConnectedSum(f, t)}) {
+    const std::string name = AnalyzeClosedDiagram(g).knot;
+    EXPECT_EQ(table.MirrorName(name), AnalyzeClosedDiagram(Mirror(g)).knot) << name;
+    EXPECT_TRUE(table.SameUpToMirror(name, AnalyzeClosedDiagram(Mirror(g)).knot));
+  }
+  EXPECT_FALSE(table.SameUpToMirror("3_1#3_1", "3_1#3_1*"));  // granny is not square
+  EXPECT_EQ(table.MirrorName("unknot"), "unknot");
+  EXPECT_THROW(table.MirrorName("11_1"), Error);
 }
 
 TEST(Reidemeister, ScrambledUnknotsOfTenOrMoreCrossingsAreProvenUnknots) {

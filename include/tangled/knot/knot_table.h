@@ -48,6 +48,15 @@ class KnotTable {
   std::string Identify(const Laurent& jones, const Laurent& alexander,
                        const GaussCode& diagram) const;
 
+  // The name Identify gives the mirror image: stars toggled on every factor whose Jones
+  // is not symmetric, factors re-sorted ("3_1" -> "3_1*", "3_1#3_1" -> "3_1*#3_1*",
+  // "3_1#3_1*" -> itself, "4_1" -> itself); "unknot"/"unknown" unchanged; ties a|b mapped
+  // elementwise. Throws tangled::Error for a name with a factor not in the table.
+  std::string MirrorName(const std::string& name) const;
+  // True if the names are equal or mirror images (e.g. a simulated overhand tied with
+  // either handedness against the configuration name "3_1").
+  bool SameUpToMirror(const std::string& a, const std::string& b) const;
+
  private:
   void BuildIndex();
   struct Candidate {
