@@ -1,6 +1,9 @@
 // Gauss and PD codes: parsing, printing, conversions and the errors malformed codes get.
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <random>
+
 #include "tangled/core/error.h"
 #include "tangled/knot/gauss_code.h"
 #include "tangled/knot/invariants.h"
@@ -103,6 +106,58 @@ TEST(GaussCode, MalformedCodesSayWhatIsWrong) {
   EXPECT_NE(ErrorOf([] { ParseGaussCode("O1+ U2- U1+ O2-", false); }).find("planar"),
             std::string::npos);
   EXPECT_NO_THROW(ParseGaussCode("O1+ U2+ U1+ O2+", false));
+}
+
+TEST(Parsers, RandomTextIsRejectedCleanlyOrParsed) {
+  // 20000 random strings over the codes' alphabets: each parses or throws tangled::Error,
+  // never anything else (the sanitizer build checks for memory errors too).
+  std::mt19937_64 rng(42);
+  const std::string pd_chars = "X[],;0123456789 -x";
+  const std::string gauss_chars = "OU0123456789+- ,ou";
+  int parsed_pd = 0, parsed_gauss = 0;
+  for (int i = 0; i < 10000; ++i) {
+    std::string a, b;
+    const int len = static_cast<int>(rng() % 40);
+    for (int k = 0; k < len; ++k) a += pd_chars[rng() % pd_chars.size()];
+    for (int k = 0; k < len; ++k) b += gauss_chars[rng() % gauss_chars.size()];
+    try {
+      const GaussCode g = GaussFromPd(ParsePdCode(a));
+      JonesPolynomial(g);
+      ++parsed_pd;
+    } catch (const Error&) {
+    }
+    try {
+      ParseGaussCode(b, false);
+      ++parsed_gauss;
+    } catch (const Error&) {
+    }
+  }
+  EXPECT_GT(parsed_pd, 0);  // "" and "[]" at least
+  EXPECT_GT(parsed_gauss, 0);
+  // Mutated valid codes reach the deeper checks (orientation, components, planarity).
+  const PdCode base =
+      ParsePdCode("X[1,7,2,6] X[3,10,4,11] X[5,3,6,2] X[7,1,8,12] X[9,4,10,5] X[11,9,12,8]");
+  int valid = 0, rejected = 0;
+  for (int i = 0; i < 3000; ++i) {
+    PdCode pd = base;
+    auto& x = pd.crossings[rng() % pd.crossings.size()];
+    if (rng() % 2) {
+      std::swap(x[rng() % 4], x[rng() % 4]);
+    } else {
+      std::swap(x[rng() % 4], pd.crossings[rng() % pd.crossings.size()][rng() % 4]);
+    }
+    try {
+      const GaussCode g = GaussFromPd(ParsePdCode(ToString(pd)));
+      ValidateGaussCode(g);
+      JonesPolynomial(g);
+      AlexanderPolynomial(g);
+      ++valid;
+    } catch (const Error&) {
+      ++rejected;
+    }
+  }
+  EXPECT_GT(valid, 0);
+  EXPECT_GT(rejected, 0);
 }
 
 TEST(Laurent, ParsesKnotInfoSyntaxAndPrints) {
