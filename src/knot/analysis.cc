@@ -77,7 +77,8 @@ ClosedAnalysis AnalyzeClosedDiagram(const GaussCode& closed_code) {
   a.alexander = AlexanderPolynomial(a.simplified);
   const Laurent one(1);
   const bool trivial_invariants = a.jones == one && a.alexander == one;
-  if (trivial_invariants && a.simplified.NumCrossings() > 0 && !IsMonotone(a.simplified)) {
+  const bool monotone = IsMonotone(closed_code) || IsMonotone(a.simplified);
+  if (trivial_invariants && a.simplified.NumCrossings() > 0 && !monotone) {
     // Possibly the unknot: try harder to prove it, with several seeded detours.
     for (std::uint64_t seed = 1; seed <= 3 && a.simplified.NumCrossings() > 0; ++seed) {
       SimplifyOptions heavy;
@@ -87,7 +88,7 @@ ClosedAnalysis AnalyzeClosedDiagram(const GaussCode& closed_code) {
     }
   }
   a.simplified_crossings = a.simplified.NumCrossings();
-  if (a.simplified_crossings == 0 || IsMonotone(closed_code) || IsMonotone(a.simplified)) {
+  if (a.simplified_crossings == 0 || monotone) {
     a.is_unknot = Verdict::kYes;
   } else if (!trivial_invariants) {
     a.is_unknot = Verdict::kNo;
