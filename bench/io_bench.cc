@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <set>
 
 #include "rope_scene.h"
 #include "tangled/core/atomic_file.h"
@@ -34,10 +35,11 @@ fs::path BenchDir() {
   return dir;
 }
 
-// The file of `encoding` (written once), e.g. /tmp/tangled_io_bench/binary.pcd.
+// The file of `encoding`, e.g. /tmp/tangled_io_bench/binary.pcd, written once per run.
 fs::path BenchFile(const std::string& extension, Encoding encoding) {
+  static std::set<fs::path> written;
   const fs::path path = BenchDir() / (ToString(encoding) + extension);
-  if (!fs::exists(path)) WriteCloud(path, BenchCloud(), encoding);
+  if (written.insert(path).second) WriteCloud(path, BenchCloud(), encoding);
   return path;
 }
 

@@ -74,7 +74,9 @@ TEST(PclWritten, AllEncodingsOfTheSameCloudAgree) {
       }
       differing_rgb += other.rgba[i] != binary.rgba[i];
     }
-    if (!text) EXPECT_EQ(differing_xyz, 0);
+    if (!text) {
+      EXPECT_EQ(differing_xyz, 0);
+    }
     EXPECT_EQ(beyond_text_precision, 0);
     EXPECT_EQ(differing_rgb, 0);
   }
