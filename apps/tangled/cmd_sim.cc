@@ -31,6 +31,8 @@ struct DatasetOptions {
   int per_cell = 1;
   std::uint64_t seed = 1;
   int jobs = 2;
+  std::string ropes;  // comma-separated subset, empty = all five
+  std::string knots;  // comma-separated subset of 1..10 or names, empty = all ten
   bool check = false;
   bool json = false;
 };
@@ -91,10 +93,31 @@ int RunDataset(const DatasetOptions& o) {
     int configuration;
     int index;
   };
+  auto split = [](const std::string& list) {
+    std::vector<std::string> items;
+    std::string item;
+    for (char c : list + ",") {
+      if (c == ',') {
+        if (!item.empty()) items.push_back(item);
+        item.clear();
+      } else {
+        item += c;
+      }
+    }
+    return items;
+  };
+  std::vector<sim::RopeType> ropes;
+  for (const auto& name : split(o.ropes)) ropes.push_back(sim::ParseRopeType(name));
+  if (ropes.empty()) ropes = sim::AllRopeTypes();
+  std::vector<int> configurations;
+  for (const auto& name : split(o.knots)) configurations.push_back(sim::FindConfiguration(name).id);
+  if (configurations.empty()) {
+    for (const auto& config : sim::KnotConfigurations()) configurations.push_back(config.id);
+  }
   std::vector<Cell> cells;
-  for (sim::RopeType rope : sim::AllRopeTypes()) {
-    for (const auto& config : sim::KnotConfigurations()) {
-      for (int k = 0; k < o.per_cell; ++k) cells.push_back({rope, config.id, k});
+  for (sim::RopeType rope : ropes) {
+    for (int id : configurations) {
+      for (int k = 0; k < o.per_cell; ++k) cells.push_back({rope, id, k});
     }
   }
   std::vector<nlohmann::json> results(cells.size());
@@ -215,6 +238,10 @@ void AddSimCommands(CLI::App& app, Action& action) {
       ->capture_default_str();
   dataset->add_option("--jobs", dataset_options->jobs, "Scenes simulated in parallel")
       ->capture_default_str();
+  dataset->add_option("--ropes", dataset_options->ropes,
+                      "Only these rope types (comma-separated; default all five)");
+  dataset->add_option("--knots", dataset_options->knots,
+                      "Only these configurations (comma-separated 1..10 or names; default all ten)");
   dataset->add_flag("--check", dataset_options->check,
                     "Exit 1 unless every scene kept its knot type with its ends in view");
   dataset->add_flag("--json", dataset_options->json, "Print the summary as JSON");

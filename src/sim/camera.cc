@@ -24,11 +24,15 @@ double Uniform01(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) 
   const std::uint64_t h = Mix(Mix(seed ^ (stream * 0xD1B54A32D192ED03ull)) + index);
   return (static_cast<double>(h >> 11) + 0.5) * (1.0 / 9007199254740992.0);
 }
+// Approximately standard normal: the sum of four 16-bit uniforms of one hash (Irwin-Hall,
+// rescaled to unit variance; tails end at 3.46 sigma), ~10x cheaper than Box-Muller,
+// which matters at 300k pixels per frame.
 double Gaussian(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
-  // Box-Muller on two independent uniforms.
-  const double u1 = Uniform01(seed, stream, 2 * index);
-  const double u2 = Uniform01(seed, stream, 2 * index + 1);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+  const std::uint64_t h = Mix(Mix(seed ^ (stream * 0xD1B54A32D192ED03ull)) + index);
+  const double sum = static_cast<double>((h & 0xFFFF) + ((h >> 16) & 0xFFFF) +
+                                         ((h >> 32) & 0xFFFF) + (h >> 48));
+  constexpr double kMean = 2.0 * 65535.0, kSigma = 65536.0 * 0.5773502691896258;  // sqrt(4/12)
+  return (sum - kMean) / kSigma;
 }
 
 enum Stream : std::uint64_t {
@@ -104,11 +108,17 @@ CameraSetup SampleCamera(const CameraOptions& options, std::uint64_t seed, const
   const double tilt = options.max_tilt_rad * std::sqrt(u01(rng));
   const double azimuth = 2 * M_PI * u01(rng);
   const double yaw = 2 * M_PI * u01(rng);
-  const Vec3 up(std::sin(tilt) * std::cos(azimuth), std::sin(tilt) * std::sin(azimuth),
-                std::cos(tilt));
-  const Vec3 position = target_W + (h / std::cos(tilt)) * up;
+  return LookDownAt(options, h, tilt, azimuth, yaw, target_W);
+}
+
+CameraSetup LookDownAt(const CameraOptions& options, double height_m, double tilt_rad,
+                       double azimuth_rad, double yaw_rad, const Vec3& target_W) {
+  options.Validate();
+  const Vec3 up(std::sin(tilt_rad) * std::cos(azimuth_rad), std::sin(tilt_rad) * std::sin(azimuth_rad),
+                std::cos(tilt_rad));
+  const Vec3 position = target_W + (height_m / std::cos(tilt_rad)) * up;
   const Vec3 z_C = -up;
-  const Vec3 a(std::cos(yaw), std::sin(yaw), 0);
+  const Vec3 a(std::cos(yaw_rad), std::sin(yaw_rad), 0);
   const Vec3 x_C = (a - a.dot(z_C) * z_C).normalized();
   const Vec3 y_C = z_C.cross(x_C);
   CameraSetup camera;
@@ -335,8 +345,9 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
         const double shade = 0.45 + 0.55 * std::max(0.0f, cast.normal_W[src].dot(light));
         for (int k = 0; k < 3; ++k) rgb[k] = rope.color_rgb[k] * shade;
       }
+      // Sensor noise of the colour camera, as brightness noise (one draw per pixel).
+      const double noise = options.noise ? 3.0 * Gaussian(seed, kColourNoise, dst) : 0.0;
       for (int k = 0; k < 3; ++k) {
-        const double noise = options.noise ? 3.0 * Gaussian(seed, kColourNoise, 3 * dst + k) : 0.0;
         frame.rgb.rgb[3 * dst + k] =
             static_cast<std::uint8_t>(std::clamp(std::lround(rgb[k] + noise), 0L, 255L));
       }

@@ -11,10 +11,12 @@ double PolylineLength(const Polyline3& curve) {
   return total;
 }
 
-Polyline3 ResampleByChord(const Polyline3& curve, double chord_m) {
+Polyline3 ResampleByChord(const Polyline3& curve, double chord_m, std::vector<double>* where) {
   Polyline3 out;
+  if (where) where->clear();
   if (curve.empty()) return out;
   out.push_back(curve.front());
+  if (where) where->push_back(0.0);
   std::size_t seg = 0;  // the next point is searched on segments seg, seg+1, ...
   double t_start = 0;   // ... beginning at this parameter of segment seg
   const double r2 = chord_m * chord_m;
@@ -33,6 +35,7 @@ Polyline3 ResampleByChord(const Polyline3& curve, double chord_m) {
       for (double t : {(-qb - sq) / (2 * qa), (-qb + sq) / (2 * qa)}) {
         if (t >= t_start - 1e-12 && t <= 1.0) {
           out.push_back(a + t * d);
+          if (where) where->push_back(static_cast<double>(seg) + t);
           t_start = t;
           found = true;
           break;

@@ -288,7 +288,8 @@ Polyline3 ConfigurationCurve(int id, const DiagramOptions& options) {
   }
 
   // Size: strands several diameters apart; slack varies the spacing.
-  const double spacing_m = std::max(0.034, 3.4 * options.rope_diameter_m) * uniform(1.0, 1.25);
+  const double min_spacing_m = std::max(0.034, 3.4 * options.rope_diameter_m);
+  const double spacing_m = min_spacing_m * uniform(1.0, 1.25);
   Polyline3 curve = Smooth(b.points, 8);
   // Bend the whole diagram along a gentle arc (shape variation), then scale to meters.
   const double bend = uniform(-1.0, 1.0) / 14.0;  // 1/radius in diagram units
@@ -309,22 +310,48 @@ Polyline3 ConfigurationCurve(int id, const DiagramOptions& options) {
     }
     p = Vec3(x * spacing_m, y * spacing_m, 0.01 * p.z());
   }
-  // Pose: a random rotation; shrink if the rotated diagram would not fit.
-  const double angle = uniform(-M_PI, M_PI);
+  // Pose: a random rotation, redrawn (up to 64 times) while the rotated diagram does not
+  // fit the table area; shrunk only if no drawn rotation fits.
+  auto fit_of = [&](double a, Vec2* lo_out, Vec2* hi_out) {
+    const Eigen::Rotation2Dd r(a);
+    Vec2 lo2(1e9, 1e9), hi2(-1e9, -1e9);
+    for (const Vec3& p : curve) {
+      const Vec2 q = r * p.head<2>();
+      lo2 = lo2.cwiseMin(q);
+      hi2 = hi2.cwiseMax(q);
+    }
+    *lo_out = lo2;
+    *hi_out = hi2;
+    const Vec2 e = hi2 - lo2;
+    return std::min(options.max_extent_x_m / e.x(), options.max_extent_y_m / e.y());
+  };
+  double angle = uniform(-M_PI, M_PI);
+  Vec2 rlo, rhi;
+  double best_fit = fit_of(angle, &rlo, &rhi);
+  for (int attempt = 0; attempt < 64 && best_fit < 1.0; ++attempt) {
+    const double candidate = uniform(-M_PI, M_PI);
+    Vec2 clo, chi;
+    const double f = fit_of(candidate, &clo, &chi);
+    if (f > best_fit) {
+      best_fit = f;
+      angle = candidate;
+    }
+  }
+  best_fit = fit_of(angle, &rlo, &rhi);
   const Eigen::Rotation2Dd rot(angle);
-  Vec2 rlo(1e9, 1e9), rhi(-1e9, -1e9);
   for (Vec3& p : curve) {
     const Vec2 q = rot * p.head<2>();
     p.x() = q.x();
     p.y() = q.y();
-    rlo = rlo.cwiseMin(q);
-    rhi = rhi.cwiseMax(q);
   }
   const Vec2 extent = rhi - rlo;
-  const double fit = std::min({1.0, options.max_extent_x_m / extent.x(),
-                               options.max_extent_y_m / extent.y()});
+  // Shrinking takes away slack, never below the smallest strand spacing: a diagram that
+  // still does not fit overhangs the area (the camera then backs off, see Scene).
+  const double fit = std::max(min_spacing_m / spacing_m,
+                              std::min({1.0, options.max_extent_x_m / extent.x(),
+                                        options.max_extent_y_m / extent.y()}));
   const Vec2 centre = 0.5 * (rlo + rhi);
-  const Vec2 room = Vec2(options.max_extent_x_m, options.max_extent_y_m) - fit * extent;
+  const Vec2 room = (Vec2(options.max_extent_x_m, options.max_extent_y_m) - fit * extent).cwiseMax(0.0);
   const Vec2 shift(uniform(-0.5, 0.5) * room.x(), uniform(-0.5, 0.5) * room.y());
   for (Vec3& p : curve) {
     const Vec2 q = fit * (p.head<2>() - centre) + shift;

@@ -86,46 +86,33 @@ LaidRope LayOnTable(const Polyline3& curve_W, const RopeParameters& rope,
                 std::to_string(4 * l) + " m (4 links) are needed");
   }
 
-  // Intent of each flattened input point: its input height.
-  auto intent_along = [&](const Polyline3& flat_curve, const Polyline3& joints) {
-    // Map each joint to the input curve by walking both at once (joints are in order).
-    std::vector<double> out(joints.size(), 0);
-    std::size_t seg = 0;
-    for (std::size_t k = 0; k < joints.size(); ++k) {
-      double best = 1e300, best_z = 0;
-      for (std::size_t s = seg; s + 1 < flat_curve.size() && s < seg + 64; ++s) {
-        const Vec2 a = flat_curve[s].head<2>(), b = flat_curve[s + 1].head<2>();
-        const Vec2 dd = b - a;
-        const double len2 = dd.squaredNorm();
-        const double t = len2 > 0 ? std::clamp((joints[k].head<2>() - a).dot(dd) / len2, 0.0, 1.0) : 0;
-        const double dist = (a + t * dd - joints[k].head<2>()).squaredNorm();
-        if (dist < best) {
-          best = dist;
-          best_z = (1 - t) * curve_W[s].z() + t * curve_W[s + 1].z();
-          seg = std::max(seg, s);
-        }
-      }
-      out[k] = best_z;
+  // The stacking intent of resampled points: the input heights, carried along by the
+  // resampling's positions on the curve it resampled.
+  auto carry = [](const std::vector<double>& values, const std::vector<double>& where) {
+    std::vector<double> out(where.size());
+    for (std::size_t k = 0; k < where.size(); ++k) {
+      const std::size_t seg = std::min(static_cast<std::size_t>(where[k]), values.size() - 2);
+      const double t = where[k] - static_cast<double>(seg);
+      out[k] = (1 - t) * values[seg] + t * values[seg + 1];
     }
     return out;
   };
+  std::vector<double> input_z(curve_W.size());
+  for (std::size_t k = 0; k < curve_W.size(); ++k) input_z[k] = curve_W[k].z();
 
   LaidRope laid;
   laid.link_length_m = l;
-  Polyline3 joints = ResampleByChord(flat, l);
-  std::vector<double> intent = intent_along(flat, joints);
+  std::vector<double> where;
+  Polyline3 joints = ResampleByChord(flat, l, &where);
+  std::vector<double> intent = carry(input_z, where);
   for (Vec3& p : joints) p.z() = r;
-  for (int round = 0; round < 4; ++round) {
+  for (int round = 0; round < 8; ++round) {
     int iterations = 0;
-    int raised = 0;
-    while ((raised = StackOnce(joints, intent, d, options)) > 0 && ++iterations < 60) {
+    while (StackOnce(joints, intent, d, options) > 0 && ++iterations < 60) {
     }
     // Heights lengthen the links: resample the 3D curve to equal links again and check.
-    const Polyline3 resampled = ResampleByChord(joints, l);
-    Polyline3 resampled_flat = resampled;
-    for (Vec3& p : resampled_flat) p.z() = 0;
-    intent = intent_along(flat, resampled_flat);
-    joints = resampled;
+    joints = ResampleByChord(joints, l, &where);
+    intent = carry(intent, where);
     Polyline3 check = joints;
     if (StackOnce(check, intent, d, options) == 0) break;
   }

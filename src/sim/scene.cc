@@ -115,7 +115,8 @@ Scene::Scene(const SceneSpec& spec, const SceneOptions& options) : spec_(spec), 
   settle_ = physics_->Settle(options.settle);
 
   // The camera looks at the middle of the settled rope; if the sampled pose does not
-  // show all of it, fall back to the highest, straight-down pose of the allowed range.
+  // show all of it, it is turned (image x along the rope's longer side first) and raised
+  // to the top of the allowed range, straight down.
   Vec2 lo(1e300, 1e300), hi(-1e300, -1e300);
   for (const Vec3& p : physics_->JointPoints()) {
     lo = lo.cwiseMin(p.head<2>());
@@ -123,11 +124,12 @@ Scene::Scene(const SceneSpec& spec, const SceneOptions& options) : spec_(spec), 
   }
   const Vec3 target(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), 0.0);
   camera_ = SampleCamera(options.camera, Mix(spec.seed ^ (kSeedCamera << 56)), target);
-  if (!RopeInView(20)) {
-    CameraOptions high = options.camera;
-    high.min_height_m = high.max_height_m;
-    high.max_tilt_rad = 0;
-    camera_ = SampleCamera(high, Mix(spec.seed ^ (kSeedCamera << 56)), target);
+  const double long_side = (hi.x() - lo.x()) >= (hi.y() - lo.y()) ? 0.0 : M_PI / 2;
+  for (int attempt = 0; attempt < 8 && !RopeInView(20); ++attempt) {
+    const double height = attempt < 4 ? 0.5 * (options.camera.min_height_m + options.camera.max_height_m)
+                                      : options.camera.max_height_m;
+    const double yaw = long_side + (attempt % 4) * M_PI / 4;
+    camera_ = LookDownAt(options.camera, height, 0.0, 0.0, yaw, target);
   }
 }
 

@@ -64,6 +64,11 @@ struct CameraSetup {
 
 // A camera at a seeded height and tilt looking at `target_W` (a point on the table).
 CameraSetup SampleCamera(const CameraOptions& options, std::uint64_t seed, const Vec3& target_W);
+// The camera `height_m` above the table looking at `target_W`, its optical axis tilted
+// `tilt_rad` from straight down toward azimuth `azimuth_rad`, the image's x axis along
+// table direction `yaw_rad` (both about the table's z from its x axis).
+CameraSetup LookDownAt(const CameraOptions& options, double height_m, double tilt_rad,
+                       double azimuth_rad, double yaw_rad, const Vec3& target_W);
 
 // Projects a table-frame point to pixel coordinates; false when behind the camera.
 bool ProjectToPixel(const CameraSetup& camera, const Vec3& p_W, Vec2* pixel);

@@ -22,7 +22,7 @@ struct LayOptions {
   // Vertical gap kept between stacked strands, in diameters (>= 1: no overlap).
   double stack_gap_diameters = 1.04;
   // Steepest slope of a lifted strand (rise per run).
-  double max_slope = 0.45;
+  double max_slope = 0.9;
 
   void Validate() const;
 };

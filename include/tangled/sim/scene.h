@@ -39,8 +39,8 @@ struct SceneOptions {
   CameraOptions camera;
   ExecutionOptions execution;
   // Largest extent of the knot diagrams on the table (m).
-  double diagram_extent_x_m = 0.80;
-  double diagram_extent_y_m = 0.58;
+  double diagram_extent_x_m = 0.84;
+  double diagram_extent_y_m = 0.62;
 };
 
 // The ground truth of the scene as it is now.

@@ -1,0 +1,6 @@
+tangled_test(sim_basics DEPS tangled::sim)
+tangled_test(rope_physics DEPS tangled::sim)
+tangled_test(camera DEPS tangled::sim)
+tangled_test(scene DEPS tangled::sim tangled::knot)
+tangled_test(manipulation DEPS tangled::sim tangled::knot)
+tangled_test(sim_cli DEPS tangled::sim nlohmann_json::nlohmann_json)

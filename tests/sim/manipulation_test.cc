@@ -1,0 +1,156 @@
+// Pick-and-place in the simulator: refusals with reasons, a strand dragged over another
+// ends on top, and random moves across rope types never blow the physics up.
+//
+// TANGLED_SIM_ACTIONS=N in the environment sets the number of random moves of
+// RandomMovesNeverBreakThePhysics (default 6, 2 under AddressSanitizer); the figure in
+// docs/SIMULATION.md is from N = 200.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <random>
+
+#include "sim_test_util.h"
+#include "tangled/knot/rope.h"
+#include "tangled/sim/scene.h"
+
+namespace tangled::sim {
+namespace {
+
+// A U: strand 1 along y = -6 cm from x = -0.25 to 0.2, a turn, strand 2 back along +6 cm.
+Polyline3 UCurve() {
+  Polyline3 c;
+  for (int i = 0; i <= 45; ++i) c.emplace_back(-0.25 + 0.01 * i, -0.06, 0);
+  for (int i = 1; i < 20; ++i) {
+    const double a = -M_PI / 2 + M_PI * i / 20.0;
+    c.emplace_back(0.2 + 0.06 * std::cos(a), 0.06 * std::sin(a), 0);
+  }
+  for (int i = 0; i <= 45; ++i) c.emplace_back(0.2 - 0.01 * i, 0.06, 0);
+  return c;
+}
+
+Scene UScene(RopeType rope) {
+  SceneSpec spec;
+  spec.rope = rope;
+  spec.configuration = 0;
+  spec.curve_W = UCurve();
+  spec.seed = 9;
+  return Scene(spec);
+}
+
+TEST(Manipulation, RefusesMovesThatWouldStretchTheRopeBetweenTheGrippers) {
+  Scene scene = UScene(RopeType::kNylon);
+  PickPlaceAction a;
+  a.hold_s_m = 0.30;
+  a.pick_s_m = 0.45;  // 15 cm of rope between the grippers ...
+  const Vec3 hold = scene.physics().PointAt(0.30);
+  a.drop_xy_m = hold.head<2>() + Vec2(0.0, 0.25);  // ... but 25 cm apart at the drop
+  const ActionOutcome out = scene.Execute(a);
+  EXPECT_EQ(out.status, ActionStatus::kRefused);
+  EXPECT_NE(out.reason.find("stretch"), std::string::npos) << out.reason;
+}
+
+TEST(Manipulation, RefusesMovesOutsideTheWorkspaceAndOffTheRope) {
+  Scene scene = UScene(RopeType::kPoly);
+  PickPlaceAction a;
+  a.pick_s_m = 0.1;
+  a.drop_xy_m = Vec2(3.0, 0.0);
+  ActionOutcome out = scene.Execute(a);
+  EXPECT_EQ(out.status, ActionStatus::kRefused);
+  EXPECT_NE(out.reason.find("workspace"), std::string::npos) << out.reason;
+  a.pick_s_m = 5.0;
+  a.drop_xy_m = Vec2(0, 0);
+  out = scene.Execute(a);
+  EXPECT_EQ(out.status, ActionStatus::kRefused);
+  EXPECT_NE(out.reason.find("off the rope"), std::string::npos) << out.reason;
+  a.pick_s_m = 0.2;
+  a.hold_s_m = 0.21;
+  out = scene.Execute(a);
+  EXPECT_EQ(out.status, ActionStatus::kRefused);
+}
+
+// Drag end B (on strand 2, y = +6 cm) across strand 1 (y = -6 cm): the dragged strand
+// must end over strand 1, for every rope type.
+TEST(Manipulation, StrandDraggedOverAnotherEndsOnTop) {
+  for (RopeType rope : AllRopeTypes()) {
+    Scene scene = UScene(rope);
+    const double length = scene.physics().rope_length_m();
+    PickPlaceAction a;
+    a.pick_s_m = length - 0.03;
+    const Vec3 pick = scene.physics().PointAt(a.pick_s_m);
+    a.drop_xy_m = Vec2(pick.x() + 0.04, -0.13);
+    const ActionOutcome out = scene.Execute(a);
+    ASSERT_EQ(out.status, ActionStatus::kExecuted) << out.reason;
+    EXPECT_FALSE(out.grasp_slipped) << ToString(rope);
+    EXPECT_TRUE(out.target_reached) << ToString(rope) << " missed by " << out.drop_error_m;
+    EXPECT_TRUE(out.rope_in_view);
+    const auto crossings = knot::FindRopeCrossings(scene.Truth().centerline_W);
+    ASSERT_GE(crossings.size(), 1u) << ToString(rope);
+    for (const auto& c : crossings) {
+      EXPECT_GT(c.s_over_m, 0.6) << ToString(rope);    // strand 2, dragged ...
+      EXPECT_LT(c.s_under_m, 0.46) << ToString(rope);  // ... over strand 1
+    }
+  }
+}
+
+int RandomMoveCount() {
+  if (const char* n = std::getenv("TANGLED_SIM_ACTIONS")) return std::max(1, std::atoi(n));
+  return testing::kUnderAsan ? 2 : 6;
+}
+
+TEST(Manipulation, RandomMovesNeverBreakThePhysics) {
+  const int moves = RandomMoveCount();
+  std::mt19937_64 rng(12345);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::map<std::string, int> counts;
+  int done = 0, scene_index = 0;
+  while (done < moves) {
+    const RopeType rope = AllRopeTypes()[scene_index % 5];
+    SceneSpec spec;
+    spec.rope = rope;
+    spec.configuration = 1 + (scene_index * 3) % 10;
+    spec.seed = 500 + scene_index;
+    ++scene_index;
+    Scene scene(spec);
+    // Five moves per scene, so moves act on ropes already disturbed by earlier ones.
+    for (int m = 0; m < 5 && done < moves; ++m, ++done) {
+      const double length = scene.physics().rope_length_m();
+      PickPlaceAction a;
+      a.pick_s_m = length * (0.03 + 0.94 * u01(rng));
+      if (u01(rng) < 0.7) {
+        double h;
+        do {
+          h = length * (0.03 + 0.94 * u01(rng));
+        } while (std::abs(h - a.pick_s_m) < 0.08);
+        a.hold_s_m = h;
+      }
+      const Vec3 p = scene.physics().PointAt(a.pick_s_m);
+      const double r = 0.03 + 0.17 * u01(rng), angle = 2 * M_PI * u01(rng);
+      a.drop_xy_m = p.head<2>() + r * Vec2(std::cos(angle), std::sin(angle));
+      a.lift_height_m = 0.03 + 0.05 * u01(rng);
+      ActionOutcome out;
+      ASSERT_NO_THROW(out = scene.Execute(a)) << ToString(rope) << " move " << done;
+      ++counts[ToString(out.status)];
+      if (out.status == ActionStatus::kExecuted) {
+        counts["slipped"] += out.grasp_slipped;
+        counts["target_reached"] += out.target_reached;
+        counts["rope_left_view"] += !out.rope_in_view;
+        // The rope is still a rope: links joined, nothing far above the table.
+        const Polyline3 j = scene.Truth().centerline_W;
+        for (std::size_t i = 1; i < j.size(); ++i) {
+          ASSERT_NEAR((j[i] - j[i - 1]).norm(), scene.physics().link_length_m(),
+                      0.03 * scene.physics().link_length_m());
+        }
+        for (const Vec3& q : j) ASSERT_LT(q.z(), 0.1);
+      }
+    }
+  }
+  std::string summary;
+  for (const auto& [k, v] : counts) summary += " " + k + "=" + std::to_string(v);
+  std::printf("random moves: %d over %d scenes:%s\n", moves, scene_index, summary.c_str());
+  EXPECT_GT(counts["executed"], moves / 3);
+}
+
+}  // namespace
+}  // namespace tangled::sim
