@@ -192,6 +192,79 @@ TEST(RopeCrossings, GaussCodeComparisonIsUpToReversal) {
   EXPECT_FALSE(SameGaussCodeUpToReversal(a, AnalyzeRope(CutOpen(Trefoil, 300)).gauss_code));
 }
 
+// The knotted part of a curve cut open at its point farthest from the z axis, rotated so
+// the cut faces `facing_rad`, centred at `centre`; heights mirrored if `mirror`.
+Polyline3 KnotArc(const Curve& curve, double facing_rad, const Vec3& centre, bool mirror,
+                  int samples = 300) {
+  double t0 = 0, best = -1;
+  for (int i = 0; i < 3600; ++i) {
+    const double t = 2 * std::numbers::pi * i / 3600;
+    const double r = curve(t).head<2>().norm();
+    if (r > best) {
+      best = r;
+      t0 = t;
+    }
+  }
+  const Vec3 cut = curve(t0);
+  const double turn = facing_rad - std::atan2(cut.y(), cut.x());
+  const double c = std::cos(turn), s = std::sin(turn);
+  Polyline3 arc;
+  const double gap = 0.02;
+  for (int i = 0; i < samples; ++i) {
+    const Vec3 p = curve(t0 + gap + (2 * std::numbers::pi - 2 * gap) * i / (samples - 1));
+    const double z = mirror ? 0.04 - p.z() : p.z();
+    arc.push_back(centre + Vec3(c * p.x() - s * p.y(), s * p.x() + c * p.y(), z));
+  }
+  return arc;
+}
+
+// A rope with two knots tied one after the other: end A, knot 1 (cut facing +x), a
+// straight piece, knot 2 (cut facing -x) 0.6 m further along x, end B.
+Polyline3 TwoKnotRope(const Curve& first, bool mirror_first, const Curve& second,
+                      bool mirror_second) {
+  const Polyline3 k1 = KnotArc(first, 0.0, Vec3::Zero(), mirror_first);
+  const Polyline3 k2 = KnotArc(second, std::numbers::pi, Vec3(0.6, 0, 0), mirror_second);
+  Polyline3 rope;
+  rope.push_back(k1.front() + Vec3(0.05, 0, 0));
+  rope.insert(rope.end(), k1.begin(), k1.end());
+  rope.insert(rope.end(), k2.begin(), k2.end());
+  rope.push_back(k2.back() - Vec3(0.05, 0, 0));
+  return rope;
+}
+
+TEST(RopeCrossings, TwoKnotsInARopeAreTheirConnectedSum) {
+  // Handedness of the parametrised trefoil decides "3_1" or "3_1*" (see above).
+  const bool right = AnalyzeRope(CutOpen(Trefoil, 300)).knot == "3_1";
+  const std::string t = right ? "3_1" : "3_1*", tm = right ? "3_1*" : "3_1";
+  const RopeKnotSummary granny = AnalyzeRope(TwoKnotRope(Trefoil, false, Trefoil, false));
+  EXPECT_EQ(granny.crossings.size(), 6u);
+  EXPECT_EQ(granny.knot, t + "#" + t);
+  EXPECT_EQ(granny.knot_from_b, granny.knot);
+  const RopeKnotSummary square = AnalyzeRope(TwoKnotRope(Trefoil, false, Trefoil, true));
+  EXPECT_EQ(square.knot, "3_1#3_1*");
+  EXPECT_EQ(AnalyzeRope(TwoKnotRope(Trefoil, true, Trefoil, true)).knot, tm + "#" + tm);
+  const RopeKnotSummary mixed = AnalyzeRope(TwoKnotRope(Trefoil, false, FigureEight, false));
+  EXPECT_EQ(mixed.crossings.size(), 7u);
+  EXPECT_EQ(mixed.knot, t + "#4_1");
+  for (const RopeKnotSummary* s : {&granny, &square, &mixed}) {
+    EXPECT_FALSE(s->untangled_paper);
+    EXPECT_EQ(s->untangled_rigorous, Verdict::kNo);
+  }
+}
+
+TEST(RopeCrossings, ParametrisedCinquefoilIsFiveOne) {
+  // The (2,5) torus knot on a torus of radii 2 and 1 (scaled to 4 cm).
+  const Curve cinquefoil = [](double t) {
+    return Vec3(0.04 * (2 + std::cos(5 * t)) * std::cos(2 * t),
+                0.04 * (2 + std::cos(5 * t)) * std::sin(2 * t), 0.02 + 0.01 * std::sin(5 * t));
+  };
+  const RopeKnotSummary s = AnalyzeRope(CutOpen(cinquefoil, 600));
+  EXPECT_EQ(s.crossings.size(), 5u);
+  EXPECT_TRUE(s.knot == "5_1" || s.knot == "5_1*") << s.knot;
+  EXPECT_EQ(KnotTable::Builtin().MirrorName(s.knot),
+            AnalyzeRope(MirrorZ(CutOpen(cinquefoil, 600))).knot);
+}
+
 // ------------------------------------------------------------ open ropes from codes
 
 GaussCode CutTableKnot(const std::string& name) {
