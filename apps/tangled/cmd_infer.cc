@@ -35,6 +35,19 @@ nlohmann::json ToJson(const inference::InferResult& r, const std::string& cloud_
   json ordering = json::array();
   for (const auto& s : r.filter.best) ordering.push_back({s.segment, s.reversed});
   j["ordering"] = ordering;
+  // Segments left out of the rope: outliers, clutter, or a second rope.
+  j["excluded_segments"] = segments.segments.size() - r.filter.best.size();
+  // The longest jump between consecutive segments: a few diameters at an under-crossing,
+  // decimetres when two ropes (or rope and clutter) were joined.
+  double max_link = 0;
+  for (std::size_t k = 0; k + 1 < r.filter.best.size(); ++k) {
+    const auto& s0 = segments.segments[r.filter.best[k].segment];
+    const auto& s1 = segments.segments[r.filter.best[k + 1].segment];
+    const Vec3 exit = r.filter.best[k].reversed ? s0.a_W : s0.b_W;
+    const Vec3 entry = r.filter.best[k + 1].reversed ? s1.b_W : s1.a_W;
+    max_link = std::max(max_link, (entry - exit).norm());
+  }
+  j["max_link_m"] = max_link;
   json rope = json::array();
   for (const auto& p : r.rope_W) rope.push_back({p.x(), p.y(), p.z()});
   j["rope_m"] = rope;

@@ -62,9 +62,16 @@ TestScene MakeScene(std::uint32_t seed) {
 // Over 30 seeded scenes never used while developing (seeds 1000-1029), the inferred Gauss
 // code equals the truth up to reversal in at least 27 (we saw 40 of 40 on seeds 500-539),
 // and in those every crossing lies within two rope diameters of its true position.
+// Under AddressSanitizer (5-10x slower) a third of the scenes, with the same rate.
+#ifdef __SANITIZE_ADDRESS__
+constexpr int kScenes = 10, kRequired = 9;
+#else
+constexpr int kScenes = 30, kRequired = 27;
+#endif
+
 TEST(InferRope, GaussCodesMatchTheTruthOverSeededSyntheticScenes) {
   int same = 0, scenes = 0;
-  for (std::uint32_t seed = 1000; seed < 1030; ++seed) {
+  for (std::uint32_t seed = 1000; seed < 1000 + kScenes; ++seed) {
     const TestScene t = MakeScene(seed);
     const auto truth = knot::AnalyzeRope(t.centerline);
     InferOptions options;
@@ -88,8 +95,8 @@ TEST(InferRope, GaussCodesMatchTheTruthOverSeededSyntheticScenes) {
       EXPECT_LT(nearest, 2 * t.scene.rope_diameter_m) << "seed " << seed << " crossing " << c.label;
     }
   }
-  EXPECT_EQ(scenes, 30);
-  EXPECT_GE(same, 27);
+  EXPECT_EQ(scenes, kScenes);
+  EXPECT_GE(same, kRequired);
 }
 
 TEST(InferRope, ReportsSceneOutcomesWithoutThrowing) {
@@ -148,7 +155,7 @@ TEST_F(InferCli, JsonHasTheDocumentedKeysAndTheOverlayIsWritten) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   for (const char* key : {"segments", "ordering", "rope_m", "crossings", "gauss_code", "knot", "untangled",
-                          "stop_reason", "timing_ms"})
+                          "stop_reason", "timing_ms", "excluded_segments", "max_link_m"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["crossings"].size(), truth_crossings_);
   EXPECT_TRUE(j["crossings"][0].contains("p_m"));
