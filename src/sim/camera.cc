@@ -44,13 +44,13 @@ enum Stream : std::uint64_t {
   kTableTexture,
 };
 
-// Ray o + t d (|d| = 1) against the capsule a-b of radius r: the smallest t > 0, or
-// +inf. Cylinder body by the quadratic in t, end caps as spheres.
+// Ray o + t d against the capsule a-b of radius r (d need not be unit length): the
+// smallest t > 0, or +inf. Cylinder body by the quadratic in t, end caps as spheres.
 double RayCapsule(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, double r) {
   const Vec3 ba = b - a, oa = o - a;
   const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa);
-  const double rdoa = d.dot(oa), oaoa = oa.dot(oa);
-  const double qa = baba - bard * bard;
+  const double dd = d.dot(d), rdoa = d.dot(oa), oaoa = oa.dot(oa);
+  const double qa = baba * dd - bard * bard;
   const double qb = baba * rdoa - baoa * bard;
   const double qc = baba * oaoa - baoa * baoa - r * r * baba;
   const double h = qb * qb - qa * qc;
@@ -61,18 +61,21 @@ double RayCapsule(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, do
     const double y = baoa + t * bard;
     if (y > 0 && y < baba) return t > 0 ? t : kInf;
   }
-  // End caps: the sphere at the end the body's hit projected beyond.
+  // End caps: spheres at both ends.
   double best = kInf;
   for (const Vec3* c : {&a, &b}) {
     const Vec3 oc = o - *c;
     const double bb = d.dot(oc), cc = oc.dot(oc) - r * r;
-    const double hh = bb * bb - cc;
+    const double hh = bb * bb - dd * cc;
     if (hh < 0) continue;
-    const double t = -bb - std::sqrt(hh);
+    const double t = (-bb - std::sqrt(hh)) / dd;
     if (t > 0) best = std::min(best, t);
   }
   return best;
 }
+
+// x >= 0 rounded to the nearest integer, without the libm call (hot in the pixel loops).
+inline long RoundPositive(double x) { return static_cast<long>(x + 0.5); }
 
 }  // namespace
 
@@ -156,7 +159,6 @@ RayCastImage RayCast(const std::vector<Capsule>& capsules_W, const CameraSetup& 
   image.depth_m.assign(static_cast<std::size_t>(w) * h, 0.0f);
   image.link.assign(static_cast<std::size_t>(w) * h, -2);
   image.arclength_m.assign(static_cast<std::size_t>(w) * h, 0.0f);
-  image.normal_W.assign(static_cast<std::size_t>(w) * h, Eigen::Vector3f::Zero());
   const Eigen::Matrix3d R = camera.X_WC.block<3, 3>(0, 0);
   const Vec3 o = camera.X_WC.block<3, 1>(0, 3);
   const Vec3 n_C = R.transpose() * Vec3::UnitZ();  // table normal in the camera frame
@@ -173,7 +175,6 @@ RayCastImage RayCast(const std::vector<Capsule>& capsules_W, const CameraSetup& 
       const std::size_t i = static_cast<std::size_t>(v) * w + u;
       image.depth_m[i] = static_cast<float>(z);
       image.link[i] = -1;
-      image.normal_W[i] = Eigen::Vector3f::UnitZ();
     }
   }
   // Capsules, each over the pixels of its screen bounding box.
@@ -201,26 +202,23 @@ RayCastImage RayCast(const std::vector<Capsule>& capsules_W, const CameraSetup& 
     const int u1 = std::min(w - 1, static_cast<int>(std::ceil(umax)));
     const int v0 = std::max(0, static_cast<int>(std::floor(vmin)));
     const int v1 = std::min(h - 1, static_cast<int>(std::ceil(vmax)));
+    // Intersect in the camera frame with the ray (x', y', 1): t is then the depth.
+    const Vec3 a_C = R.transpose() * (cap.p0_W - o), b_C = R.transpose() * (cap.p1_W - o);
     const Vec3 ba = cap.p1_W - cap.p0_W;
     const double baba = std::max(ba.squaredNorm(), 1e-18);
     for (int v = v0; v <= v1; ++v) {
       for (int u = u0; u <= u1; ++u) {
         const Vec3 ray_C((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
-        const double ray_norm = ray_C.norm();
-        const Vec3 d = R * (ray_C / ray_norm);
-        const double t = RayCapsule(o, d, cap.p0_W, cap.p1_W, cap.radius_m);
-        if (!std::isfinite(t)) continue;
-        const double z = t / ray_norm;  // depth along the optical axis
+        const double z = RayCapsule(Vec3::Zero(), ray_C, a_C, b_C, cap.radius_m);
+        if (!std::isfinite(z)) continue;
         const std::size_t i = static_cast<std::size_t>(v) * w + u;
         if (image.link[i] >= 0 && image.depth_m[i] <= z) continue;
         if (image.link[i] == -1 && image.depth_m[i] < z) continue;  // below the table
-        const Vec3 p = o + t * d;
+        const Vec3 p = o + R * (z * ray_C);
         const double along = std::clamp((p - cap.p0_W).dot(ba) / baba, 0.0, 1.0);
-        const Vec3 axis_point = cap.p0_W + along * ba;
         image.depth_m[i] = static_cast<float>(z);
         image.link[i] = static_cast<int>(c);
         image.arclength_m[i] = static_cast<float>(cap.s0_m + along * cap.length_m);
-        image.normal_W[i] = ((p - axis_point) / cap.radius_m).cast<float>();
       }
     }
   }
@@ -290,28 +288,49 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
   frame.depth.width = w;
   frame.depth.height = h;
   frame.depth.depth.assign(n, 0);
+  // Noise in disparity space, where sigma_z = c z^2 is a constant sigma_d = c f b (pixels)
+  // and the quantisation a constant step; quantised disparities map to millimetres
+  // through a table.
+  const double step = options.disparity_step_px;
+  const bool quantise = options.noise && step > 0;
+  std::vector<std::uint16_t> mm_of_step;
+  if (quantise) {
+    const int k_max = static_cast<int>(std::ceil(fb / (options.min_range_m * step))) + 64;
+    mm_of_step.assign(k_max + 1, 0);
+    for (int k = 1; k <= k_max; ++k) {
+      const long mm = RoundPositive(1000.0 * fb / (k * step));
+      mm_of_step[k] = static_cast<std::uint16_t>(std::min(mm, 65535L));
+    }
+  }
+  auto sigma_disparity = [&](double factor) {
+    const double sigma_d = factor * options.axial_noise_per_m * fb;
+    // The total sigma is what the sensor was measured to have; quantisation supplies
+    // step^2 / 12 of its variance.
+    return std::sqrt(std::max(sigma_d * sigma_d - step * step / 12.0, 0.0));
+  };
+  const double sigma_table = sigma_disparity(1.0), sigma_rope = sigma_disparity(rope.depth_noise_factor);
   for (std::size_t i = 0; i < n; ++i) {
     if (!valid[i]) continue;
-    double depth = z[i];
-    if (options.noise) {
-      // Total sigma as measured on the sensor; the quantisation supplies q^2 / 12 of it.
-      const double factor = cast.link[i] >= 0 ? rope.depth_noise_factor : 1.0;
-      const double sigma = factor * options.axial_noise_per_m * depth * depth;
-      const double q = options.disparity_step_px > 0 ? depth * depth / fb * options.disparity_step_px : 0;
-      const double sigma_add = std::sqrt(std::max(sigma * sigma - q * q / 12.0, 0.0));
-      depth += sigma_add * Gaussian(seed, kDepthNoise, i);
-      if (options.disparity_step_px > 0 && depth > 0) {
-        const double disparity = fb / depth;
-        const double quantised =
-            std::max(options.disparity_step_px,
-                     std::round(disparity / options.disparity_step_px) * options.disparity_step_px);
-        depth = fb / quantised;
+    const bool on_rope = cast.link[i] >= 0;
+    long mm = 0;
+    if (quantise) {
+      const double disparity = fb / z[i] + (on_rope ? sigma_rope : sigma_table) *
+                                                Gaussian(seed, kDepthNoise, i);
+      const long k = std::clamp(RoundPositive(std::max(disparity, 0.0) / step), 1L,
+                                static_cast<long>(mm_of_step.size()) - 1);
+      mm = mm_of_step[k];
+    } else {
+      double depth = z[i];
+      if (options.noise) {
+        const double factor = on_rope ? rope.depth_noise_factor : 1.0;
+        depth += factor * options.axial_noise_per_m * depth * depth * Gaussian(seed, kDepthNoise, i);
       }
+      if (!(depth > 0)) continue;
+      mm = RoundPositive(depth * 1000.0);
     }
-    const long mm = std::lround(depth * 1000.0);
     if (mm <= 0 || mm > 65535) continue;
     frame.depth.depth[i] = static_cast<std::uint16_t>(mm);
-    if (cast.link[i] >= 0) frame.rope_pixels.emplace_back(static_cast<int>(i), cast.arclength_m[i]);
+    if (on_rope) frame.rope_pixels.emplace_back(static_cast<int>(i), cast.arclength_m[i]);
   }
 
   // RGB: Lambert shading under a light from above, registered a few pixels off.
@@ -328,7 +347,10 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
   frame.rgb.width = w;
   frame.rgb.height = h;
   frame.rgb.rgb.assign(3 * n, 0);
-  const Eigen::Vector3f light = Eigen::Vector3f(0.3f, -0.2f, 1.0f).normalized();
+  const Vec3 light = Vec3(0.3, -0.2, 1.0).normalized();
+  const auto& K = camera.intrinsics;
+  const Eigen::Matrix3d R = camera.X_WC.block<3, 3>(0, 0);
+  const Vec3 o = camera.X_WC.block<3, 1>(0, 3);
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const int su = std::clamp(u - dx, 0, w - 1), sv = std::clamp(v - dy, 0, h - 1);
@@ -342,14 +364,21 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
         rgb[1] = 178 + grain;
         rgb[2] = 150 + grain;
       } else if (cast.link[src] >= 0) {
-        const double shade = 0.45 + 0.55 * std::max(0.0f, cast.normal_W[src].dot(light));
+        // Surface normal from the hit point and the capsule's axis.
+        const Capsule& cap = capsules_W[cast.link[src]];
+        const Vec3 ray_C((su - K.cx) / K.fx, (sv - K.cy) / K.fy, 1.0);
+        const Vec3 p = o + R * (static_cast<double>(cast.depth_m[src]) * ray_C);
+        const Vec3 ba = cap.p1_W - cap.p0_W;
+        const double along = std::clamp((p - cap.p0_W).dot(ba) / std::max(ba.squaredNorm(), 1e-18), 0.0, 1.0);
+        const Vec3 normal = (p - (cap.p0_W + along * ba)).normalized();
+        const double shade = 0.45 + 0.55 * std::max(0.0, normal.dot(light));
         for (int k = 0; k < 3; ++k) rgb[k] = rope.color_rgb[k] * shade;
       }
       // Sensor noise of the colour camera, as brightness noise (one draw per pixel).
       const double noise = options.noise ? 3.0 * Gaussian(seed, kColourNoise, dst) : 0.0;
       for (int k = 0; k < 3; ++k) {
         frame.rgb.rgb[3 * dst + k] =
-            static_cast<std::uint8_t>(std::clamp(std::lround(rgb[k] + noise), 0L, 255L));
+            static_cast<std::uint8_t>(RoundPositive(std::clamp(rgb[k] + noise, 0.0, 255.0)));
       }
     }
   }

@@ -278,8 +278,10 @@ std::string Scene::TopViewSvg(const SceneTruth& truth) const {
   }
   title += " | " + ToString(spec_.rope) + " | knot " + truth.knot.knot + " | " +
            std::to_string(truth.knot.crossings.size()) + " crossings";
-  svg << "<text x=\"6\" y=\"20\" font-family=\"sans-serif\" font-size=\"15\" fill=\"#222\">"
-      << title << "</text>\n";
+  // The title fits the drawing's width (about 0.55 em per character).
+  const double title_size = std::min(15.0, (width - 12) / (0.55 * static_cast<double>(title.size())));
+  svg << "<text x=\"6\" y=\"20\" font-family=\"sans-serif\" font-size=\"" << Fmt(title_size, 3)
+      << "\" fill=\"#222\">" << title << "</text>\n";
   const double w_mm = std::max(d * 1000, 3.0);
   auto emit_piece = [&](const std::vector<Vec2>& piece) {
     if (piece.size() < 2) return;

@@ -75,13 +75,12 @@ bool ProjectToPixel(const CameraSetup& camera, const Vec3& p_W, Vec2* pixel);
 
 // The noise-free ray cast: per pixel (row-major) the depth along the optical axis (m,
 // 0 = nothing hit), which link was hit (-1 = table, -2 = nothing) and the rope's arc
-// length there (m), and the surface normal in the table frame.
+// length there (m).
 struct RayCastImage {
   int width = 0, height = 0;
   std::vector<float> depth_m;
   std::vector<int> link;
   std::vector<float> arclength_m;
-  std::vector<Eigen::Vector3f> normal_W;
 };
 RayCastImage RayCast(const std::vector<Capsule>& capsules_W, const CameraSetup& camera);
 
