@@ -410,6 +410,7 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
     Particle p;
     p.c.sums = scorer.Sums(o);
     p.c.score = scorer.Score(p.c.sums);
+    if (options.score_bonus) p.c.score += options.score_bonus(o);
     p.c.ordering = std::move(o);
     particles.push_back(std::move(p));
   }
@@ -440,7 +441,9 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
       for (int m = 1; m <= kNumMoves; ++m) {
         Particle c;
         c.move = m;
-        if (ApplyMove(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, options, rng, &c.c)) pool.push_back(std::move(c));
+        if (!ApplyMove(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, options, rng, &c.c)) continue;
+        if (options.score_bonus) c.c.score += options.score_bonus(c.c.ordering);
+        pool.push_back(std::move(c));
       }
     std::stable_sort(pool.begin(), pool.end(), by_score);
     particles.clear();

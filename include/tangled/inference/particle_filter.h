@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -44,6 +45,11 @@ struct ParticleFilterOptions {
   double greedy_max_gap_diameters = 6.0;
   // Seed of the random choices (same seed, same result).
   std::uint32_t seed = 1;
+  // Optional term added to the score of every ordering the filter ranks (initial particles
+  // and candidates), computed from the whole ordering: the loss-augmented search
+  // argmax w.phi + Delta of structural SVM training (learning module). The moves still
+  // place segments by the plain score; best_score includes the term. Empty = plain Psi.
+  std::function<double(const Ordering&)> score_bonus;
 };
 
 // Throws tangled::Error naming the field and value when an option is out of range.
