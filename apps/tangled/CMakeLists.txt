@@ -3,6 +3,7 @@ add_executable(tangled
   cmd_knot.cc
   cmd_cloud.cc
   cmd_sim.cc
-  cmd_infer.cc)
-target_link_libraries(tangled PRIVATE tangled::core tangled::knot tangled::io tangled::sim tangled::inference CLI11::CLI11 nlohmann_json::nlohmann_json)
+  cmd_infer.cc
+  cmd_learning.cc)
+target_link_libraries(tangled PRIVATE tangled::core tangled::knot tangled::io tangled::sim tangled::inference tangled::learning CLI11::CLI11 nlohmann_json::nlohmann_json)
 tangled_warnings(tangled)

@@ -19,6 +19,7 @@ void AddCloudCommands(CLI::App& app, Action& action);  // cmd_cloud.cc: cloud-in
 void AddSimCommands(CLI::App& app, Action& action);    // cmd_sim.cc: simulate, dataset
 void AddInferCommands(CLI::App& app, Action& action);  // cmd_infer.cc: infer
 void AddKnotCommands(CLI::App& app, Action& action);   // cmd_knot.cc: knot
+void AddLearningCommands(CLI::App& app, Action& action);  // cmd_learning.cc: train, eval
 
 // Prints `document` as indented JSON to stdout, with a final newline.
 void PrintJson(const nlohmann::json& document);

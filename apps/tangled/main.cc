@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   AddSimCommands(app, action);
   AddKnotCommands(app, action);
   AddInferCommands(app, action);
+  AddLearningCommands(app, action);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,180 @@
+// tangled train DATASET --out MODEL: structural SVM training of the score weights w
+// (§IV-B of the Tangled paper) on a simulator dataset; tangled eval DATASET: the offline
+// evaluation of §VII-A (Table II), of one model or by k-fold cross-validation.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "tangled/core/atomic_file.h"
+#include "tangled/core/error.h"
+#include "tangled/inference/score.h"
+#include "tangled/learning/dataset.h"
+#include "tangled/learning/evaluation.h"
+#include "tangled/learning/training.h"
+
+namespace tangled::cli {
+namespace {
+
+struct LearningCliOptions {
+  std::string dataset;
+  std::string out;
+  std::string model;
+  int folds = 0;
+  double c = 10.0;
+  double epsilon = 1e-3;
+  int iterations = 60;
+  int threads = 2;
+  std::uint32_t seed = 1;
+  bool json = false;
+};
+
+bool Terminal() { return ::isatty(::fileno(stderr)) == 1; }
+
+learning::TrainOptions TrainOptionsFrom(const LearningCliOptions& o) {
+  if (!(o.c > 0) || !std::isfinite(o.c)) throw Error("--c = " + std::to_string(o.c) + "; must be > 0");
+  if (!(o.epsilon > 0) || !std::isfinite(o.epsilon))
+    throw Error("--epsilon = " + std::to_string(o.epsilon) + "; must be > 0");
+  if (o.iterations < 1) throw Error("--iterations = " + std::to_string(o.iterations) + "; must be >= 1");
+  if (o.threads < 1) throw Error("--threads = " + std::to_string(o.threads) + "; must be >= 1");
+  learning::TrainOptions t;
+  t.svm.c = o.c;
+  t.svm.epsilon = o.epsilon;
+  t.svm.max_iterations = o.iterations;
+  t.svm.threads = o.threads;
+  t.svm.progress = Terminal();
+  t.seed = o.seed;
+  return t;
+}
+
+learning::Dataset Load(const LearningCliOptions& o) {
+  learning::DatasetOptions d;
+  d.threads = o.threads;
+  d.progress = Terminal();
+  learning::Dataset dataset = learning::LoadDataset(o.dataset, d);
+  for (const auto& s : dataset.skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());
+  for (const auto& s : dataset.unlabelled) std::fprintf(stderr, "no ground truth for %s\n", s.c_str());
+  return dataset;
+}
+
+nlohmann::json WeightsJson(const inference::Model& m) {
+  nlohmann::json w = nlohmann::json::object();
+  for (int k = 0; k < inference::kNumFeatures; ++k) w["phi" + std::to_string(k + 1)] = m.w[k];
+  return w;
+}
+
+int RunTrain(const LearningCliOptions& o) {
+  const learning::TrainOptions train = TrainOptionsFrom(o);
+  // Fail on an unwritable output before minutes of training.
+  const std::filesystem::path out(o.out);
+  const auto parent = out.has_parent_path() ? out.parent_path() : std::filesystem::path(".");
+  if (!std::filesystem::is_directory(parent)) throw Error(o.out + ": the folder " + parent.string() + " does not exist");
+  if (std::filesystem::is_directory(out)) throw Error(o.out + ": is a folder, not a model file");
+  const learning::Dataset dataset = Load(o);
+  std::vector<const learning::LabelledScene*> scenes;
+  for (const auto& s : dataset.scenes) scenes.push_back(&s);
+  learning::TrainResult r = learning::TrainModel(scenes, train);
+  r.model.description += ", dataset " + o.dataset;
+  WriteFileAtomically(out, inference::ModelToJson(r.model));
+  if (o.json) {
+    PrintJson({{"model", o.out},
+               {"weights", WeightsJson(r.model)},
+               {"scenes", scenes.size()},
+               {"seconds", r.seconds},
+               {"objective", r.svm.objective},
+               {"oracle_calls", r.svm.oracle_calls},
+               {"summary", r.svm.summary}});
+  } else {
+    std::cout << "trained on " << scenes.size() << " scenes in " << r.seconds << " s: " << r.svm.summary << "\n"
+              << "wrote " << o.out << "\n";
+  }
+  return 0;
+}
+
+int RunEval(const LearningCliOptions& o) {
+  learning::EvaluationOptions eval;
+  eval.threads = o.threads;
+  eval.progress = Terminal();
+  nlohmann::json j;
+  std::string how;
+  if (o.folds > 0) {
+    const learning::TrainOptions train = TrainOptionsFrom(o);
+    const learning::Dataset dataset = Load(o);
+    const auto cv = learning::CrossValidate(dataset, o.folds, o.seed, train, eval);
+    j = learning::ScoresJson(cv.scores);
+    nlohmann::json models = nlohmann::json::array();
+    for (const auto& m : cv.models) models.push_back(WeightsJson(m));
+    j["cross_validation"] = {{"folds", o.folds},
+                             {"seed", o.seed},
+                             {"c", o.c},
+                             {"fold_scenes", cv.folds},
+                             {"fold_weights", models},
+                             {"train_seconds", cv.train_seconds}};
+    how = std::to_string(o.folds) + "-fold cross-validation (seed " + std::to_string(o.seed) + ", C = " +
+          std::to_string(o.c) + ")";
+    if (!o.json) std::cout << "| " << how << " |\n\n" << learning::ScoresMarkdown(cv.scores);
+  } else {
+    const inference::Model model = o.model.empty() ? inference::DefaultModel() : inference::ReadModel(o.model);
+    const learning::Dataset dataset = Load(o);
+    const auto scores = learning::EvaluateModel(dataset, model, eval);
+    j = learning::ScoresJson(scores);
+    j["model"] = o.model.empty() ? "default" : o.model;
+    how = "model " + (o.model.empty() ? std::string("default (data/models/default.json)") : o.model);
+    if (!o.json) std::cout << "| " << how << " |\n\n" << learning::ScoresMarkdown(scores);
+  }
+  j["dataset"] = o.dataset;
+  if (o.json) PrintJson(j);
+  return 0;
+}
+
+}  // namespace
+
+void AddLearningCommands(CLI::App& app, Action& action) {
+  auto train_options = std::make_shared<LearningCliOptions>();
+  CLI::App* train = app.add_subcommand(
+      "train",
+      "Learn the score weights w (structural SVM, Eq. 3 of the paper) from a dataset written by "
+      "`tangled dataset`, and write them as a model file for `tangled infer --model`");
+  train->add_option("dataset", train_options->dataset, "Dataset folder (with index.json)")->required();
+  train->add_option("--out", train_options->out, "Model file to write (JSON)")->required();
+  train->add_option("--c", train_options->c, "SVM C: weight of the slack against |w|^2")->capture_default_str();
+  train->add_option("--epsilon", train_options->epsilon, "Stop when the risk gap is below this")
+      ->capture_default_str();
+  train->add_option("--iterations", train_options->iterations, "Most cutting-plane iterations")
+      ->capture_default_str();
+  train->add_option("--seed", train_options->seed, "Seed of the separation oracle's search")->capture_default_str();
+  train->add_option("--threads", train_options->threads, "Threads")->capture_default_str();
+  train->add_flag("--json", train_options->json, "Print the summary as JSON");
+  train->callback([train_options, &action] { action = [train_options] { return RunTrain(*train_options); }; });
+
+  auto eval_options = std::make_shared<LearningCliOptions>();
+  CLI::App* eval = app.add_subcommand(
+      "eval",
+      "Table II of the paper on a dataset written by `tangled dataset`: loss (Eq. 2), intersection "
+      "graph and nodes right, by rope and difficulty; of one model (default: the shipped one) or "
+      "by k-fold cross-validation (--folds: train on k-1 folds, test on the held-out one)");
+  eval->add_option("dataset", eval_options->dataset, "Dataset folder (with index.json)")->required();
+  auto* model = eval->add_option("--model", eval_options->model, "Model file to test on every scene");
+  auto* folds = eval->add_option("--folds", eval_options->folds, "Cross-validate with this many folds");
+  model->excludes(folds);
+  eval->add_option("--c", eval_options->c, "SVM C for --folds training")->capture_default_str();
+  eval->add_option("--epsilon", eval_options->epsilon, "SVM epsilon for --folds training")->capture_default_str();
+  eval->add_option("--iterations", eval_options->iterations, "Most cutting-plane iterations for --folds training")
+      ->capture_default_str();
+  eval->add_option("--seed", eval_options->seed, "Seed of the fold assignment and of training")
+      ->capture_default_str();
+  eval->add_option("--threads", eval_options->threads, "Threads")->capture_default_str();
+  eval->add_flag("--json", eval_options->json, "Print the results as JSON");
+  eval->callback([eval_options, &action] {
+    action = [eval_options] {
+      if (eval_options->folds < 0 || eval_options->folds == 1)
+        throw Error("--folds = " + std::to_string(eval_options->folds) + "; must be >= 2");
+      return RunEval(*eval_options);
+    };
+  });
+}
+
+}  // namespace tangled::cli

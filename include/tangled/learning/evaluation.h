@@ -1,0 +1,69 @@
+// The offline evaluation of §VII-A of the Tangled paper (Table II): per scene the loss
+// (Eq. 2), whether the intersection graph is right and the share of nodes right, and
+// k-fold cross-validation that trains on the other folds and tests on the held-out one.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "tangled/inference/infer.h"
+#include "tangled/learning/dataset.h"
+#include "tangled/learning/training.h"
+
+namespace tangled::learning {
+
+struct EvaluationOptions {
+  // Inference exactly as `tangled infer` (its perception must match the dataset's).
+  inference::InferOptions infer;
+  // An inferred node (crossing or end) matches a true one within this distance on the
+  // table, in rope diameters. The inferred rope runs through segment centres (segments are
+  // 2.5 diameters long), so a crossing of it can sit up to ~1.5 d from the true one;
+  // distinct crossings of the ten configurations lie farther apart than 3 d.
+  double match_tolerance_diameters = 3.0;
+  // Scenes evaluated in parallel.
+  int threads = 1;
+  bool progress = false;
+};
+
+void Validate(const EvaluationOptions& options);
+
+struct SceneScore {
+  std::string path, rope, difficulty;
+  int fold = -1;               // the held-out fold it was tested in (-1: no folds)
+  double loss = 1;             // Eq. (2), OrderingLoss
+  bool int_graph = false;      // same Gauss code up to reversal, all crossings matched
+  double nodes = 0;            // |V_inf ∩ V_sol| / max(|V_inf|, |V_sol|), ends included
+  int true_crossings = 0, inferred_crossings = 0;
+};
+
+// Infers the rope of `scene` (re-reading its cloud) with `model` and scores it.
+SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options);
+
+// Scores every scene with one model.
+std::vector<SceneScore> EvaluateModel(const Dataset& dataset, const inference::Model& model,
+                                      const EvaluationOptions& options);
+
+struct CrossValidationResult {
+  std::vector<SceneScore> scores;           // every scene, scored by the model not trained on it
+  std::vector<std::vector<std::string>> folds;  // scene paths of each fold
+  std::vector<inference::Model> models;     // the model trained for each fold
+  std::vector<double> train_seconds;
+  std::uint32_t seed = 0;                   // of the fold assignment
+};
+
+// k-fold cross-validation: scenes are shuffled with `seed` and dealt into `folds` folds
+// (40/10 for the paper's 50 scenes and 5 folds); each fold is tested with the model
+// trained on the others only. Throws tangled::Error for folds < 2 or more folds than scenes.
+CrossValidationResult CrossValidate(const Dataset& dataset, int folds, std::uint32_t seed,
+                                    const TrainOptions& train, const EvaluationOptions& options);
+
+// Table II: averages overall, by rope and by difficulty.
+//   {"loss", "int_graph", "nodes" (fractions), "scenes", "by_rope": {rope: {...}},
+//    "by_difficulty": {...}, "per_scene": [...]}
+nlohmann::json ScoresJson(const std::vector<SceneScore>& scores);
+// The same as a markdown table (percentages), rows by rope, then by difficulty, then all.
+std::string ScoresMarkdown(const std::vector<SceneScore>& scores);
+
+}  // namespace tangled::learning

@@ -1,0 +1,271 @@
+#include "tangled/learning/evaluation.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numeric>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "tangled/core/error.h"
+#include "tangled/core/progress.h"
+#include "tangled/io/point_cloud.h"
+
+namespace tangled::learning {
+namespace {
+
+// Arc length along `line` of its point nearest to p (in the table plane).
+double NearestArcLength(const Polyline3& line, const Vec2& p) {
+  double best = std::numeric_limits<double>::infinity(), best_s = 0, s = 0;
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const Vec2 a = line[i].head<2>(), b = line[i + 1].head<2>();
+    const double len = (b - a).norm();
+    const double t = len > 0 ? std::clamp((p - a).dot(b - a) / (len * len), 0.0, 1.0) : 0.0;
+    const double dist = (a + t * (b - a) - p).norm();
+    if (dist < best) {
+      best = dist;
+      best_s = s + t * len;
+    }
+    s += len;
+  }
+  return best_s;
+}
+
+// The point at arc length s along `line` (clamped to its ends).
+Vec3 PointAtArcLength(const Polyline3& line, double s) {
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const double len = (line[i + 1] - line[i]).norm();
+    if (s <= len || i + 2 == line.size())
+      return line[i] + std::clamp(s / std::max(len, 1e-12), 0.0, 1.0) * (line[i + 1] - line[i]);
+    s -= len;
+  }
+  return line.empty() ? Vec3::Zero() : line.back();
+}
+
+struct Tally {
+  int scenes = 0;
+  double loss = 0, int_graph = 0, nodes = 0;
+  void Add(const SceneScore& s) {
+    ++scenes;
+    loss += s.loss;
+    int_graph += s.int_graph;
+    nodes += s.nodes;
+  }
+  nlohmann::json Json() const {
+    const double n = std::max(scenes, 1);
+    return {{"scenes", scenes}, {"loss", loss / n}, {"int_graph", int_graph / n}, {"nodes", nodes / n}};
+  }
+};
+
+}  // namespace
+
+void Validate(const EvaluationOptions& options) {
+  inference::Validate(options.infer.filter);
+  inference::Validate(options.infer.crossings);
+  if (!(options.match_tolerance_diameters > 0) || !std::isfinite(options.match_tolerance_diameters)) {
+    std::ostringstream m;
+    m << "EvaluationOptions::match_tolerance_diameters = " << options.match_tolerance_diameters << "; must be > 0";
+    throw Error(m.str());
+  }
+  if (options.threads < 1)
+    throw Error("EvaluationOptions::threads = " + std::to_string(options.threads) + "; must be >= 1");
+}
+
+SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options) {
+  SceneScore score;
+  score.path = scene.path;
+  score.rope = scene.rope;
+  score.difficulty = scene.difficulty;
+  score.true_crossings = static_cast<int>(scene.crossings.size());
+  const io::PointCloud cloud = io::ReadCloud(scene.folder / "cloud.pcd");
+  const inference::InferResult r = inference::InferRope(cloud, model, options.infer);
+  const int true_nodes = score.true_crossings + 2;
+  if (!r.ok() || r.rope_W.size() < 2 || scene.truth.ordering.empty()) {
+    score.loss = 1.0;
+    return score;  // nothing inferred: loss 1, graph wrong, no node right
+  }
+  score.loss = OrderingLoss(scene.truth.Ids(), r.filter.best);
+  score.inferred_crossings = static_cast<int>(r.knot.crossings.size());
+
+  // Our table frame W (fitted by perception) -> the simulator's table frame T.
+  const Eigen::Isometry3d X_TW = scene.X_TC * r.perception.table.X_WC.inverse();
+  const double d = scene.rope_diameter_m;
+  const double tolerance = options.match_tolerance_diameters * d;
+  int matched = 0;
+  // Ends: the better of the two ways of pairing our ends with the true ones.
+  {
+    const Vec2 a = (X_TW * r.rope_W.front()).head<2>(), b = (X_TW * r.rope_W.back()).head<2>();
+    const Vec2 A = scene.centerline_T.front().head<2>(), B = scene.centerline_T.back().head<2>();
+    const int same = ((a - A).norm() < tolerance) + ((b - B).norm() < tolerance);
+    const int swapped = ((a - B).norm() < tolerance) + ((b - A).norm() < tolerance);
+    matched += std::max(same, swapped);
+  }
+  // Crossings: each inferred one takes the nearest unmatched true one within tolerance; it
+  // counts as a right node when its over strand is the true over strand, judged by where
+  // a point of our over strand one diameter beside the crossing lies on the true rope.
+  std::vector<char> used(scene.crossings.size(), 0);
+  bool all_matched = true;
+  for (const auto& c : r.knot.crossings) {
+    const Vec2 p = (X_TW * Vec3(c.p_xy_m.x(), c.p_xy_m.y(), 0)).head<2>();
+    int best = -1;
+    double best_d = tolerance;
+    for (std::size_t k = 0; k < scene.crossings.size(); ++k) {
+      const double dist = (p - scene.crossings[k].p_xy_m).norm();
+      if (!used[k] && dist < best_d) {
+        best_d = dist;
+        best = static_cast<int>(k);
+      }
+    }
+    if (best < 0) {
+      all_matched = false;
+      continue;
+    }
+    used[best] = 1;
+    const Vec3 over_W = PointAtArcLength(r.rope_W, c.s_over_m + (c.s_over_m > d ? -d : d));
+    const double s_true = NearestArcLength(scene.centerline_T, (X_TW * over_W).head<2>());
+    const auto& t = scene.crossings[best];
+    if (std::abs(s_true - t.s_over_m) < std::abs(s_true - t.s_under_m)) ++matched;
+  }
+  if (std::count(used.begin(), used.end(), 1) != static_cast<long>(scene.crossings.size())) all_matched = false;
+  score.nodes = static_cast<double>(matched) / std::max(true_nodes, score.inferred_crossings + 2);
+  try {
+    score.int_graph = all_matched && knot::SameGaussCodeUpToReversal(r.knot.gauss_code, scene.gauss_code);
+  } catch (const Error&) {
+    score.int_graph = false;  // an unparsable code (e.g. none inferred) is not the truth's
+  }
+  return score;
+}
+
+std::vector<SceneScore> EvaluateModel(const Dataset& dataset, const inference::Model& model,
+                                      const EvaluationOptions& options) {
+  Validate(options);
+  std::vector<SceneScore> scores(dataset.scenes.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex mutex;
+  std::vector<std::string> errors(scores.size());
+  Progress progress("evaluate", static_cast<long>(scores.size()), options.progress);
+  auto work = [&] {
+    for (;;) {
+      const std::size_t i = next++;
+      if (i >= scores.size()) return;
+      try {
+        scores[i] = EvaluateScene(dataset.scenes[i], model, options);
+      } catch (const Error& e) {
+        errors[i] = e.what();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      progress.Advance(1, dataset.scenes[i].path);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < options.threads; ++t) threads.emplace_back(work);
+  for (auto& t : threads) t.join();
+  progress.Finish();
+  for (const auto& e : errors)
+    if (!e.empty()) throw Error(e);
+  return scores;
+}
+
+CrossValidationResult CrossValidate(const Dataset& dataset, int folds, std::uint32_t seed, const TrainOptions& train,
+                                    const EvaluationOptions& options) {
+  Validate(train);
+  Validate(options);
+  const int n = static_cast<int>(dataset.scenes.size());
+  if (folds < 2) throw Error("--folds = " + std::to_string(folds) + "; must be >= 2");
+  if (folds > n)
+    throw Error("--folds = " + std::to_string(folds) + "; more folds than the dataset's " + std::to_string(n) +
+                " scenes");
+  CrossValidationResult out;
+  out.seed = seed;
+  // Fold assignment: a seeded shuffle (Fisher-Yates on our own draws, so the same seed
+  // deals the same folds with any standard library) dealt round-robin.
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937 rng(seed);
+  for (int i = n - 1; i > 0; --i) std::swap(order[i], order[rng() % static_cast<unsigned>(i + 1)]);
+  std::vector<int> fold_of(n);
+  for (int k = 0; k < n; ++k) fold_of[order[k]] = k % folds;
+  out.folds.resize(folds);
+  for (int i = 0; i < n; ++i) out.folds[fold_of[i]].push_back(dataset.scenes[i].path);
+
+  out.scores.resize(n);
+  for (int f = 0; f < folds; ++f) {
+    std::vector<const LabelledScene*> training;
+    Dataset test;
+    test.folder = dataset.folder;
+    std::vector<int> test_index;
+    for (int i = 0; i < n; ++i) {
+      if (fold_of[i] == f) {
+        test.scenes.push_back(dataset.scenes[i]);
+        test_index.push_back(i);
+      } else {
+        training.push_back(&dataset.scenes[i]);
+      }
+    }
+    if (train.svm.progress)
+      std::fprintf(stderr, "fold %d/%d: training on %zu scenes, testing on %zu\n", f + 1, folds, training.size(),
+                   test.scenes.size());
+    const TrainResult trained = TrainModel(training, train);
+    out.models.push_back(trained.model);
+    out.train_seconds.push_back(trained.seconds);
+    const auto scores = EvaluateModel(test, trained.model, options);
+    for (std::size_t k = 0; k < scores.size(); ++k) {
+      out.scores[test_index[k]] = scores[k];
+      out.scores[test_index[k]].fold = f;
+    }
+  }
+  return out;
+}
+
+nlohmann::json ScoresJson(const std::vector<SceneScore>& scores) {
+  Tally all;
+  std::map<std::string, Tally> by_rope, by_difficulty;
+  nlohmann::json per_scene = nlohmann::json::array();
+  for (const auto& s : scores) {
+    all.Add(s);
+    by_rope[s.rope].Add(s);
+    by_difficulty[s.difficulty].Add(s);
+    nlohmann::json j = {{"path", s.path},
+                        {"rope", s.rope},
+                        {"difficulty", s.difficulty},
+                        {"loss", s.loss},
+                        {"int_graph", s.int_graph},
+                        {"nodes", s.nodes},
+                        {"true_crossings", s.true_crossings},
+                        {"inferred_crossings", s.inferred_crossings}};
+    if (s.fold >= 0) j["fold"] = s.fold;
+    per_scene.push_back(j);
+  }
+  nlohmann::json out = all.Json();
+  out["by_rope"] = nlohmann::json::object();
+  for (const auto& [k, t] : by_rope) out["by_rope"][k] = t.Json();
+  out["by_difficulty"] = nlohmann::json::object();
+  for (const auto& [k, t] : by_difficulty) out["by_difficulty"][k] = t.Json();
+  out["per_scene"] = per_scene;
+  return out;
+}
+
+std::string ScoresMarkdown(const std::vector<SceneScore>& scores) {
+  const nlohmann::json j = ScoresJson(scores);
+  std::ostringstream out;
+  out << "| | scenes | Loss | Int. Graph (%) | Nodes (%) |\n|---|---:|---:|---:|---:|\n";
+  auto row = [&out](const std::string& name, const nlohmann::json& t) {
+    char line[200];
+    std::snprintf(line, sizeof(line), "| %s | %d | %.3f | %.1f | %.1f |\n", name.c_str(), t["scenes"].get<int>(),
+                  t["loss"].get<double>(), 100 * t["int_graph"].get<double>(), 100 * t["nodes"].get<double>());
+    out << line;
+  };
+  for (const char* rope : {"nylon", "hose", "manila", "poly", "power"})
+    if (j["by_rope"].contains(rope)) row(rope, j["by_rope"][rope]);
+  for (const auto& [k, t] : j["by_rope"].items())
+    if (k != "nylon" && k != "hose" && k != "manila" && k != "poly" && k != "power") row(k, t);
+  for (const char* level : {"easy", "medium", "hard", "curve"})
+    if (j["by_difficulty"].contains(level)) row(level, j["by_difficulty"][level]);
+  row("**average**", j);
+  return out.str();
+}
+
+}  // namespace tangled::learning

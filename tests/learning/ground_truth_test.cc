@@ -1,0 +1,134 @@
+// Ground-truth orderings y: on hand-built segments (exact answers) and on simulated scenes
+// (the true ordering walks the rope: consecutive segments meet end to end).
+#include "tangled/learning/ground_truth.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "tangled/core/error.h"
+#include "tangled/learning/training.h"
+#include "tangled/perception/perception.h"
+#include "tangled/sim/scene.h"
+
+namespace tangled::learning {
+namespace {
+
+// A segment along x from x0 to x1 at y, made of `n` rope points whose cloud indices start
+// at `first_index`.
+void AddSegment(perception::PerceptionResult* p, double x0, double x1, double y, int n, int first_index) {
+  perception::Segment s;
+  s.a_W = Vec3(x0, y, 0.005);
+  s.b_W = Vec3(x1, y, 0.005);
+  s.direction_W = (s.b_W - s.a_W).normalized();
+  s.center_W = 0.5 * (s.a_W + s.b_W);
+  s.length_m = std::abs(x1 - x0);
+  for (int k = 0; k < n; ++k) {
+    s.point_indices.push_back(static_cast<int>(p->rope_points_W.size()));
+    p->rope_points_W.push_back(s.a_W + (s.b_W - s.a_W) * (k + 0.5) / n);
+    p->rope_cloud_index.push_back(first_index + k);
+  }
+  p->segments.segments.push_back(s);
+}
+
+TEST(GroundTruth, HandBuiltSegmentsAreSortedAndDirectedByArcLength) {
+  perception::PerceptionResult p;
+  p.segments.rope_diameter_m = 0.01;
+  // Rope runs x = 0 -> 0.09 along y = 0; segment 0 is its middle piece laid backwards,
+  // segment 1 its last piece, segment 2 table noise, segment 3 its first piece.
+  AddSegment(&p, 0.06, 0.03, 0.0, 10, 100);
+  AddSegment(&p, 0.06, 0.09, 0.0, 10, 200);
+  AddSegment(&p, 0.20, 0.25, 0.1, 10, 300);
+  AddSegment(&p, 0.00, 0.03, 0.0, 10, 400);
+  PixelArcLengths pixels;
+  for (int k = 0; k < 10; ++k) {
+    pixels[100 + k] = 0.06 - 0.003 * (k + 0.5);
+    pixels[200 + k] = 0.06 + 0.003 * (k + 0.5);
+    pixels[400 + k] = 0.003 * (k + 0.5);
+  }
+  pixels[300] = 0.5;  // one stray rope pixel does not make the noise segment rope
+  const GroundTruthOrdering y = TrueOrdering(p, pixels);
+  const inference::Ordering expected = {{3, false}, {0, true}, {1, false}};
+  EXPECT_EQ(y.ordering, expected);
+  EXPECT_EQ(y.not_rope, std::vector<int>{2});
+  EXPECT_EQ(y.Ids(), (std::vector<int>{3, 0, 1}));
+  ASSERT_EQ(y.arclength_m.size(), 3u);
+  EXPECT_LT(y.arclength_m[0], y.arclength_m[1]);
+  EXPECT_LT(y.arclength_m[1], y.arclength_m[2]);
+}
+
+TEST(GroundTruth, RejectsMalformedRopePixels) {
+  EXPECT_THROW(ParseRopePixels(nlohmann::json::object(), "t.json"), Error);
+  EXPECT_THROW(ParseRopePixels({{"rope_pixels", {{1}}}}, "t.json"), Error);
+  EXPECT_THROW(ParseRopePixels({{"rope_pixels", {{-1, 0.5}}}}, "t.json"), Error);
+  EXPECT_THROW(ParseRopePixels({{"rope_pixels", {{3, -0.5}}}}, "t.json"), Error);
+  const auto ok = ParseRopePixels({{"rope_pixels", {{3, 0.25}, {7, 0.5}}}}, "t.json");
+  EXPECT_EQ(ok.size(), 2u);
+  EXPECT_DOUBLE_EQ(ok.at(7), 0.5);
+  GroundTruthOptions bad;
+  bad.min_rope_fraction = 0;
+  EXPECT_THROW(Validate(bad), Error);
+}
+
+TEST(OrderingLoss, IsZeroForTheTruthWalkedEitherWayAndPositiveOtherwise) {
+  const std::vector<int> y = {4, 2, 7, 1, 0};
+  inference::Ordering forward, backward, scrambled;
+  for (int id : y) forward.push_back({id, false});
+  for (auto it = y.rbegin(); it != y.rend(); ++it) backward.push_back({*it, true});
+  for (int id : {4, 7, 2, 1, 0}) scrambled.push_back({id, false});
+  EXPECT_DOUBLE_EQ(OrderingLoss(y, forward), 0.0);
+  EXPECT_DOUBLE_EQ(OrderingLoss(y, backward), 0.0);
+  EXPECT_GT(OrderingLoss(y, scrambled), 0.1);
+}
+
+// Simulated scenes: y must walk the rope. Where two consecutive segments of y are close in
+// arc length (no hidden stretch between them), the exit of the first is the end nearer to
+// the second, and y covers the rope from near end A to near end B.
+TEST(GroundTruth, SimulatedScenesGiveOrderingsThatWalkTheRope) {
+  int links = 0, forward_links = 0, scenes = 0;
+  for (const auto& [rope, configuration] : {std::pair{sim::RopeType::kNylon, 1}, std::pair{sim::RopeType::kHose, 4},
+                                            std::pair{sim::RopeType::kManila, 8}}) {
+    sim::SceneSpec spec;
+    spec.rope = rope;
+    spec.configuration = configuration;
+    spec.seed = 4242 + configuration;
+    const sim::Scene scene(spec);
+    const sim::RenderedFrame frame = scene.Render();
+    const sim::SceneTruth truth = scene.Truth();
+    const nlohmann::json truth_json = scene.TruthJson(truth, frame);
+    const auto p = perception::Perceive(frame.cloud);
+    ASSERT_EQ(p.status, perception::PerceptionStatus::kOk);
+    const GroundTruthOrdering y = TrueOrdering(p, ParseRopePixels(truth_json, "truth"));
+    ++scenes;
+    const int n = static_cast<int>(y.ordering.size());
+    ASSERT_GT(n, 10);
+    // Nearly every segment is rope on a clean simulated table.
+    EXPECT_LE(y.not_rope.size(), p.segments.segments.size() / 10);
+    double length = 0;
+    for (std::size_t k = 0; k + 1 < truth.centerline_W.size(); ++k)
+      length += (truth.centerline_W[k + 1] - truth.centerline_W[k]).norm();
+    // Ends are visible: y starts and ends within a few segment lengths of the rope's ends.
+    const double slack_m = 4 * p.segments.segment_length_m;
+    EXPECT_LT(y.arclength_m.front(), slack_m);
+    EXPECT_GT(y.arclength_m.back(), length - slack_m);
+    const double d = p.segments.rope_diameter_m;
+    for (int k = 0; k + 1 < n; ++k) {
+      if (y.arclength_m[k + 1] - y.arclength_m[k] > 2 * p.segments.segment_length_m) continue;
+      const auto& s0 = p.segments.segments[y.ordering[k].segment];
+      const auto& s1 = p.segments.segments[y.ordering[k + 1].segment];
+      const Vec3 exit = y.ordering[k].reversed ? s0.a_W : s0.b_W;
+      const Vec3 entry_of_first = y.ordering[k].reversed ? s0.b_W : s0.a_W;
+      const Vec3 next_center = s1.center_W;
+      if (s0.length_m < 2 * d) continue;  // too short for its direction to mean much
+      ++links;
+      forward_links += (exit - next_center).norm() < (entry_of_first - next_center).norm();
+    }
+  }
+  EXPECT_EQ(scenes, 3);
+  ASSERT_GT(links, 30);
+  // Segments at a crossing may hold a few points of the other strand; allow 5 %.
+  EXPECT_GE(forward_links, 0.95 * links) << forward_links << " of " << links;
+}
+
+}  // namespace
+}  // namespace tangled::learning

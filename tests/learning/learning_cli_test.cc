@@ -1,0 +1,109 @@
+// tangled train / tangled eval: bad input gets one-line errors and no model file; a tiny
+// simulated dataset trains, writes a model `tangled infer` can read, and evaluates.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "../test_util.h"
+#include "tangled/core/atomic_file.h"
+#include "tangled/inference/score.h"
+
+namespace tangled {
+namespace {
+
+using testing_util::FreshDir;
+using testing_util::RunCli;
+
+TEST(LearningCli, MissingDatasetIsAnErrorNamingIt) {
+  const auto dir = FreshDir("learning_cli_missing");
+  const auto r = RunCli("train " + (dir / "nope").string() + " --out " + (dir / "m.json").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("nope"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m.json"));
+  const auto e = RunCli("eval " + (dir / "nope").string());
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.err.find("no such dataset folder"), std::string::npos) << e.err;
+}
+
+TEST(LearningCli, FolderWithoutIndexOrScenesIsAnError) {
+  const auto dir = FreshDir("learning_cli_empty");
+  auto r = RunCli("train " + dir.string() + " --out " + (dir / "m.json").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("index.json"), std::string::npos) << r.err;
+  WriteFileAtomically(dir / "index.json", R"({"seed": 1, "scenes": []})");
+  r = RunCli("eval " + dir.string() + " --json");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no scenes"), std::string::npos) << r.err;
+  WriteFileAtomically(dir / "index.json", "{not json");
+  r = RunCli("eval " + dir.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("not valid JSON"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+}
+
+TEST(LearningCli, BadOptionsAreRefused) {
+  const auto dir = FreshDir("learning_cli_options");
+  WriteFileAtomically(dir / "index.json", R"({"seed": 1, "scenes": []})");
+  auto r = RunCli("train " + dir.string() + " --out " + (dir / "m.json").string() + " --c -1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--c"), std::string::npos) << r.err;
+  r = RunCli("train " + dir.string() + " --out " + (dir / "m.json").string() + " --c abc");
+  EXPECT_EQ(r.exit_code, 2);
+  r = RunCli("eval " + dir.string() + " --folds 1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--folds"), std::string::npos) << r.err;
+  r = RunCli("eval " + dir.string() + " --folds 5 --model m.json");
+  EXPECT_EQ(r.exit_code, 2);
+  r = RunCli("train " + dir.string() + " --out " + (dir / "no_folder" / "m.json").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m.json"));
+}
+
+void ExpectTableJson(const nlohmann::json& j, int scenes) {
+  for (const char* key : {"loss", "int_graph", "nodes"}) {
+    ASSERT_TRUE(j.contains(key)) << key;
+    EXPECT_GE(j[key].get<double>(), 0.0);
+    EXPECT_LE(j[key].get<double>(), 1.0);
+  }
+  EXPECT_EQ(j["scenes"].get<int>(), scenes);
+  EXPECT_TRUE(j["by_rope"].contains("nylon"));
+  EXPECT_TRUE(j["by_difficulty"].contains("easy"));
+  EXPECT_TRUE(j["by_difficulty"].contains("medium"));
+  EXPECT_EQ(j["per_scene"].size(), static_cast<std::size_t>(scenes));
+}
+
+// Two scenes (nylon, configurations 1 and 4): train, read the model back, evaluate it and
+// cross-validate with two folds, each scene tested by the model trained on the other.
+TEST(LearningCli, TinyDatasetTrainsAndEvaluates) {
+  const auto dir = FreshDir("learning_cli_tiny");
+  const auto data = dir / "data";
+  auto r = RunCli("dataset --out " + data.string() + " --per-cell 1 --ropes nylon --knots 1,4 --seed 9071");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto model = dir / "model.json";
+  r = RunCli("train " + data.string() + " --out " + model.string() + " --iterations 5 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(r.out);
+  EXPECT_EQ(summary["scenes"].get<int>(), 2);
+  const inference::Model m = inference::ReadModel(model);
+  EXPECT_GT(m.w[0], 0.0);  // including a rope segment must pay: phi1 has a positive weight
+
+  r = RunCli("eval " + data.string() + " --model " + model.string() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ExpectTableJson(nlohmann::json::parse(r.out), 2);
+
+  r = RunCli("eval " + data.string() + " --folds 2 --iterations 3 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto cv = nlohmann::json::parse(r.out);
+  ExpectTableJson(cv, 2);
+  ASSERT_EQ(cv["cross_validation"]["fold_scenes"].size(), 2u);
+  EXPECT_EQ(cv["cross_validation"]["fold_scenes"][0].size(), 1u);
+  for (const auto& s : cv["per_scene"]) EXPECT_TRUE(s.contains("fold"));
+
+  r = RunCli("eval " + data.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| **average** |"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace tangled
