@@ -69,7 +69,10 @@ TEST_P(CloudConvert, WritesTheSameCloudInTheAskedFormatAndEncoding) {
 INSTANTIATE_TEST_SUITE_P(
     FormatsAndEncodings, CloudConvert,
     ::testing::Values(std::pair{".pcd", "ascii"}, std::pair{".pcd", "binary"}, std::pair{".pcd", "binary_compressed"},
-                      std::pair{".ply", "ascii"}, std::pair{".ply", "binary"}, std::pair{".ply", "binary_big_endian"}));
+                      std::pair{".ply", "ascii"}, std::pair{".ply", "binary"}, std::pair{".ply", "binary_big_endian"}),
+    [](const auto& param_info) {
+      return std::string(param_info.param.first + 1) + "_" + param_info.param.second;
+    });
 
 TEST(CloudConvert, DepthFolderToPcdIsTheDepthCloud) {
   const auto dir = testing_util::FreshDir("convert_depth");
