@@ -41,7 +41,7 @@ void BM_RopeRealTimeFactor(benchmark::State& state) {
       benchmark::Counter(simulated, benchmark::Counter::kIsRate);
   state.SetLabel(ToString(rope));
 }
-BENCHMARK(BM_RopeRealTimeFactor)->DenseRange(0, 4)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RopeRealTimeFactor)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
 
 // Building, laying and settling one scene (what `tangled dataset` does per scene, less
 // the file writing).
