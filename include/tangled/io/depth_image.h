@@ -31,10 +31,17 @@ struct RgbImage {
   std::vector<std::uint8_t> rgb;  // row-major, 3 bytes per pixel
 };
 
+// Parses camera.json text; `name` is used in messages. Throws tangled::Error naming the
+// key when the text is not a JSON object, a key is missing or not a number, fx, fy or
+// depth_scale_m is not > 0, or width/height is not an integer in 1..65535.
 CameraIntrinsics ParseCameraJson(std::string_view text, const std::string& name);
 CameraIntrinsics ReadCameraJson(const std::filesystem::path& path);
 void WriteCameraJson(const std::filesystem::path& path, const CameraIntrinsics& camera);
 
+// PNG files. Throw tangled::Error naming the file when it is missing, not a PNG, corrupt
+// or truncated, larger than 16384 pixels a side, or (depth) not 16-bit grayscale. RGB
+// reading accepts any 8/16-bit colour, grey or palette PNG and drops alpha. Writers go
+// through a temporary file and a rename.
 DepthImage ReadDepthPng(const std::filesystem::path& path);
 void WriteDepthPng(const std::filesystem::path& path, const DepthImage& image);
 RgbImage ReadRgbPng(const std::filesystem::path& path);
@@ -45,7 +52,8 @@ void WriteRgbPng(const std::filesystem::path& path, const RgbImage& image);
 PointCloud CloudFromDepth(const DepthImage& depth, const CameraIntrinsics& camera,
                           const RgbImage* rgb = nullptr);
 
-// Reads FOLDER/depth.png, FOLDER/camera.json and, if present, FOLDER/rgb.png.
+// Reads FOLDER/depth.png, FOLDER/camera.json and, if present, FOLDER/rgb.png. Throws
+// tangled::Error naming the file when one is missing or bad, or the sizes disagree.
 PointCloud ReadDepthFolder(const std::filesystem::path& folder);
 
 }  // namespace tangled::io
