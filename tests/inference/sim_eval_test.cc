@@ -153,7 +153,8 @@ TEST(SimulatorEvaluation, MeetsTheIssueTargetsOnAFreshDataset) {
   if (!dir) GTEST_SKIP() << "set TANGLED_SIM_EVAL_DIR to a `tangled dataset` folder";
   std::map<std::string, Tally> by_rope, by_difficulty;
   Tally all;
-  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(
+           dir, std::filesystem::directory_options::follow_directory_symlink)) {
     if (entry.path().filename() != "truth.json") continue;
     const auto folder = entry.path().parent_path();
     const auto truth = nlohmann::json::parse(ReadFile(entry.path()));
