@@ -234,17 +234,25 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
   const std::size_t n = static_cast<std::size_t>(w) * h;
   const double fb = camera.intrinsics.fx * options.baseline_m;  // disparity = fb / z (px)
 
-  std::vector<float> z = cast.depth_m;  // what the sensor reports (m), 0 = none
+  const std::vector<float>& z = cast.depth_m;  // the true depth (m), 0 = none
   std::vector<std::uint8_t> valid(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
     valid[i] = cast.link[i] != -2 && z[i] >= options.min_range_m && z[i] <= options.max_range_m;
   }
   if (options.noise) {
-    // Edges: a 4-neighbour more than edge_jump_m away in depth.
-    for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
+    // Edges: a 4-neighbour more than edge_jump_m away in depth. The table is a plane
+    // (neighbours differ by < 0.5 mm at any allowed tilt), so edges only occur at rope
+    // pixels and their neighbours: only those are visited.
+    std::vector<std::uint8_t> visited(n, 0);
+    for (std::size_t r = 0; r < n; ++r) {
+      if (cast.link[r] < 0) continue;
+      const int ru = static_cast<int>(r % w), rv = static_cast<int>(r / w);
+      for (int c = 0; c < 5; ++c) {
+        const int u = ru + (c == 1) - (c == 2), v = rv + (c == 3) - (c == 4);
+        if (u < 0 || v < 0 || u >= w || v >= h) continue;
         const std::size_t i = static_cast<std::size_t>(v) * w + u;
-        if (!valid[i]) continue;
+        if (visited[i] || !valid[i]) continue;
+        visited[i] = 1;
         bool edge = false;
         const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
         for (int k = 0; k < 4 && !edge; ++k) {
