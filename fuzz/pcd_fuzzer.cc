@@ -18,7 +18,7 @@ void Require(bool condition) {
 
 void CheckSame(const tangled::io::PointCloud& a, const tangled::io::PointCloud& b) {
   Require(a.width == b.width && a.height == b.height && a.size() == b.size());
-  Require(std::memcmp(a.xyz.data(), b.xyz.data(), a.size() * sizeof(a.xyz[0])) == 0);
+  Require(a.size() == 0 || std::memcmp(a.xyz.data(), b.xyz.data(), a.size() * sizeof(a.xyz[0])) == 0);
   Require(a.rgba == b.rgba && a.label == b.label && a.intensity.size() == b.intensity.size());
   Require(a.extra.size() == b.extra.size());
   for (std::size_t k = 0; k < a.extra.size(); ++k) Require(a.extra[k].data == b.extra[k].data);

@@ -35,7 +35,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     const auto again = tangled::io::ParsePly(written, "written.ply", nullptr, limits);
     Require(again.width == cloud.width && again.height == cloud.height);
-    Require(std::memcmp(again.xyz.data(), cloud.xyz.data(), cloud.size() * sizeof(cloud.xyz[0])) == 0);
+    Require(cloud.size() == 0 ||
+            std::memcmp(again.xyz.data(), cloud.xyz.data(), cloud.size() * sizeof(cloud.xyz[0])) == 0);
     Require(again.rgba == cloud.rgba && again.label == cloud.label);
   }
   return 0;
