@@ -125,6 +125,8 @@ PerceptionResult Perceive(const io::PointCloud& cloud, const PerceptionOptions& 
   for (std::size_t i = 0; i < n; ++i) {
     const bool table = std::abs(height[i]) < inlier;
     if (!table && !(height[i] > too_high)) continue;
+    // Every 4th table point marks the 2 cm cells as well as all of them.
+    if (table && i % 4 != 0) continue;
     const Eigen::Vector3d p = X_WC * (*xyz)[i].cast<double>();
     (table ? footprint : tall).Add(p.x(), p.y());
   }

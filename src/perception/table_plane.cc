@@ -112,8 +112,12 @@ TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& points_C, const Tab
     for (int i : finite)
       if (std::abs(n.dot(points_C[i].cast<double>()) + offset) < options.inlier_distance_m) inliers.push_back(i);
     if (round == options.refinement_rounds) break;
+    // A plane from 20000 evenly spread inliers is as good as from all of them.
+    std::vector<int> subset;
+    const std::size_t stride = std::max<std::size_t>(1, inliers.size() / 20000);
+    for (std::size_t k = 0; k < inliers.size(); k += stride) subset.push_back(inliers[k]);
     Eigen::Vector3d n_ls, c_ls;
-    if (!FitLeastSquares(points_C, inliers, &n_ls, &c_ls)) break;
+    if (!FitLeastSquares(points_C, subset, &n_ls, &c_ls)) break;
     n = n_ls;
     centroid = c_ls;
     offset = -n.dot(centroid);
