@@ -19,8 +19,9 @@ struct EvaluationOptions {
   inference::InferOptions infer;
   // An inferred node (crossing or end) matches a true one within this distance on the
   // table, in rope diameters. The inferred rope runs through segment centres (segments are
-  // 2.5 diameters long), so a crossing of it can sit up to ~1.5 d from the true one;
-  // distinct crossings of the ten configurations lie farther apart than 3 d.
+  // 2.5 diameters long), so a crossing of it can sit up to ~1.5 d from the true one. In
+  // 46 of 50 simulated scenes (seed 20261213) no two true crossings are closer than 3 d;
+  // closer pairs (near-tangent strands) are matched one-to-one, nearest first.
   double match_tolerance_diameters = 3.0;
   // Scenes evaluated in parallel.
   int threads = 1;
