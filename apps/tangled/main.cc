@@ -31,6 +31,16 @@ int main(int argc, char** argv) {
   AddInferCommands(app, action);
   AddLearningCommands(app, action);
 
+  // CLI11 reports an unknown first word only as "a subcommand is required"; name it.
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) known |= sub->get_name() == argv[1];
+    if (!known) {
+      std::cerr << "tangled: usage error: unknown subcommand '" << argv[1] << "' (see --help)\n";
+      return 2;
+    }
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
