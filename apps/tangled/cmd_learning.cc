@@ -34,10 +34,16 @@ struct LearningCliOptions {
 
 bool Terminal() { return ::isatty(::fileno(stderr)) == 1; }
 
+std::string Number(double v) {
+  char text[40];
+  std::snprintf(text, sizeof(text), "%g", v);
+  return text;
+}
+
 learning::TrainOptions TrainOptionsFrom(const LearningCliOptions& o) {
-  if (!(o.c > 0) || !std::isfinite(o.c)) throw Error("--c = " + std::to_string(o.c) + "; must be > 0");
+  if (!(o.c > 0) || !std::isfinite(o.c)) throw Error("--c = " + Number(o.c) + "; must be > 0");
   if (!(o.epsilon > 0) || !std::isfinite(o.epsilon))
-    throw Error("--epsilon = " + std::to_string(o.epsilon) + "; must be > 0");
+    throw Error("--epsilon = " + Number(o.epsilon) + "; must be > 0");
   if (o.iterations < 1) throw Error("--iterations = " + std::to_string(o.iterations) + "; must be >= 1");
   if (o.threads < 1) throw Error("--threads = " + std::to_string(o.threads) + "; must be >= 1");
   learning::TrainOptions t;
@@ -113,9 +119,11 @@ int RunEval(const LearningCliOptions& o) {
                              {"fold_scenes", cv.folds},
                              {"fold_weights", models},
                              {"train_seconds", cv.train_seconds}};
-    how = std::to_string(o.folds) + "-fold cross-validation (seed " + std::to_string(o.seed) + ", C = " +
-          std::to_string(o.c) + ")";
-    if (!o.json) std::cout << "| " << how << " |\n\n" << learning::ScoresMarkdown(cv.scores);
+    char line[160];
+    std::snprintf(line, sizeof(line), "%d-fold cross-validation (seed %u, C = %g, held-out folds)", o.folds,
+                  static_cast<unsigned>(o.seed), o.c);
+    how = line;
+    if (!o.json) std::cout << "Table II, " << how << ":\n\n" << learning::ScoresMarkdown(cv.scores);
   } else {
     const inference::Model model = o.model.empty() ? inference::DefaultModel() : inference::ReadModel(o.model);
     const learning::Dataset dataset = Load(o);
@@ -123,7 +131,7 @@ int RunEval(const LearningCliOptions& o) {
     j = learning::ScoresJson(scores);
     j["model"] = o.model.empty() ? "default" : o.model;
     how = "model " + (o.model.empty() ? std::string("default (data/models/default.json)") : o.model);
-    if (!o.json) std::cout << "| " << how << " |\n\n" << learning::ScoresMarkdown(scores);
+    if (!o.json) std::cout << "Table II, " << how << ":\n\n" << learning::ScoresMarkdown(scores);
   }
   j["dataset"] = o.dataset;
   if (o.json) PrintJson(j);

@@ -14,6 +14,14 @@ namespace {
 using testing_util::FreshDir;
 using testing_util::RunCli;
 
+// Cutting-plane iterations of the end-to-end run: fewer under AddressSanitizer (5x slower),
+// where the point is memory errors, not the fit.
+#ifdef __SANITIZE_ADDRESS__
+constexpr int kTrainIterations = 2, kFoldIterations = 1;
+#else
+constexpr int kTrainIterations = 5, kFoldIterations = 3;
+#endif
+
 TEST(LearningCli, MissingDatasetIsAnErrorNamingIt) {
   const auto dir = FreshDir("learning_cli_missing");
   const auto r = RunCli("train " + (dir / "nope").string() + " --out " + (dir / "m.json").string());
@@ -81,7 +89,7 @@ TEST(LearningCli, TinyDatasetTrainsAndEvaluates) {
   auto r = RunCli("dataset --out " + data.string() + " --per-cell 1 --ropes nylon --knots 1,4 --seed 9071");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto model = dir / "model.json";
-  r = RunCli("train " + data.string() + " --out " + model.string() + " --iterations 5 --json");
+  r = RunCli("train " + data.string() + " --out " + model.string() + " --iterations " + std::to_string(kTrainIterations) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto summary = nlohmann::json::parse(r.out);
   EXPECT_EQ(summary["scenes"].get<int>(), 2);
@@ -92,7 +100,7 @@ TEST(LearningCli, TinyDatasetTrainsAndEvaluates) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ExpectTableJson(nlohmann::json::parse(r.out), 2);
 
-  r = RunCli("eval " + data.string() + " --folds 2 --iterations 3 --json");
+  r = RunCli("eval " + data.string() + " --folds 2 --iterations " + std::to_string(kFoldIterations) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto cv = nlohmann::json::parse(r.out);
   ExpectTableJson(cv, 2);

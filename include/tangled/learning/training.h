@@ -23,9 +23,11 @@ struct TrainOptions {
   // c, epsilon, max_iterations (cutting-plane iterations), threads, progress.
   SvmOptions svm;
   // The oracle's search; its seed is replaced per sample and call (from `seed`). A shorter
-  // budget than inference's: the loss term keeps the search improving for many more
-  // iterations than Psi alone, and an approximate most-violated label is enough for the
-  // cutting-plane method (it only slows convergence).
+  // budget than inference's (the loss term keeps the search improving much longer than Psi
+  // alone). Known weakness (docs/LEARNING.md): the oracle can miss orderings that the longer
+  // inference search then finds (long jumps made cheap by a positive phi3 weight), and one
+  // fold's model of 5 collapsed on held-out scenes; inference's full budget makes training
+  // several times slower.
   inference::ParticleFilterOptions filter = [] {
     inference::ParticleFilterOptions f;
     f.max_iterations = 40;
