@@ -114,8 +114,8 @@ TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& points_C, const Tab
     if (round == options.refinement_rounds) break;
     // A plane from 20000 evenly spread inliers is as good as from all of them.
     std::vector<int> subset;
-    const std::size_t stride = std::max<std::size_t>(1, inliers.size() / 20000);
-    for (std::size_t k = 0; k < inliers.size(); k += stride) subset.push_back(inliers[k]);
+    const std::size_t subset_stride = std::max<std::size_t>(1, inliers.size() / 20000);
+    for (std::size_t k = 0; k < inliers.size(); k += subset_stride) subset.push_back(inliers[k]);
     Eigen::Vector3d n_ls, c_ls;
     if (!FitLeastSquares(points_C, subset, &n_ls, &c_ls)) break;
     n = n_ls;
