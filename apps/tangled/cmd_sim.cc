@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "commands.h"
+#include "tangled/knot/polyline_csv.h"
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
 #include "tangled/core/progress.h"
@@ -61,7 +62,7 @@ int RunSimulate(const SimulateOptions& o) {
     spec.configuration = sim::FindConfiguration(o.knot).id;
   } else {
     spec.configuration = 0;
-    spec.curve_W = sim::ReadCurveCsv(o.curve);
+    spec.curve_W = knot::ReadPolylineCsv(o.curve);
   }
   const sim::Scene scene(spec);
   const sim::SceneTruth truth = scene.WriteFolder(o.out);

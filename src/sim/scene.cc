@@ -38,44 +38,6 @@ std::uint64_t CellSeed(std::uint64_t seed, RopeType rope, int configuration, int
              (static_cast<std::uint64_t>(configuration) << 20) ^ static_cast<std::uint64_t>(index));
 }
 
-Polyline3 ParseCurveCsv(const std::string& text, const std::string& name) {
-  Polyline3 curve;
-  std::istringstream in(text);
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const auto first = line.find_first_not_of(" \t");
-    if (first == std::string::npos) continue;
-    std::string stripped = line.substr(first);
-    if (curve.empty() && (stripped.rfind("x", 0) == 0 || stripped.rfind("X", 0) == 0)) continue;
-    for (char& c : stripped) {
-      if (c == ',') c = ' ';
-    }
-    std::istringstream row(stripped);
-    double x, y, z;
-    std::string rest;
-    if (!(row >> x >> y >> z) || (row >> rest)) {
-      throw Error(name + ":" + std::to_string(number) + ": expected 'x,y,z' in meters, got '" +
-                  line.substr(0, 60) + "'");
-    }
-    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
-      throw Error(name + ":" + std::to_string(number) + ": non-finite coordinate");
-    }
-    curve.emplace_back(x, y, z);
-  }
-  if (curve.size() < 2) {
-    throw Error(name + ": a rope curve needs at least 2 points, found " +
-                std::to_string(curve.size()));
-  }
-  return curve;
-}
-
-Polyline3 ReadCurveCsv(const std::filesystem::path& path) {
-  return ParseCurveCsv(ReadFile(path, std::size_t{64} << 20), path.string());
-}
-
 Scene::Scene(const SceneSpec& spec, const SceneOptions& options) : spec_(spec), options_(options) {
   const RopeParameters& rope = GetRopeParameters(spec.rope);
   Polyline3 curve;

@@ -9,6 +9,7 @@
 #include "tangled/core/error.h"
 #include "tangled/knot/analysis.h"
 #include "tangled/knot/knot_table.h"
+#include "tangled/knot/polyline_csv.h"
 #include "tangled/knot/reidemeister.h"
 #include "tangled/knot/rope.h"
 
@@ -384,6 +385,29 @@ TEST(OptimalPlan, BudgetIsReportedAndValidated) {
   PlanOptions bad;
   bad.max_states = 0;
   EXPECT_THROW(OptimalUntanglingPlan(CutTableKnot("3_1"), bad), Error);
+}
+
+TEST(PolylineCsv, ParsesRowsWithOptionalHeader) {
+  const Polyline3 c = ParsePolylineCsv("x,y,z\n0,0,0\n\n0.1, 0.2, 0.003\r\n", "test.csv");
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_DOUBLE_EQ(c[1].y(), 0.2);
+  EXPECT_DOUBLE_EQ(c[1].z(), 0.003);
+  // Rows are comma-separated, as the format says; spaces around the numbers are fine.
+  EXPECT_EQ(ParsePolylineCsv(" 0 , 0 , 0\n1,1,1\n", "t").size(), 2u);
+  EXPECT_THROW(ParsePolylineCsv("x,y,z\n0 0 0\n1 1 1\n", "spaces.csv"), Error);
+}
+
+TEST(PolylineCsv, ErrorsNameTheFileAndLine) {
+  try {
+    ParsePolylineCsv("x,y,z\n0,0,0\n0,zero,0\n", "rope.csv");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("rope.csv line 3"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ParsePolylineCsv("0,0,0\n", "one.csv"), Error);
+  EXPECT_THROW(ParsePolylineCsv("0,0,0,0\n1,1,1\n", "four.csv"), Error);
+  EXPECT_THROW(ParsePolylineCsv("0,0,nan\n1,1,1\n", "nan.csv"), Error);
+  EXPECT_THROW(ReadPolylineCsv("/nonexistent/rope.csv"), Error);
 }
 
 }  // namespace

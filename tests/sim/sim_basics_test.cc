@@ -119,27 +119,6 @@ TEST(LayOnTable, RejectsBadCurvesAndOptions) {
   EXPECT_THROW(LayOnTable({Vec3(0, 0, 0), Vec3(1, 0, 0)}, rope, bad), Error);
 }
 
-TEST(CurveCsv, ParsesRowsWithOptionalHeader) {
-  const Polyline3 c = ParseCurveCsv("x,y,z\n0,0,0\n\n0.1, 0.2, 0.003\r\n", "test.csv");
-  ASSERT_EQ(c.size(), 2u);
-  EXPECT_DOUBLE_EQ(c[1].y(), 0.2);
-  EXPECT_DOUBLE_EQ(c[1].z(), 0.003);
-  EXPECT_EQ(ParseCurveCsv("0 0 0\n1 1 1\n", "t").size(), 2u);
-}
-
-TEST(CurveCsv, ErrorsNameTheFileAndLine) {
-  try {
-    ParseCurveCsv("x,y,z\n0,0,0\n0,zero,0\n", "rope.csv");
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("rope.csv:3"), std::string::npos) << e.what();
-  }
-  EXPECT_THROW(ParseCurveCsv("0,0,0\n", "one.csv"), Error);
-  EXPECT_THROW(ParseCurveCsv("0,0,0,0\n1,1,1\n", "four.csv"), Error);
-  EXPECT_THROW(ParseCurveCsv("0,0,nan\n1,1,1\n", "nan.csv"), Error);
-  EXPECT_THROW(ReadCurveCsv("/nonexistent/rope.csv"), Error);
-}
-
 TEST(CellSeed, DistinctPerCellAndStable) {
   std::set<std::uint64_t> seeds;
   for (RopeType t : AllRopeTypes()) {

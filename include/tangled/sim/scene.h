@@ -99,10 +99,6 @@ class Scene {
 // gives the same value, and different cells give unrelated ones.
 std::uint64_t CellSeed(std::uint64_t seed, RopeType rope, int configuration, int index);
 
-// Reads a rope curve CSV: one "x,y,z" row per point in meters, end A to end B, an
-// optional header line "x,y,z", blank lines ignored. Throws tangled::Error naming the
-// file and line for anything else, fewer than 2 points or non-finite values.
-Polyline3 ReadCurveCsv(const std::filesystem::path& path);
-Polyline3 ParseCurveCsv(const std::string& text, const std::string& name);
+// Rope curves (--curve) are read with knot::ReadPolylineCsv (tangled/knot/polyline_csv.h).
 
 }  // namespace tangled::sim
