@@ -6,14 +6,32 @@
 #include <filesystem>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <system_error>
+#include <vector>
 
 namespace tangled::testing_util {
 
-// An empty folder under the system's temporary folder, unique to `name`.
+// Removes the folders FreshDir made when the test process ends.
+struct ScratchFolders {
+  std::vector<std::filesystem::path> folders;
+  ~ScratchFolders() {
+    std::error_code ec;
+    for (const auto& dir : folders) std::filesystem::remove_all(dir, ec);
+  }
+};
+
+// An empty folder under the system's temporary folder, unique to `name` and to this
+// process: CTest runs tests in parallel processes, so tests of one suite that share a
+// name must not share (and wipe) one folder. Removed when the process ends.
 inline std::filesystem::path FreshDir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("tangled_test_" + name);
+  static ScratchFolders scratch;
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("tangled_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  scratch.folders.push_back(dir);
   return dir;
 }
 

@@ -72,7 +72,7 @@ TEST(SimulateCommand, BadInputIsAOneLineErrorAndNoOutput) {
   std::ofstream(dir / "bad.csv") << "x,y,z\n0,0,0\n1,2\n";
   r = RunCli("simulate --curve " + (dir / "bad.csv").string() + " --out " + (dir / "x").string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("bad.csv:3"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bad.csv line 3"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // one line
 }
 
