@@ -406,22 +406,7 @@ std::string FormatPcd(const PointCloud& cloud, Encoding encoding) {
     std::memcpy(out.data() + header_size, sizes, 8);  // little-endian host
     out.resize(header_size + 8 + compressed);
   } else {
-    std::vector<std::uint8_t> records(data_bytes);
-    internal::EncodeRecords(cloud, layout, false, false, records.data());
-    out.reserve(out.size() + n * layout.fields.size() * 12);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint8_t* record = records.data() + i * layout.record_size;
-      bool first = true;
-      for (const FieldLayout& f : layout.fields) {
-        const int size = internal::SizeOf(f.scalar);
-        for (std::uint32_t k = 0; k < f.count; ++k) {
-          if (!first) out += ' ';
-          first = false;
-          internal::AppendScalar(out, f.scalar, record + f.offset + k * size);
-        }
-      }
-      out += '\n';
-    }
+    internal::AppendAsciiRecords(cloud, layout, out);
   }
   return out;
 }

@@ -417,22 +417,7 @@ std::string FormatPly(const PointCloud& cloud, Encoding encoding) {
 
   const std::size_t data_bytes = n * layout.record_size;
   if (encoding == Encoding::kAscii) {
-    std::vector<std::uint8_t> records(data_bytes);
-    internal::EncodeRecords(cloud, layout, false, false, records.data());
-    out.reserve(out.size() + n * layout.fields.size() * 12);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint8_t* record = records.data() + i * layout.record_size;
-      bool first = true;
-      for (const FieldLayout& f : layout.fields) {
-        const int size = internal::SizeOf(f.scalar);
-        for (std::uint32_t k = 0; k < f.count; ++k) {
-          if (!first) out += ' ';
-          first = false;
-          internal::AppendScalar(out, f.scalar, record + f.offset + k * size);
-        }
-      }
-      out += '\n';
-    }
+    internal::AppendAsciiRecords(cloud, layout, out);
     bool first = true;
     auto append = [&](Scalar scalar, const void* value) {
       if (!first) out += ' ';

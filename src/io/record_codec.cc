@@ -562,4 +562,24 @@ void AppendScalar(std::string& text, Scalar scalar, const std::uint8_t* in) {
   VisitScalar(scalar, [&](auto tag) { AppendNumber<decltype(tag)>(text, in); });
 }
 
+void AppendAsciiRecords(const PointCloud& cloud, const RecordLayout& layout, std::string& out) {
+  const std::size_t n = cloud.size();
+  std::vector<std::uint8_t> records(n * layout.record_size);
+  EncodeRecords(cloud, layout, false, false, records.data());
+  out.reserve(out.size() + n * layout.fields.size() * 12);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* record = records.data() + i * layout.record_size;
+    bool first = true;
+    for (const FieldLayout& f : layout.fields) {
+      const int size = SizeOf(f.scalar);
+      for (std::uint32_t k = 0; k < f.count; ++k) {
+        if (!first) out += ' ';
+        first = false;
+        AppendScalar(out, f.scalar, record + f.offset + k * size);
+      }
+    }
+    out += '\n';
+  }
+}
+
 }  // namespace tangled::io::internal

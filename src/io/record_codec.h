@@ -88,5 +88,8 @@ RecordLayout WriterLayout(const PointCloud& cloud, Dialect dialect);
 const char* ParseScalar(const char* p, const char* end, Scalar scalar, std::uint8_t* out);
 // Appends the value at `in` (native byte order) in its shortest exact text form.
 void AppendScalar(std::string& text, Scalar scalar, const std::uint8_t* in);
+// Appends every point of `cloud` as one text line in `layout` (values separated by
+// single spaces), the body of ASCII PCD and PLY files alike.
+void AppendAsciiRecords(const PointCloud& cloud, const RecordLayout& layout, std::string& out);
 
 }  // namespace tangled::io::internal
