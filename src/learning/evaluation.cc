@@ -74,46 +74,35 @@ void Validate(const EvaluationOptions& options) {
     throw Error("EvaluationOptions::threads = " + std::to_string(options.threads) + "; must be >= 1");
 }
 
-SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options) {
-  SceneScore score;
-  score.path = scene.path;
-  score.rope = scene.rope;
-  score.difficulty = scene.difficulty;
-  score.true_crossings = static_cast<int>(scene.crossings.size());
-  const io::PointCloud cloud = io::ReadCloud(scene.folder / "cloud.pcd");
-  const inference::InferResult r = inference::InferRope(cloud, model, options.infer);
-  const int true_nodes = score.true_crossings + 2;
-  if (!r.ok() || r.rope_W.size() < 2 || scene.truth.ordering.empty()) {
-    score.loss = 1.0;
-    return score;  // nothing inferred: loss 1, graph wrong, no node right
-  }
-  score.loss = OrderingLoss(scene.truth.Ids(), r.filter.best);
-  score.inferred_crossings = static_cast<int>(r.knot.crossings.size());
-
-  // Our table frame W (fitted by perception) -> the simulator's table frame T.
-  const Eigen::Isometry3d X_TW = scene.X_TC * r.perception.table.X_WC.inverse();
-  const double d = scene.rope_diameter_m;
-  const double tolerance = options.match_tolerance_diameters * d;
-  int matched = 0;
+GraphMatch MatchGraph(const Polyline3& rope_W, const knot::RopeKnotSummary& inferred,
+                      const Eigen::Isometry3d& X_TW, const Polyline3& centerline_T,
+                      const std::vector<knot::RopeCrossing>& true_crossings, const std::string& true_gauss_code,
+                      double rope_diameter_m, double tolerance_m) {
+  GraphMatch match;
+  const int true_count = static_cast<int>(true_crossings.size());
+  const int inferred_count = static_cast<int>(inferred.crossings.size());
+  match.nodes_total = std::max(true_count, inferred_count) + 2;
+  if (rope_W.size() < 2 || centerline_T.size() < 2) return match;
+  const double d = rope_diameter_m;
   // Ends: the better of the two ways of pairing our ends with the true ones.
   {
-    const Vec2 a = (X_TW * r.rope_W.front()).head<2>(), b = (X_TW * r.rope_W.back()).head<2>();
-    const Vec2 A = scene.centerline_T.front().head<2>(), B = scene.centerline_T.back().head<2>();
-    const int same = ((a - A).norm() < tolerance) + ((b - B).norm() < tolerance);
-    const int swapped = ((a - B).norm() < tolerance) + ((b - A).norm() < tolerance);
-    matched += std::max(same, swapped);
+    const Vec2 a = (X_TW * rope_W.front()).head<2>(), b = (X_TW * rope_W.back()).head<2>();
+    const Vec2 A = centerline_T.front().head<2>(), B = centerline_T.back().head<2>();
+    const int same = ((a - A).norm() < tolerance_m) + ((b - B).norm() < tolerance_m);
+    const int swapped = ((a - B).norm() < tolerance_m) + ((b - A).norm() < tolerance_m);
+    match.nodes_right += std::max(same, swapped);
   }
   // Crossings: each inferred one takes the nearest unmatched true one within tolerance; it
   // counts as a right node when its over strand is the true over strand, judged by where
   // a point of our over strand one diameter beside the crossing lies on the true rope.
-  std::vector<char> used(scene.crossings.size(), 0);
+  std::vector<char> used(true_crossings.size(), 0);
   bool all_matched = true;
-  for (const auto& c : r.knot.crossings) {
+  for (const auto& c : inferred.crossings) {
     const Vec2 p = (X_TW * Vec3(c.p_xy_m.x(), c.p_xy_m.y(), 0)).head<2>();
     int best = -1;
-    double best_d = tolerance;
-    for (std::size_t k = 0; k < scene.crossings.size(); ++k) {
-      const double dist = (p - scene.crossings[k].p_xy_m).norm();
+    double best_d = tolerance_m;
+    for (std::size_t k = 0; k < true_crossings.size(); ++k) {
+      const double dist = (p - true_crossings[k].p_xy_m).norm();
       if (!used[k] && dist < best_d) {
         best_d = dist;
         best = static_cast<int>(k);
@@ -124,18 +113,41 @@ SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& mod
       continue;
     }
     used[best] = 1;
-    const Vec3 over_W = PointAtArcLength(r.rope_W, c.s_over_m + (c.s_over_m > d ? -d : d));
-    const double s_true = NearestArcLength(scene.centerline_T, (X_TW * over_W).head<2>());
-    const auto& t = scene.crossings[best];
-    if (std::abs(s_true - t.s_over_m) < std::abs(s_true - t.s_under_m)) ++matched;
+    const Vec3 over_W = PointAtArcLength(rope_W, c.s_over_m + (c.s_over_m > d ? -d : d));
+    const double s_true = NearestArcLength(centerline_T, (X_TW * over_W).head<2>());
+    const auto& t = true_crossings[best];
+    if (std::abs(s_true - t.s_over_m) < std::abs(s_true - t.s_under_m)) ++match.nodes_right;
   }
-  if (std::count(used.begin(), used.end(), 1) != static_cast<long>(scene.crossings.size())) all_matched = false;
-  score.nodes = static_cast<double>(matched) / std::max(true_nodes, score.inferred_crossings + 2);
+  if (std::count(used.begin(), used.end(), 1) != static_cast<long>(true_crossings.size())) all_matched = false;
   try {
-    score.int_graph = all_matched && knot::SameGaussCodeUpToReversal(r.knot.gauss_code, scene.gauss_code);
+    match.int_graph = all_matched && knot::SameGaussCodeUpToReversal(inferred.gauss_code, true_gauss_code);
   } catch (const Error&) {
-    score.int_graph = false;  // an unparsable code (e.g. none inferred) is not the truth's
+    match.int_graph = false;  // an unparsable code (e.g. none inferred) is not the truth's
   }
+  return match;
+}
+
+SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options) {
+  SceneScore score;
+  score.path = scene.path;
+  score.rope = scene.rope;
+  score.difficulty = scene.difficulty;
+  score.true_crossings = static_cast<int>(scene.crossings.size());
+  const io::PointCloud cloud = io::ReadCloud(scene.folder / "cloud.pcd");
+  const inference::InferResult r = inference::InferRope(cloud, model, options.infer);
+  if (!r.ok() || r.rope_W.size() < 2 || scene.truth.ordering.empty()) {
+    score.loss = 1.0;
+    return score;  // nothing inferred: loss 1, graph wrong, no node right
+  }
+  score.loss = OrderingLoss(scene.truth.Ids(), r.filter.best);
+  score.inferred_crossings = static_cast<int>(r.knot.crossings.size());
+  // Our table frame W (fitted by perception) -> the simulator's table frame T.
+  const Eigen::Isometry3d X_TW = scene.X_TC * r.perception.table.X_WC.inverse();
+  const GraphMatch match = MatchGraph(r.rope_W, r.knot, X_TW, scene.centerline_T, scene.crossings, scene.gauss_code,
+                                      scene.rope_diameter_m,
+                                      options.match_tolerance_diameters * scene.rope_diameter_m);
+  score.nodes = match.nodes();
+  score.int_graph = match.int_graph;
   return score;
 }
 

@@ -39,6 +39,26 @@ struct SceneScore {
   int true_crossings = 0, inferred_crossings = 0;
 };
 
+// How an inferred intersection graph compares with the true one (the paper's Int. Graph
+// and Nodes metrics), for one perceived rope.
+struct GraphMatch {
+  bool int_graph = false;  // same Gauss code up to reversal, every crossing matched both ways
+  int nodes_right = 0;     // ends within tolerance + matched crossings with the right over strand
+  int nodes_total = 0;     // max(true crossings, inferred crossings) + the 2 ends
+  double nodes() const { return nodes_total > 0 ? static_cast<double>(nodes_right) / nodes_total : 0.0; }
+};
+
+// Compares the inferred rope `rope_W` (its table frame W) and its knot summary with the
+// true centreline and crossings (the simulator's table frame T); X_TW maps W to T.
+// Ends are paired the better of the two ways; each inferred crossing takes the nearest
+// unmatched true one within `tolerance_m` and is right when its over strand is the true
+// over strand (where a point of the inferred over strand one diameter beside the crossing
+// lies on the true rope).
+GraphMatch MatchGraph(const Polyline3& rope_W, const knot::RopeKnotSummary& inferred,
+                      const Eigen::Isometry3d& X_TW, const Polyline3& centerline_T,
+                      const std::vector<knot::RopeCrossing>& true_crossings, const std::string& true_gauss_code,
+                      double rope_diameter_m, double tolerance_m);
+
 // Infers the rope of `scene` (re-reading its cloud) with `model` and scores it.
 SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options);
 
