@@ -135,8 +135,9 @@ Model ParseModel(std::string_view text, const std::string& name) {
     throw Error(name + ": not valid JSON (" + std::string(e.what()) + ")");
   }
   if (!j.is_object()) throw Error(name + ": a model file must hold a JSON object");
+  // "actions" holds the manipulation weights ω, read by manipulation::ReadActionModel.
   for (const auto& [key, value] : j.items())
-    if (key != "format" && key != "version" && key != "description" && key != "weights")
+    if (key != "format" && key != "version" && key != "description" && key != "weights" && key != "actions")
       throw Error(name + ": unknown key \"" + key + "\"");
   if (j.value("format", std::string()) != "tangled-inference-model")
     throw Error(name + ": \"format\" must be \"tangled-inference-model\"");
