@@ -221,6 +221,27 @@ GaussCode RopeGaussCode(const Polyline3& rope_W) {
   return CodeFromRaw(FindRawCrossings(pts, false), false);
 }
 
+GaussCode LabelledGaussCode(const RopeKnotSummary& summary) {
+  struct Passage {
+    double s;
+    int id;
+    bool over;
+  };
+  std::vector<Passage> passages;
+  GaussCode code;
+  code.signs.resize(summary.crossings.size());
+  for (const RopeCrossing& c : summary.crossings) {
+    TANGLED_CHECK(c.label >= 1 && c.label <= static_cast<int>(summary.crossings.size()),
+                  "crossing labels must be 1..n");
+    passages.push_back({c.s_over_m, c.label - 1, true});
+    passages.push_back({c.s_under_m, c.label - 1, false});
+    code.signs[c.label - 1] = c.sign;
+  }
+  std::sort(passages.begin(), passages.end(), [](const Passage& a, const Passage& b) { return a.s < b.s; });
+  for (const Passage& p : passages) code.visits.push_back({p.id, p.over});
+  return code;
+}
+
 IntersectionGraph BuildIntersectionGraph(const Polyline3& rope_W,
                                          const std::vector<RopeCrossing>& crossings) {
   ValidateRope(rope_W);

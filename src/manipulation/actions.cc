@@ -22,30 +22,6 @@ Vec2 Rotate(const Vec2& v, double angle_rad) {
   return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
 }
 
-// The open-rope Gauss code with crossing id = label - 1, built from the summary's
-// crossings so that ids and labels agree by construction.
-knot::GaussCode CodeOf(const knot::RopeKnotSummary& summary) {
-  struct Passage {
-    double s;
-    int id;
-    bool over;
-  };
-  std::vector<Passage> passages;
-  knot::GaussCode code;
-  code.signs.resize(summary.crossings.size());
-  for (const knot::RopeCrossing& c : summary.crossings) {
-    TANGLED_CHECK(c.label >= 1 && c.label <= static_cast<int>(summary.crossings.size()),
-                  "crossing labels must be 1..n");
-    passages.push_back({c.s_over_m, c.label - 1, true});
-    passages.push_back({c.s_under_m, c.label - 1, false});
-    code.signs[c.label - 1] = c.sign;
-  }
-  std::sort(passages.begin(), passages.end(),
-            [](const Passage& a, const Passage& b) { return a.s < b.s; });
-  for (const Passage& p : passages) code.visits.push_back({p.id, p.over});
-  return code;
-}
-
 // A move before its drops are chosen: what it removes and where it grips.
 struct MoveSite {
   MoveSite(MoveType t, std::vector<int> ids, char e = 0) : type(t), removes_ids(std::move(ids)), end(e) {}
@@ -65,7 +41,7 @@ class CandidateBuilder {
   CandidateBuilder(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,
                    const ActionModel& model, const CandidateOptions& options)
       : curve_(rope_W), summary_(summary), model_(model), options_(options),
-        d_(options.rope_diameter_m), code_(CodeOf(summary)) {
+        d_(options.rope_diameter_m), code_(knot::LabelledGaussCode(summary)) {
     clear_m_ = options.crossing_clearance_diameters * d_;
     knot::PlanOptions plan;
     plan.max_states = options.plan_max_states;

@@ -253,6 +253,17 @@ TEST(RopeCrossings, TwoKnotsInARopeAreTheirConnectedSum) {
   }
 }
 
+TEST(RopeCrossings, LabelledGaussCodeIsTheSummarysCodeWithIdsFromLabels) {
+  for (const Polyline3& rope : {CutOpen(Trefoil, 300), CutOpen(FigureEight, 300),
+                                TwoKnotRope(Trefoil, false, FigureEight, false)}) {
+    const RopeKnotSummary s = AnalyzeRope(rope);
+    const GaussCode code = LabelledGaussCode(s);
+    EXPECT_EQ(ToString(code), s.gauss_code);
+    ASSERT_EQ(code.NumCrossings(), static_cast<int>(s.crossings.size()));
+    for (const RopeCrossing& c : s.crossings) EXPECT_EQ(code.signs[c.label - 1], c.sign);
+  }
+}
+
 TEST(RopeCrossings, ParametrisedCinquefoilIsFiveOne) {
   // The (2,5) torus knot on a torus of radii 2 and 1 (scaled to 4 cm).
   const Curve cinquefoil = [](double t) {

@@ -70,6 +70,11 @@ std::vector<RopeCrossing> FindRopeCrossings(const Polyline3& rope_W);
 // The open-rope Gauss code of a polyline (crossings as FindRopeCrossings).
 GaussCode RopeGaussCode(const Polyline3& rope_W);
 
+// The open-rope Gauss code of a summary's crossings with crossing id = label - 1, so that
+// ids in moves (FindReidemeisterI/II, RemoveCrossings) and the summary's labels agree.
+// Passages are ordered by arc length. Requires labels 1..n (TANGLED_CHECK).
+GaussCode LabelledGaussCode(const RopeKnotSummary& summary);
+
 // The intersection graph 𝒢 of the paper from the rope's crossings.
 IntersectionGraph BuildIntersectionGraph(const Polyline3& rope_W,
                                          const std::vector<RopeCrossing>& crossings);
