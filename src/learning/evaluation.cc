@@ -11,39 +11,12 @@
 #include <thread>
 
 #include "tangled/core/error.h"
+#include "tangled/core/polyline.h"
 #include "tangled/core/progress.h"
 #include "tangled/io/point_cloud.h"
 
 namespace tangled::learning {
 namespace {
-
-// Arc length along `line` of its point nearest to p (in the table plane).
-double NearestArcLength(const Polyline3& line, const Vec2& p) {
-  double best = std::numeric_limits<double>::infinity(), best_s = 0, s = 0;
-  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
-    const Vec2 a = line[i].head<2>(), b = line[i + 1].head<2>();
-    const double len = (b - a).norm();
-    const double t = len > 0 ? std::clamp((p - a).dot(b - a) / (len * len), 0.0, 1.0) : 0.0;
-    const double dist = (a + t * (b - a) - p).norm();
-    if (dist < best) {
-      best = dist;
-      best_s = s + t * len;
-    }
-    s += len;
-  }
-  return best_s;
-}
-
-// The point at arc length s along `line` (clamped to its ends).
-Vec3 PointAtArcLength(const Polyline3& line, double s) {
-  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
-    const double len = (line[i + 1] - line[i]).norm();
-    if (s <= len || i + 2 == line.size())
-      return line[i] + std::clamp(s / std::max(len, 1e-12), 0.0, 1.0) * (line[i + 1] - line[i]);
-    s -= len;
-  }
-  return line.empty() ? Vec3::Zero() : line.back();
-}
 
 struct Tally {
   int scenes = 0;
@@ -114,7 +87,7 @@ GraphMatch MatchGraph(const Polyline3& rope_W, const knot::RopeKnotSummary& infe
     }
     used[best] = 1;
     const Vec3 over_W = PointAtArcLength(rope_W, c.s_over_m + (c.s_over_m > d ? -d : d));
-    const double s_true = NearestArcLength(centerline_T, (X_TW * over_W).head<2>());
+    const double s_true = NearestArcLength(centerline_T, Vec2((X_TW * over_W).head<2>()));
     const auto& t = true_crossings[best];
     if (std::abs(s_true - t.s_over_m) < std::abs(s_true - t.s_under_m)) ++match.nodes_right;
   }
