@@ -56,6 +56,7 @@ add_subdirectory(src/inference)
 add_subdirectory(src/learning)
 add_subdirectory(src/sim)
 add_subdirectory(src/manipulation)
+add_subdirectory(src/experiments)
 
 add_subdirectory(apps/tangled)
 if(TANGLED_TESTS)

@@ -20,6 +20,7 @@ void AddSimCommands(CLI::App& app, Action& action);    // cmd_sim.cc: simulate, 
 void AddInferCommands(CLI::App& app, Action& action);  // cmd_infer.cc: infer
 void AddKnotCommands(CLI::App& app, Action& action);   // cmd_knot.cc: knot
 void AddLearningCommands(CLI::App& app, Action& action);  // cmd_learning.cc: train, eval
+void AddExperimentCommands(CLI::App& app, Action& action);  // cmd_experiments.cc: plan, untangle, experiment, demo
 
 // Prints `document` as indented JSON to stdout, with a final newline.
 void PrintJson(const nlohmann::json& document);

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   AddKnotCommands(app, action);
   AddInferCommands(app, action);
   AddLearningCommands(app, action);
+  AddExperimentCommands(app, action);
 
   // CLI11 reports an unknown first word only as "a subcommand is required"; name it.
   if (argc > 1 && argv[1][0] != '-') {

@@ -1,3 +1,3 @@
 tangled_library(manipulation
   SOURCES actions.cc
-  DEPS tangled::core tangled::knot)
+  DEPS tangled::core tangled::knot nlohmann_json::nlohmann_json)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
 #include "tangled/knot/analysis.h"
 #include "tangled/knot/reidemeister.h"
@@ -270,6 +271,48 @@ void Validate(const CandidateOptions& o) {
   if ((o.workspace_min_m.array() >= o.workspace_max_m.array()).any())
     throw Error("CandidateOptions::workspace_min_m must be below workspace_max_m");
   if (o.plan_max_states < 1) fail("plan_max_states", o.plan_max_states, ">= 1");
+}
+
+ActionModel ParseActionModel(const nlohmann::json& file, const std::string& name) {
+  ActionModel model;
+  if (!file.is_object() || !file.contains("actions")) return model;
+  const nlohmann::json& a = file["actions"];
+  if (!a.is_object()) throw Error(name + ": \"actions\" must be an object");
+  for (const auto& [key, value] : a.items())
+    if (key != "description" && key != "weights") throw Error(name + ": unknown key \"actions." + key + "\"");
+  if (!a.contains("weights") || !a["weights"].is_object())
+    throw Error(name + ": \"actions.weights\" must be an object of chi1..chi" + std::to_string(kNumActionFeatures));
+  const nlohmann::json& w = a["weights"];
+  for (const auto& [key, value] : w.items()) {
+    bool known = false;
+    for (int i = 0; i < kNumActionFeatures; ++i) known |= key == "chi" + std::to_string(i + 1);
+    if (!known) throw Error(name + ": unknown weight \"actions.weights." + key + "\" (expected chi1..chi7)");
+  }
+  for (int i = 0; i < kNumActionFeatures; ++i) {
+    const std::string key = "chi" + std::to_string(i + 1);
+    if (!w.contains(key) || !w[key].is_number() || !std::isfinite(w[key].get<double>()))
+      throw Error(name + ": \"actions.weights." + key + "\" must be a finite number");
+    model.omega[i] = w[key].get<double>();
+  }
+  model.description = a.value("description", std::string("from ") + name);
+  return model;
+}
+
+ActionModel ReadActionModel(const std::filesystem::path& model_file) {
+  const std::string name = model_file.string();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ReadFile(model_file));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(name + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  return ParseActionModel(j, name);
+}
+
+nlohmann::json ActionModelJson(const ActionModel& model) {
+  nlohmann::json w = nlohmann::json::object();
+  for (int i = 0; i < kNumActionFeatures; ++i) w["chi" + std::to_string(i + 1)] = model.omega[i];
+  return {{"description", model.description}, {"weights", w}};
 }
 
 std::vector<Action> CandidateActions(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,

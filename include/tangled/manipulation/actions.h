@@ -7,6 +7,10 @@
 // polyline from end A to end B in the table frame and its knot summary.
 #pragma once
 
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
 #include <array>
 #include <string>
 #include <vector>
@@ -37,6 +41,16 @@ struct ActionModel {
   ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0};
   std::string description = "hand-set";
 };
+
+// ω from a model file's "actions" object ({"description": .., "weights": {"chi1": ..,
+// ..., "chi7": ..}}, docs/MANIPULATION.md); the hand-set ω when the file has none.
+// `model_file` is the whole model file (data/models/default.json's format); `name` is used
+// in messages. Throws tangled::Error naming the file and the key for a malformed object,
+// a missing, unknown or non-finite weight.
+ActionModel ParseActionModel(const nlohmann::json& model_file, const std::string& name);
+ActionModel ReadActionModel(const std::filesystem::path& model_file);
+// The "actions" object of a model file for `model`.
+nlohmann::json ActionModelJson(const ActionModel& model);
 
 struct Action {
   MoveType type = MoveType::kNodeDeletion;

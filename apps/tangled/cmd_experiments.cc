@@ -1,0 +1,353 @@
+// plan, untangle, experiment and demo: choosing untangling actions for a cloud, and the
+// closed loop (perceive -> choose -> execute in the simulator -> repeat) of the paper's
+// §VII-B, one episode or the whole Table III.
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "commands.h"
+#include "grid.h"
+#include "tangled/core/atomic_file.h"
+#include "tangled/core/error.h"
+#include "tangled/core/progress.h"
+#include "tangled/experiments/closed_loop.h"
+#include "tangled/experiments/report.h"
+#include "tangled/experiments/table3.h"
+#include "tangled/inference/infer.h"
+#include "tangled/io/point_cloud.h"
+#include "tangled/knot/polyline_csv.h"
+#include "tangled/manipulation/actions.h"
+#include "tangled/perception/perception.h"
+#include "tangled/sim/knot_library.h"
+#include "tangled/sim/rope_type.h"
+
+namespace tangled::cli {
+namespace {
+
+// Both halves of a model file: the inference weights w and the action weights ω.
+struct Models {
+  inference::Model inference;
+  manipulation::ActionModel actions;
+};
+
+Models LoadModels(const std::string& path) {
+  if (path.empty()) return {inference::DefaultModel(), manipulation::ActionModel{}};
+  return {inference::ReadModel(path), manipulation::ReadActionModel(path)};
+}
+
+std::string Point(const Vec3& p) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "(%.3f, %.3f, %.3f)", p.x(), p.y(), p.z());
+  return buf;
+}
+
+std::string Describe(const manipulation::Action& a) {
+  std::ostringstream out;
+  out << manipulation::ToString(a.type);
+  if (a.end) out << " at end " << a.end;
+  out << " (crossings";
+  for (int label : a.removes) out << ' ' << label;
+  out << ")";
+  return out.str();
+}
+
+nlohmann::json ActionJson(const manipulation::Action& a) {
+  nlohmann::json chi = nlohmann::json::array();
+  for (double c : a.chi) chi.push_back(c);
+  nlohmann::json j = {{"type", manipulation::ToString(a.type)},
+                      {"removes", a.removes},
+                      {"pick_m", {a.pick_W.x(), a.pick_W.y(), a.pick_W.z()}},
+                      {"drop_m", {a.drop_xy_m.x(), a.drop_xy_m.y()}},
+                      {"hold_m", {a.hold_W.x(), a.hold_W.y(), a.hold_W.z()}},
+                      {"pick_s_m", a.pick_s_m},
+                      {"hold_s_m", a.hold_s_m},
+                      {"score", a.score},
+                      {"chi", chi},
+                      {"feasible", a.feasible}};
+  if (a.end) j["end"] = std::string(1, a.end);
+  if (!a.feasible) j["infeasible_reason"] = a.infeasible_reason;
+  return j;
+}
+
+// ---- plan ---------------------------------------------------------------------------
+
+struct PlanCliOptions {
+  std::string cloud, model;
+  bool json = false;
+  int runners_up = 3;
+  std::uint32_t seed = 1;
+};
+
+int RunPlan(const PlanCliOptions& o) {
+  if (o.runners_up < 0) throw Error("--runners-up " + std::to_string(o.runners_up) + " must be >= 0");
+  const io::PointCloud cloud = io::ReadCloud(o.cloud);
+  const Models models = LoadModels(o.model);
+  inference::InferOptions infer;
+  infer.filter.seed = o.seed;
+  infer.perception.table.seed = o.seed;
+  const inference::InferResult r = inference::InferRope(cloud, models.inference, infer);
+  if (!r.ok()) throw Error(o.cloud + ": cannot plan, perception failed (" + perception::ToString(r.perception.status) + ")");
+  const std::vector<manipulation::Action> actions =
+      experiments::PlanActions(r, cloud, models.actions, manipulation::CandidateOptions{});
+  const bool has_action = !actions.empty() && actions.front().feasible;
+  if (o.json) {
+    nlohmann::json runners = nlohmann::json::array();
+    for (std::size_t i = 1; i < actions.size() && static_cast<int>(i) <= o.runners_up; ++i)
+      runners.push_back(ActionJson(actions[i]));
+    nlohmann::json j = {{"cloud", o.cloud},
+                        {"gauss_code", r.knot.gauss_code},
+                        {"knot", r.knot.knot},
+                        {"untangled", {{"paper", r.knot.untangled_paper},
+                                       {"rigorous", knot::ToString(r.knot.untangled_rigorous)}}},
+                        {"candidates", actions.size()},
+                        {"action", has_action ? ActionJson(actions.front()) : nlohmann::json()},
+                        {"runners_up", runners},
+                        {"action_model", models.actions.description}};
+    PrintJson(j);
+    return 0;
+  }
+  std::ostringstream out;
+  out << "rope:       " << r.knot.crossings.size() << " crossings, "
+      << (r.knot.gauss_code.empty() ? "(no crossing)" : r.knot.gauss_code) << ", knot " << r.knot.knot
+      << ", untangled " << knot::ToString(r.knot.untangled_rigorous) << "\n";
+  if (actions.empty()) {
+    out << "action:     none (" << (r.knot.crossings.empty() ? "no crossing to remove" : "no candidate") << ")\n";
+  } else if (!has_action) {
+    out << "action:     none feasible of " << actions.size() << " candidates (best refused: "
+        << actions.front().infeasible_reason << ")\n";
+  } else {
+    const manipulation::Action& a = actions.front();
+    out << "action:     " << Describe(a) << ", score " << a.score << "\n"
+        << "  pick:     " << Point(a.pick_W) << " m (table frame)\n"
+        << "  drop:     " << Point(Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)) << " m\n"
+        << "  hold:     " << Point(a.hold_W) << " m\n";
+    for (std::size_t i = 1; i < actions.size() && static_cast<int>(i) <= o.runners_up; ++i)
+      out << "runner-up:  " << Describe(actions[i]) << ", score " << actions[i].score
+          << (actions[i].feasible ? "" : " (infeasible: " + actions[i].infeasible_reason + ")") << "\n";
+  }
+  std::cout << out.str();
+  return 0;
+}
+
+// ---- untangle / demo ------------------------------------------------------------------
+
+struct UntangleCliOptions {
+  std::string knot, curve, rope = "nylon", model, out;
+  std::uint64_t seed = 0;
+  int max_moves = 5;
+  bool json = false;
+};
+
+// One progress line per step, on stderr.
+void PrintStep(const experiments::StepRecord& s) {
+  std::ostringstream line;
+  line << "step " << s.index << " (moves " << s.move << "): ";
+  if (s.perception_status != "ok") {
+    line << "perception failed (" << s.perception_status << ")";
+  } else {
+    line << "perceived " << s.perceived_crossings << " crossing" << (s.perceived_crossings == 1 ? "" : "s") << " ("
+         << s.perceived_knot << "), truth " << s.true_crossings << " (" << s.true_knot << ")";
+  }
+  line << " -> " << s.decision;
+  if (s.action) {
+    line << ": " << Describe(*s.action) << (s.execution_ok ? ", executed" : ", execution failed")
+         << ", true crossings now " << s.true_crossings_after;
+  }
+  std::cerr << line.str() << "\n" << std::flush;
+}
+
+sim::SceneSpec SpecOf(const UntangleCliOptions& o) {
+  if (o.knot.empty() == o.curve.empty()) throw Error("untangle needs exactly one of --knot N|NAME and --curve FILE.csv");
+  if (o.max_moves < 0 || o.max_moves > 100) throw Error("--max-moves " + std::to_string(o.max_moves) + " must be in 0..100");
+  sim::SceneSpec spec;
+  spec.rope = sim::ParseRopeType(o.rope);
+  spec.seed = o.seed;
+  if (!o.knot.empty()) {
+    spec.configuration = sim::FindConfiguration(o.knot).id;
+  } else {
+    spec.configuration = 0;
+    spec.curve_W = knot::ReadPolylineCsv(o.curve);
+  }
+  return spec;
+}
+
+int RunUntangle(const UntangleCliOptions& o, bool demo) {
+  const sim::SceneSpec spec = SpecOf(o);
+  const Models models = LoadModels(o.model);
+  experiments::EpisodeOptions options;
+  options.max_moves = o.max_moves;
+  options.keep_figures = !o.out.empty();
+  if (demo) {
+    std::cerr << "tangled demo: " << sim::FindConfiguration(o.knot).name << " in " << o.rope << " rope, seed "
+              << o.seed << "; perceive -> choose -> execute, at most " << o.max_moves << " moves\n";
+  }
+  const experiments::EpisodeResult e = experiments::RunEpisode(
+      spec, models.inference, models.actions, options,
+      [](const experiments::EpisodeResult&, const experiments::StepRecord& s) { PrintStep(s); });
+  if (!o.out.empty()) {
+    experiments::WriteEpisodeReport(o.out, e);
+    WriteFileAtomically(std::filesystem::path(o.out) / "episode.json", experiments::EpisodeJson(e).dump(2) + "\n");
+  }
+  if (o.json) {
+    PrintJson(experiments::EpisodeJson(e));
+  } else {
+    std::ostringstream out;
+    out << (e.untangled ? "untangled" : "NOT untangled") << " (ground truth) after " << e.moves << " move"
+        << (e.moves == 1 ? "" : "s") << "; fewest possible " << e.optimal_moves << "; stopped: " << e.stop_reason
+        << "; " << static_cast<int>(e.wall_s + 0.5) << " s\n";
+    if (!o.out.empty()) out << "report: " << (std::filesystem::path(o.out) / "report.html").string() << "\n";
+    std::cout << out.str();
+  }
+  return 0;
+}
+
+// ---- experiment -------------------------------------------------------------------------
+
+struct ExperimentCliOptions {
+  int seeds = 1;
+  std::uint64_t seed = 1;
+  std::string out, ropes, knots, model;
+  int jobs = 2;
+  int max_moves = 5;
+  bool json = false;
+};
+
+int RunExperiment(const ExperimentCliOptions& o) {
+  if (o.seeds < 1 || o.seeds > 1000) throw Error("--seeds " + std::to_string(o.seeds) + " must be in 1..1000");
+  if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
+  if (o.max_moves < 0 || o.max_moves > 100) throw Error("--max-moves " + std::to_string(o.max_moves) + " must be in 0..100");
+  const std::vector<sim::RopeType> ropes = RopeList(o.ropes);
+  const std::vector<int> configurations = ConfigurationList(o.knots);
+  const Models models = LoadModels(o.model);
+  if (!o.out.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.out, ec);
+    if (ec || !std::filesystem::is_directory(o.out)) throw Error("cannot create output folder '" + o.out + "'");
+  }
+  struct Cell {
+    sim::RopeType rope;
+    int configuration, index;
+  };
+  std::vector<Cell> cells;
+  for (sim::RopeType rope : ropes)
+    for (int id : configurations)
+      for (int k = 0; k < o.seeds; ++k) cells.push_back({rope, id, k});
+
+  experiments::EpisodeOptions options;
+  options.max_moves = o.max_moves;
+  std::vector<experiments::EpisodeResult> episodes(cells.size());
+  std::vector<std::string> errors(cells.size());
+  Progress progress("experiment", static_cast<long>(cells.size()));
+  std::mutex mutex;
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (;;) {
+      const std::size_t i = next++;
+      if (i >= cells.size()) return;
+      sim::SceneSpec spec;
+      spec.rope = cells[i].rope;
+      spec.configuration = cells[i].configuration;
+      spec.seed = sim::CellSeed(o.seed, cells[i].rope, cells[i].configuration, cells[i].index);
+      try {
+        episodes[i] = experiments::RunEpisode(spec, models.inference, models.actions, options);
+      } catch (const Error& e) {
+        errors[i] = e.what();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      progress.Advance(1, sim::ToString(spec.rope) + " " + std::to_string(spec.configuration) +
+                              (episodes[i].untangled ? " untangled" : " not untangled"));
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < std::min<int>(o.jobs, static_cast<int>(cells.size())); ++t) threads.emplace_back(work);
+  for (auto& t : threads) t.join();
+  progress.Finish();
+  for (const std::string& e : errors)
+    if (!e.empty()) throw Error(e);
+
+  nlohmann::json table = experiments::Table3Json(episodes);
+  table["seed"] = o.seed;
+  table["seeds_per_cell"] = o.seeds;
+  table["max_moves"] = o.max_moves;
+  const std::string markdown = experiments::Table3Markdown(episodes);
+  if (!o.out.empty()) {
+    const std::filesystem::path out = o.out;
+    nlohmann::json all = nlohmann::json::array();
+    for (const auto& e : episodes) all.push_back(experiments::EpisodeJson(e));
+    WriteFileAtomically(out / "episodes.json", all.dump(1) + "\n");
+    WriteFileAtomically(out / "table3.json", table.dump(2) + "\n");
+    WriteFileAtomically(out / "table3.md", markdown);
+  }
+  if (o.json) {
+    PrintJson(table);
+  } else {
+    std::cout << markdown;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddExperimentCommands(CLI::App& app, Action& action) {
+  {
+    auto o = std::make_shared<PlanCliOptions>();
+    CLI::App* cmd = app.add_subcommand("plan", "Choose the untangling action (and runners-up) for a cloud");
+    cmd->add_option("CLOUD", o->cloud, "a .pcd, a .ply, or a folder with depth.png + camera.json (+ rgb.png)")
+        ->required();
+    cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
+    cmd->add_option("--runners-up", o->runners_up, "how many next-best candidates to list (default 3)");
+    cmd->add_option("--seed", o->seed, "seed of the inference's random choices");
+    cmd->add_flag("--json", o->json, "print one JSON object");
+    cmd->callback([o, &action] { action = [o] { return RunPlan(*o); }; });
+  }
+  auto add_episode_options = [](CLI::App* cmd, UntangleCliOptions* o) {
+    cmd->add_option("--rope", o->rope, "nylon | hose | manila | poly | power");
+    cmd->add_option("--seed", o->seed, "seed of the scene (and of everything random in the episode)");
+    cmd->add_option("--max-moves", o->max_moves, "moves allowed (default 5, as in the paper)");
+    cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
+  };
+  {
+    auto o = std::make_shared<UntangleCliOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "untangle", "One closed-loop episode in the simulator: perceive, choose, execute, until untangled");
+    auto* knot = cmd->add_option("--knot", o->knot, "knot configuration: 1..10 or a name (see `simulate`)");
+    auto* curve = cmd->add_option("--curve", o->curve, "a rope curve: CSV of x,y,z rows in meters, end A to end B");
+    knot->excludes(curve);
+    add_episode_options(cmd, o.get());
+    cmd->add_option("--out", o->out, "write the HTML report (report.html + images) and episode.json here");
+    cmd->add_flag("--json", o->json, "print the episode as one JSON object");
+    cmd->callback([o, &action] { action = [o] { return RunUntangle(*o, false); }; });
+  }
+  {
+    auto o = std::make_shared<ExperimentCliOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "experiment", "The paper's Table III: closed-loop episodes over 5 ropes x 10 knots x K seeds");
+    cmd->add_option("--seeds", o->seeds, "scenes per rope x knot cell (default 1)");
+    cmd->add_option("--seed", o->seed, "base seed; a cell's scene seed is derived from it");
+    cmd->add_option("--ropes", o->ropes, "comma-separated rope types (default all five)");
+    cmd->add_option("--knots", o->knots, "comma-separated configurations, 1..10 or names (default all ten)");
+    cmd->add_option("--max-moves", o->max_moves, "moves allowed per episode (default 5)");
+    cmd->add_option("--jobs", o->jobs, "episodes run in parallel (default 2)");
+    cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
+    cmd->add_option("--out", o->out, "write table3.md, table3.json and episodes.json here");
+    cmd->add_flag("--json", o->json, "print Table III as JSON");
+    cmd->callback([o, &action] { action = [o] { return RunExperiment(*o); }; });
+  }
+  {
+    auto o = std::make_shared<UntangleCliOptions>();
+    o->knot = "loose-overhand";
+    o->out = "out/demo";
+    CLI::App* cmd = app.add_subcommand(
+        "demo", "The main job: untangle an overhand knot in nylon rope (seed 0) and write out/demo/report.html");
+    cmd->add_option("--out", o->out, "report folder (default out/demo)");
+    cmd->add_option("--knot", o->knot, "knot configuration (default loose-overhand)");
+    add_episode_options(cmd, o.get());
+    cmd->callback([o, &action] { action = [o] { return RunUntangle(*o, true); }; });
+  }
+}
+
+}  // namespace tangled::cli

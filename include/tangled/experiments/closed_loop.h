@@ -1,0 +1,144 @@
+// The closed loop of the Tangled paper (§VII-B) with the simulator in place of the PR2:
+// render the scene -> infer the rope (perception + particle filter) -> choose an
+// untangling action -> execute it in the simulator -> repeat, until the perceived rope is
+// untangled or the move limit is reached. Every step is also judged against the
+// simulator's ground truth, which the loop itself never looks at; the judgements make
+// up the paper's Table III (table3.h).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tangled/core/geometry.h"
+#include "tangled/inference/infer.h"
+#include "tangled/learning/evaluation.h"
+#include "tangled/manipulation/actions.h"
+#include "tangled/sim/scene.h"
+
+namespace tangled::experiments {
+
+struct EpisodeOptions {
+  // Moves executed at most (the paper's experiment allowed 5).
+  int max_moves = 5;
+  // Candidates offered to the simulator, best first, when it refuses one before moving
+  // (over-stretch, out of the workspace): a robot's motion planner refuses the same way.
+  int max_attempts_per_move = 6;
+  // A perceived "untangled" is confirmed on a second frame (new sensor noise, new
+  // search seed) before the loop stops: one missed crossing must not end an episode.
+  bool confirm_untangled = true;
+  // Frames re-taken after a perception failure (no table, no rope) before giving up.
+  int perception_retries = 1;
+  inference::InferOptions infer;
+  // The rope diameter and the workspace are set per step from the perception.
+  manipulation::CandidateOptions candidates;
+  sim::SceneOptions scene;
+  // A perceived crossing or end matches a true one within this many rope diameters.
+  double match_tolerance_diameters = 3.0;
+  // Keep every step's images, overlays and truth figure (the HTML report needs them).
+  bool keep_figures = false;
+
+  // Throws tangled::Error naming the field when an option is out of range.
+  void Validate() const;
+};
+
+// What a report needs to show one step (kept when EpisodeOptions::keep_figures).
+struct StepFigures {
+  io::RgbImage rgb;
+  io::DepthImage depth;
+  std::string inferred_svg;  // inference::OverlaySvg of the step's inference
+  std::string truth_svg;     // sim::Scene::TopViewSvg of the truth before the move
+  // The chosen action in the image (pixels of the depth image), when there is one.
+  std::optional<Vec2> pick_px, drop_px, hold_px;
+};
+
+// One perception of the scene and what the loop did with it.
+struct StepRecord {
+  int index = 0;  // 0-based, in the order of the episode
+  int frame = 0;  // the rendered frame number
+  int move = 0;   // moves executed before this perception
+
+  // Perception, and its judgement against the truth at that moment.
+  std::string perception_status;  // perception::ToString: "ok", "no rope", ...
+  int perceived_crossings = 0;
+  std::string perceived_gauss_code, perceived_knot;
+  knot::Verdict perceived_untangled = knot::Verdict::kUndecided;  // rigorous test
+  int true_crossings = 0;
+  std::string true_gauss_code, true_knot;
+  knot::Verdict true_untangled = knot::Verdict::kUndecided;
+  learning::GraphMatch match;  // nodes right / total, intersection graph right
+  double infer_ms = 0;
+
+  // What the loop decided: "move", "confirm untangled", "untangled", "move limit",
+  // "no feasible action", "perception failed", "retry perception".
+  std::string decision;
+  int candidates = 0;  // candidate actions generated (feasible or not)
+  std::optional<manipulation::Action> action;  // the action executed (perceived frame W)
+  int attempts = 0;    // candidates the simulator was offered for this move
+  // The action in the simulator: its table frame T, arc lengths along the true rope.
+  Vec3 pick_T = Vec3::Zero(), hold_T = Vec3::Zero();
+  Vec2 drop_T = Vec2::Zero();
+  double true_pick_s_m = 0, true_hold_s_m = 0;
+  // Judged on the truth before the move: the same move applies to the true diagram and
+  // the pick point lies on the rope it has to move (Table III "Move inference").
+  bool move_correct = false;
+  std::string move_judgement;  // "correct" or why not
+  sim::ActionOutcome outcome;
+  // Executed, no slip, drop reached (Table III "Move execution").
+  bool execution_ok = false;
+  int true_crossings_after = 0;
+
+  std::shared_ptr<const StepFigures> figures;  // when keep_figures
+};
+
+struct EpisodeResult {
+  std::string rope;                   // sim::ToString(RopeType)
+  int configuration = 0;              // 1..10, 0 for a user's curve
+  std::string configuration_name, difficulty;
+  std::uint64_t seed = 0;
+  std::string initial_knot, initial_gauss_code;
+  int initial_crossings = 0;
+  int optimal_moves = -1;             // knot planner on the initial true diagram
+  std::vector<StepRecord> steps;
+  int moves = 0;                      // moves executed
+  bool untangled = false;             // truth at the end: rigorous test says yes
+  bool untangled_paper = false;       // truth at the end: the paper's test
+  bool perceived_untangled = false;   // the loop stopped because it saw an untangled rope
+  std::string final_knot, final_gauss_code;
+  std::string stop_reason;            // "untangled", "move limit", "no feasible action", ...
+  double wall_s = 0;
+};
+
+// Called after every step (progress lines, live reports).
+using StepCallback = std::function<void(const EpisodeResult& so_far, const StepRecord& step)>;
+
+// Runs one episode on a fresh scene built from `spec`. Perception failures, refused moves
+// and physics failures end in the result (stop_reason), never in an exception; throws
+// tangled::Error only for an invalid spec or options.
+EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& model,
+                         const manipulation::ActionModel& actions, const EpisodeOptions& options = {},
+                         const StepCallback& on_step = {});
+
+// The candidate actions for one inference, best first: the rope diameter is the
+// perceived one and the workspace is the part of the table the cloud sees (its table
+// points in the table frame, less `margin_m`). Empty when the rope has no crossing or the
+// inference failed.
+std::vector<manipulation::Action> PlanActions(const inference::InferResult& inference, const io::PointCloud& cloud,
+                                              const manipulation::ActionModel& model,
+                                              manipulation::CandidateOptions options, double margin_m = 0.03);
+
+// Whether `action`, chosen on the perceived rope, is a correct move on the true one: its
+// crossings match true crossings (within `tolerance_m`, after X_TW), the same move is
+// available on the true diagram (the loop for RI, the bigon for RII, the end's first
+// under-crossing and what precedes it for a node deletion), and the pick point lies on
+// the stretch of true rope that move displaces. Returns "correct" or the reason.
+std::string JudgeMove(const manipulation::Action& action, const knot::RopeKnotSummary& perceived,
+                      const Eigen::Isometry3d& X_TW, const sim::SceneTruth& truth, double tolerance_m);
+
+// One episode as JSON (docs/EXPERIMENTS.md): untangled, moves, optimal_moves, steps, ...
+nlohmann::json EpisodeJson(const EpisodeResult& episode);
+
+}  // namespace tangled::experiments

@@ -1,0 +1,23 @@
+// The HTML report of a closed-loop episode (`tangled demo`, `tangled untangle --out`):
+// for each step the RGB view with the chosen action drawn on it (pick, drop, hold), the
+// depth view, the inferred rope and crossings, and the ground truth beside them; then a
+// summary. The report is a folder: report.html and the images it shows.
+#pragma once
+
+#include <filesystem>
+
+#include "tangled/experiments/closed_loop.h"
+
+namespace tangled::experiments {
+
+// Writes `folder`/report.html and its images (step<N>_rgb.png, step<N>_depth.png,
+// step<N>_inferred.svg, step<N>_truth.svg), each file atomically, report.html last. The
+// episode must have been run with EpisodeOptions::keep_figures (steps without figures
+// are listed without images). Creates `folder` if missing; throws tangled::Error when it
+// cannot be written.
+void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult& episode);
+
+// A false-colour picture of a depth image (near = warm, far = cool, no reading = grey).
+io::RgbImage DepthColormap(const io::DepthImage& depth);
+
+}  // namespace tangled::experiments

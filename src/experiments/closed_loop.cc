@@ -1,0 +1,400 @@
+#include "tangled/experiments/closed_loop.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "tangled/core/error.h"
+#include "tangled/core/polyline.h"
+#include "tangled/inference/overlay_svg.h"
+#include "tangled/knot/reidemeister.h"
+#include "tangled/perception/perception.h"
+#include "tangled/sim/rope_physics.h"
+
+namespace tangled::experiments {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+// The nearest true crossing (index into truth's crossings) to a perceived one, or -1.
+int MatchCrossing(const knot::RopeCrossing& perceived, const Eigen::Isometry3d& X_TW,
+                  const knot::RopeKnotSummary& truth, double tolerance_m) {
+  const Vec2 p = (X_TW * Vec3(perceived.p_xy_m.x(), perceived.p_xy_m.y(), 0)).head<2>();
+  int best = -1;
+  double best_d = tolerance_m;
+  for (std::size_t k = 0; k < truth.crossings.size(); ++k) {
+    const double dist = (p - truth.crossings[k].p_xy_m).norm();
+    if (dist < best_d) {
+      best_d = dist;
+      best = static_cast<int>(k);
+    }
+  }
+  return best;
+}
+
+// What a node deletion at `end` does to `code`: the crossing ids (label - 1) of the
+// passages from the end up to and including its first under-crossing, and that crossing.
+struct NodeDeletion {
+  std::set<int> removed;  // empty if the end has no under-crossing
+  int under = -1;
+};
+NodeDeletion NodeDeletionAt(const knot::GaussCode& code, char end) {
+  const int m = static_cast<int>(code.visits.size());
+  NodeDeletion out;
+  for (int k = 0; k < m; ++k) {
+    const knot::Visit& v = code.visits[end == 'A' ? k : m - 1 - k];
+    out.removed.insert(v.crossing);
+    if (!v.over) {
+      out.under = v.crossing;
+      return out;
+    }
+  }
+  return {};
+}
+
+bool Inside(double s, double a, double b) { return s > std::min(a, b) && s < std::max(a, b); }
+
+// The part of the table the cloud sees, in the table frame W: the bounding rectangle of
+// its points lying on the table plane, shrunk by `margin_m`.
+bool TableWorkspace(const io::PointCloud& cloud, const perception::PerceptionResult& perceived, double margin_m,
+                    Vec2* lo, Vec2* hi) {
+  // The table frame is fitted to the cloud in meters (millimetre clouds are scaled).
+  const double scale = perceived.input_in_millimetres ? 0.001 : 1.0;
+  Vec2 l(1e9, 1e9), h(-1e9, -1e9);
+  int count = 0;
+  for (const Eigen::Vector3f& p : cloud.xyz) {
+    if (!p.allFinite()) continue;
+    const Vec3 q = perceived.table.X_WC * (scale * p.cast<double>());
+    if (std::abs(q.z()) > 0.01) continue;
+    l = l.cwiseMin(q.head<2>());
+    h = h.cwiseMax(q.head<2>());
+    ++count;
+  }
+  if (count < 100) return false;
+  *lo = l.array() + margin_m;
+  *hi = h.array() - margin_m;
+  return ((*hi - *lo).array() > 0.05).all();
+}
+
+std::string Describe(const manipulation::Action& a) {
+  std::ostringstream out;
+  out << manipulation::ToString(a.type);
+  if (a.end) out << " at " << a.end;
+  out << " removing";
+  for (int label : a.removes) out << ' ' << label;
+  return out.str();
+}
+
+std::string FieldError(const std::string& field, double value, const std::string& rule) {
+  std::ostringstream m;
+  m << "EpisodeOptions::" << field << " = " << value << "; must be " << rule;
+  return m.str();
+}
+
+}  // namespace
+
+void EpisodeOptions::Validate() const {
+  if (max_moves < 0 || max_moves > 100) throw Error(FieldError("max_moves", max_moves, "in 0..100"));
+  if (max_attempts_per_move < 1) throw Error(FieldError("max_attempts_per_move", max_attempts_per_move, ">= 1"));
+  if (perception_retries < 0) throw Error(FieldError("perception_retries", perception_retries, ">= 0"));
+  if (!(match_tolerance_diameters > 0) || !std::isfinite(match_tolerance_diameters))
+    throw Error(FieldError("match_tolerance_diameters", match_tolerance_diameters, "> 0"));
+  inference::Validate(infer.filter);
+  inference::Validate(infer.crossings);
+  manipulation::Validate(candidates);
+  scene.execution.Validate();
+  scene.camera.Validate();
+}
+
+std::vector<manipulation::Action> PlanActions(const inference::InferResult& inference, const io::PointCloud& cloud,
+                                              const manipulation::ActionModel& model,
+                                              manipulation::CandidateOptions options, double margin_m) {
+  if (!inference.ok() || inference.rope_W.size() < 2 || inference.knot.crossings.empty()) return {};
+  options.rope_diameter_m = inference.perception.segments.rope_diameter_m;
+  Vec2 lo, hi;
+  if (TableWorkspace(cloud, inference.perception, margin_m, &lo, &hi)) {
+    options.workspace_min_m = lo;
+    options.workspace_max_m = hi;
+  }
+  return manipulation::CandidateActions(inference.rope_W, inference.knot, model, options);
+}
+
+std::string JudgeMove(const manipulation::Action& action, const knot::RopeKnotSummary& perceived,
+                      const Eigen::Isometry3d& X_TW, const sim::SceneTruth& truth, double tolerance_m) {
+  const knot::RopeKnotSummary& t = truth.knot;
+  if (t.crossings.empty()) return "the true rope has no crossing";
+  std::set<int> true_ids;
+  for (int label : action.removes) {
+    const auto it = std::find_if(perceived.crossings.begin(), perceived.crossings.end(),
+                                 [label](const knot::RopeCrossing& c) { return c.label == label; });
+    if (it == perceived.crossings.end()) return "the action names a crossing the rope does not have";
+    const int k = MatchCrossing(*it, X_TW, t, tolerance_m);
+    if (k < 0) return "crossing " + std::to_string(label) + " is not a true crossing";
+    true_ids.insert(t.crossings[k].label - 1);
+  }
+  if (true_ids.size() != action.removes.size()) return "two perceived crossings are the same true crossing";
+  const knot::GaussCode code = knot::LabelledGaussCode(t);
+  const double pick_s = NearestArcLength(truth.centerline_W, Vec3(X_TW * action.pick_W));
+  const auto& cx = [&](int id) -> const knot::RopeCrossing& { return t.crossings[id]; };
+  switch (action.type) {
+    case manipulation::MoveType::kReidemeisterI: {
+      const int x = *true_ids.begin();
+      const auto loops = knot::FindReidemeisterI(code);
+      if (std::find(loops.begin(), loops.end(), x) == loops.end()) return "no true loop at that crossing";
+      if (!Inside(pick_s, cx(x).s_over_m, cx(x).s_under_m)) return "the pick point is not on the loop";
+      return "correct";
+    }
+    case manipulation::MoveType::kReidemeisterII: {
+      if (true_ids.size() != 2) return "a Reidemeister II move needs two crossings";
+      const int x = *true_ids.begin(), y = *true_ids.rbegin();
+      bool found = false;
+      for (auto [a, b] : knot::FindReidemeisterII(code)) found |= (std::min(a, b) == x && std::max(a, b) == y);
+      if (!found) return "the two true crossings are not a bigon";
+      const bool on_over = Inside(pick_s, cx(x).s_over_m, cx(y).s_over_m);
+      const bool on_under = Inside(pick_s, cx(x).s_under_m, cx(y).s_under_m);
+      if (!on_over && !on_under) return "the pick point is not on either strand of the bigon";
+      return "correct";
+    }
+    case manipulation::MoveType::kNodeDeletion: {
+      // Which true end the perceived end is: the perceived rope may run from B to A.
+      for (char end : {'A', 'B'}) {
+        const NodeDeletion deletion = NodeDeletionAt(code, end);
+        if (deletion.removed != true_ids) continue;
+        // The pick point must lie beyond the under-crossing, on the rope that is pulled.
+        const double s_under = cx(deletion.under).s_under_m;
+        const bool beyond = end == 'A' ? pick_s > s_under : pick_s < s_under;
+        if (!beyond) return "the pick point is on the end's side of the under-crossing";
+        return "correct";
+      }
+      return "no true end is pulled out through those crossings";
+    }
+  }
+  return "unknown move";
+}
+
+EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& model,
+                         const manipulation::ActionModel& actions, const EpisodeOptions& options,
+                         const StepCallback& on_step) {
+  options.Validate();
+  const auto start = Clock::now();
+  sim::Scene scene(spec, options.scene);  // throws Error for an invalid spec
+  EpisodeResult result;
+  result.rope = sim::ToString(spec.rope);
+  result.configuration = spec.configuration;
+  result.seed = spec.seed;
+  if (spec.configuration >= 1) {
+    const sim::KnotConfiguration& c = sim::KnotConfigurations()[spec.configuration - 1];
+    result.configuration_name = c.name;
+    result.difficulty = c.difficulty;
+  } else {
+    result.configuration_name = "curve";
+    result.difficulty = "curve";
+  }
+  {
+    const sim::SceneTruth initial = scene.Truth();
+    result.initial_knot = initial.knot.knot;
+    result.initial_gauss_code = initial.knot.gauss_code;
+    result.initial_crossings = static_cast<int>(initial.knot.crossings.size());
+    result.optimal_moves = initial.knot.optimal_moves;
+  }
+  const double d_true = scene.rope().diameter_m;
+  const double tolerance_m = options.match_tolerance_diameters * d_true;
+
+  int frame = 0, failures = 0;
+  bool confirming = false;
+  auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
+  try {
+    while (true) {
+      StepRecord step;
+      step.index = static_cast<int>(result.steps.size());
+      step.frame = frame;
+      step.move = result.moves;
+      const sim::RenderedFrame rendered = scene.Render(frame);
+      const sim::SceneTruth truth = scene.Truth();
+      inference::InferOptions infer = options.infer;
+      // New search and RANSAC seeds per frame: a confirmation must be independent.
+      infer.filter.seed = static_cast<std::uint32_t>(spec.seed * 7919u + 31u * frame + 1u);
+      infer.perception.table.seed = infer.filter.seed;
+      ++frame;
+      const inference::InferResult r = inference::InferRope(rendered.cloud, model, infer);
+      step.infer_ms = r.total_ms;
+      step.perception_status = perception::ToString(r.perception.status);
+      step.true_crossings = static_cast<int>(truth.knot.crossings.size());
+      step.true_gauss_code = truth.knot.gauss_code;
+      step.true_knot = truth.knot.knot;
+      step.true_untangled = truth.knot.untangled_rigorous;
+      const Eigen::Isometry3d X_TC(rendered.camera.X_WC);
+      const Eigen::Isometry3d X_TW = X_TC * r.perception.table.X_WC.inverse();
+      step.match = learning::MatchGraph(r.ok() ? r.rope_W : Polyline3{}, r.knot, X_TW, truth.centerline_W,
+                                        truth.knot.crossings, truth.knot.gauss_code, d_true, tolerance_m);
+      if (r.ok()) {
+        step.perceived_crossings = static_cast<int>(r.knot.crossings.size());
+        step.perceived_gauss_code = r.knot.gauss_code;
+        step.perceived_knot = r.knot.knot;
+        step.perceived_untangled = r.knot.untangled_rigorous;
+      }
+      std::shared_ptr<StepFigures> figures;
+      if (options.keep_figures) {
+        figures = std::make_shared<StepFigures>();
+        figures->rgb = rendered.rgb;
+        figures->depth = rendered.depth;
+        figures->inferred_svg = inference::OverlaySvg(r);
+        figures->truth_svg = scene.TopViewSvg(truth);
+      }
+      auto push = [&](std::string decision) {
+        step.decision = std::move(decision);
+        step.figures = figures;
+        result.steps.push_back(step);
+        if (on_step) on_step(result, result.steps.back());
+      };
+
+      if (!r.ok() || r.rope_W.size() < 2) {
+        if (++failures > options.perception_retries) {
+          push("perception failed");
+          finish("perception failed: " + step.perception_status);
+          break;
+        }
+        push("retry perception");
+        continue;
+      }
+      failures = 0;
+      if (r.knot.untangled_rigorous == knot::Verdict::kYes) {
+        if (options.confirm_untangled && !confirming) {
+          confirming = true;
+          push("confirm untangled");
+          continue;
+        }
+        result.perceived_untangled = true;
+        push("untangled");
+        finish("untangled");
+        break;
+      }
+      confirming = false;
+      if (result.moves >= options.max_moves) {
+        push("move limit");
+        finish("move limit");
+        break;
+      }
+      const std::vector<manipulation::Action> candidates =
+          PlanActions(r, rendered.cloud, actions, options.candidates);
+      step.candidates = static_cast<int>(candidates.size());
+      for (const manipulation::Action& a : candidates) {
+        if (!a.feasible || step.attempts >= options.max_attempts_per_move) break;
+        ++step.attempts;
+        sim::PickPlaceAction move;
+        step.pick_T = X_TW * a.pick_W;
+        step.hold_T = X_TW * a.hold_W;
+        step.drop_T = (X_TW * Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)).head<2>();
+        step.true_pick_s_m = NearestArcLength(truth.centerline_W, step.pick_T);
+        step.true_hold_s_m = NearestArcLength(truth.centerline_W, step.hold_T);
+        move.pick_s_m = step.true_pick_s_m;
+        move.hold_s_m = step.true_hold_s_m;
+        move.drop_xy_m = step.drop_T;
+        step.outcome = scene.Execute(move);
+        if (step.outcome.status == sim::ActionStatus::kRefused) continue;
+        step.action = a;
+        step.move_judgement = JudgeMove(a, r.knot, X_TW, truth, tolerance_m);
+        step.move_correct = step.move_judgement == "correct";
+        break;
+      }
+      if (!step.action) {
+        push("no feasible action");
+        finish(candidates.empty() ? "no candidate action" : "no feasible action");
+        break;
+      }
+      ++result.moves;
+      step.execution_ok = step.outcome.status == sim::ActionStatus::kExecuted && !step.outcome.grasp_slipped &&
+                          step.outcome.target_reached;
+      step.true_crossings_after = static_cast<int>(scene.Truth().knot.crossings.size());
+      if (figures) {
+        Vec2 px;
+        if (sim::ProjectToPixel(rendered.camera, step.pick_T, &px)) figures->pick_px = px;
+        if (sim::ProjectToPixel(rendered.camera, Vec3(step.drop_T.x(), step.drop_T.y(), 0), &px))
+          figures->drop_px = px;
+        if (sim::ProjectToPixel(rendered.camera, step.hold_T, &px)) figures->hold_px = px;
+      }
+      push("move");
+    }
+  } catch (const sim::SimulationError& e) {
+    finish(std::string("simulation failed: ") + e.what());
+  }
+  const sim::SceneTruth end = scene.Truth();
+  result.untangled = end.knot.untangled_rigorous == knot::Verdict::kYes;
+  result.untangled_paper = end.knot.untangled_paper;
+  result.final_knot = end.knot.knot;
+  result.final_gauss_code = end.knot.gauss_code;
+  result.wall_s = Seconds(start);
+  return result;
+}
+
+nlohmann::json EpisodeJson(const EpisodeResult& e) {
+  using nlohmann::json;
+  json steps = json::array();
+  for (const StepRecord& s : e.steps) {
+    json j = {{"index", s.index},
+              {"frame", s.frame},
+              {"move", s.move},
+              {"perception", s.perception_status},
+              {"perceived", {{"crossings", s.perceived_crossings},
+                             {"gauss_code", s.perceived_gauss_code},
+                             {"knot", s.perceived_knot},
+                             {"untangled", knot::ToString(s.perceived_untangled)}}},
+              {"true", {{"crossings", s.true_crossings},
+                        {"gauss_code", s.true_gauss_code},
+                        {"knot", s.true_knot},
+                        {"untangled", knot::ToString(s.true_untangled)}}},
+              {"nodes_right", s.match.nodes_right},
+              {"nodes_total", s.match.nodes_total},
+              {"int_graph", s.match.int_graph},
+              {"infer_ms", s.infer_ms},
+              {"decision", s.decision},
+              {"candidates", s.candidates}};
+    if (s.action) {
+      const manipulation::Action& a = *s.action;
+      j["action"] = {{"type", manipulation::ToString(a.type)},
+                     {"removes", a.removes},
+                     {"end", a.end ? std::string(1, a.end) : std::string()},
+                     {"pick_m", {a.pick_W.x(), a.pick_W.y(), a.pick_W.z()}},
+                     {"drop_m", {a.drop_xy_m.x(), a.drop_xy_m.y()}},
+                     {"hold_m", {a.hold_W.x(), a.hold_W.y(), a.hold_W.z()}},
+                     {"score", a.score},
+                     {"description", Describe(a)}};
+      j["attempts"] = s.attempts;
+      j["move_correct"] = s.move_correct;
+      j["move_judgement"] = s.move_judgement;
+      j["executed_ok"] = s.execution_ok;
+      j["outcome"] = {{"status", sim::ToString(s.outcome.status)},
+                      {"grasp_slipped", s.outcome.grasp_slipped},
+                      {"target_reached", s.outcome.target_reached},
+                      {"drop_error_m", s.outcome.drop_error_m},
+                      {"rope_in_view", s.outcome.rope_in_view},
+                      {"settled", s.outcome.settled}};
+      j["true_crossings_after"] = s.true_crossings_after;
+    }
+    steps.push_back(j);
+  }
+  return {{"rope", e.rope},
+          {"configuration", e.configuration},
+          {"configuration_name", e.configuration_name},
+          {"difficulty", e.difficulty},
+          {"seed", e.seed},
+          {"initial", {{"knot", e.initial_knot}, {"gauss_code", e.initial_gauss_code},
+                       {"crossings", e.initial_crossings}}},
+          {"optimal_moves", e.optimal_moves},
+          {"moves", e.moves},
+          {"untangled", e.untangled},
+          {"untangled_paper", e.untangled_paper},
+          {"perceived_untangled", e.perceived_untangled},
+          {"final", {{"knot", e.final_knot}, {"gauss_code", e.final_gauss_code}}},
+          {"stop_reason", e.stop_reason},
+          {"wall_s", e.wall_s},
+          {"steps", steps}};
+}
+
+}  // namespace tangled::experiments

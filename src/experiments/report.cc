@@ -1,0 +1,217 @@
+#include "tangled/experiments/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "tangled/core/atomic_file.h"
+#include "tangled/core/error.h"
+#include "tangled/io/depth_image.h"
+
+namespace tangled::experiments {
+namespace {
+
+std::string Escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string Num(double v, int decimals = 1) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+std::string Code(const std::string& gauss) { return gauss.empty() ? "(no crossing)" : gauss; }
+
+// The RGB view with the action on it: an arrow from the pick point to the drop point and
+// a square at the hold point, in the image's pixel coordinates.
+std::string ActionOnImage(const std::string& image, const StepFigures& f, int width, int height) {
+  std::ostringstream s;
+  s << "<svg class=\"view\" viewBox=\"0 0 " << width << ' ' << height << "\" xmlns=\"http://www.w3.org/2000/svg\">"
+    << "<defs><marker id=\"arrow\" viewBox=\"0 0 10 10\" refX=\"8\" refY=\"5\" markerWidth=\"5\" markerHeight=\"5\" "
+       "orient=\"auto-start-reverse\"><path d=\"M0,0 L10,5 L0,10 z\" fill=\"#ffd000\"/></marker></defs>"
+    << "<image href=\"" << image << "\" width=\"" << width << "\" height=\"" << height << "\"/>";
+  if (f.pick_px && f.drop_px) {
+    s << "<line x1=\"" << Num(f.pick_px->x()) << "\" y1=\"" << Num(f.pick_px->y()) << "\" x2=\""
+      << Num(f.drop_px->x()) << "\" y2=\"" << Num(f.drop_px->y())
+      << "\" stroke=\"#ffd000\" stroke-width=\"3\" marker-end=\"url(#arrow)\"/>";
+  }
+  auto label = [&](const Vec2& p, const char* text, const char* colour) {
+    s << "<text x=\"" << Num(p.x() + 9) << "\" y=\"" << Num(p.y() - 7) << "\" fill=\"" << colour
+      << "\" stroke=\"black\" stroke-width=\"0.6\" font-size=\"16\" font-family=\"sans-serif\" "
+         "font-weight=\"bold\">"
+      << text << "</text>";
+  };
+  if (f.pick_px) {
+    s << "<circle cx=\"" << Num(f.pick_px->x()) << "\" cy=\"" << Num(f.pick_px->y())
+      << "\" r=\"7\" fill=\"none\" stroke=\"#ffd000\" stroke-width=\"3\"/>";
+    label(*f.pick_px, "pick", "#ffd000");
+  }
+  if (f.drop_px) label(*f.drop_px, "drop", "#ffd000");
+  if (f.hold_px) {
+    s << "<rect x=\"" << Num(f.hold_px->x() - 7) << "\" y=\"" << Num(f.hold_px->y() - 7)
+      << "\" width=\"14\" height=\"14\" fill=\"none\" stroke=\"#00e0ff\" stroke-width=\"3\"/>";
+    label(*f.hold_px, "hold", "#00e0ff");
+  }
+  s << "</svg>";
+  return s.str();
+}
+
+const char* kStyle = R"(
+body { font-family: sans-serif; margin: 24px; color: #222; max-width: 1400px; }
+h1 { font-size: 22px; } h2 { font-size: 18px; margin-top: 32px; border-top: 1px solid #ccc; padding-top: 12px; }
+table { border-collapse: collapse; font-size: 13px; }
+td, th { border: 1px solid #ccc; padding: 3px 7px; text-align: left; vertical-align: top; }
+th { background: #f0f0f0; }
+.grid { display: grid; grid-template-columns: repeat(4, 1fr); gap: 10px; }
+.grid figure { margin: 0; } .grid figcaption { font-size: 12px; color: #555; margin-top: 3px; }
+.view, .grid img { width: 100%; height: auto; border: 1px solid #ddd; background: #fafafa; }
+.ok { color: #116611; font-weight: bold; } .bad { color: #aa1111; font-weight: bold; }
+code { font-size: 12px; }
+)";
+
+std::string YesNo(bool v) { return v ? "<span class=\"ok\">yes</span>" : "<span class=\"bad\">no</span>"; }
+
+}  // namespace
+
+io::RgbImage DepthColormap(const io::DepthImage& depth) {
+  io::RgbImage out;
+  out.width = depth.width;
+  out.height = depth.height;
+  out.rgb.assign(static_cast<std::size_t>(depth.width) * depth.height * 3, 0);
+  std::vector<std::uint16_t> valid;
+  for (std::uint16_t v : depth.depth)
+    if (v) valid.push_back(v);
+  double lo = 0, hi = 1;
+  if (!valid.empty()) {
+    // Robust range: the 1st and 99th percentiles, so the table and the rope on it use
+    // the whole scale instead of one far outlier.
+    std::sort(valid.begin(), valid.end());
+    lo = valid[valid.size() / 100];
+    hi = std::max<double>(valid[valid.size() - 1 - valid.size() / 100], lo + 1);
+  }
+  // Colour stops from near (warm) to far (cool).
+  static const double stops[][3] = {{255, 245, 120}, {250, 140, 40}, {200, 40, 80}, {90, 30, 140}, {20, 20, 60}};
+  for (std::size_t i = 0; i < depth.depth.size(); ++i) {
+    std::uint8_t* px = &out.rgb[3 * i];
+    if (!depth.depth[i]) {
+      px[0] = px[1] = px[2] = 150;
+      continue;
+    }
+    const double t = std::clamp((depth.depth[i] - lo) / (hi - lo), 0.0, 1.0) * 4.0;
+    const int k = std::min(static_cast<int>(t), 3);
+    const double f = t - k;
+    for (int c = 0; c < 3; ++c) px[c] = static_cast<std::uint8_t>(stops[k][c] + f * (stops[k + 1][c] - stops[k][c]));
+  }
+  return out;
+}
+
+void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult& e) {
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw Error(folder.string() + ": cannot create the report folder (" + ec.message() + ")");
+
+  std::ostringstream html;
+  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>tangled: untangling "
+       << Escape(e.configuration_name) << " in " << e.rope << " rope</title><style>" << kStyle
+       << "</style></head><body>\n";
+  html << "<h1>Untangling a " << Escape(e.configuration_name) << " (" << Escape(e.initial_knot) << ") in "
+       << e.rope << " rope, seed " << e.seed << "</h1>\n";
+  html << "<table><tr><th>result (ground truth)</th><td>" << (e.untangled ? "<span class=\"ok\">untangled</span>"
+                                                                              : "<span class=\"bad\">not untangled</span>")
+       << " after " << e.moves << " move" << (e.moves == 1 ? "" : "s") << "; stopped: " << Escape(e.stop_reason)
+       << "</td></tr>\n<tr><th>fewest moves (knot planner on the initial truth)</th><td>"
+       << (e.optimal_moves >= 0 ? std::to_string(e.optimal_moves) : "not found") << "</td></tr>\n"
+       << "<tr><th>initial rope</th><td>" << e.initial_crossings << " crossings, <code>"
+       << Escape(Code(e.initial_gauss_code)) << "</code>, knot " << Escape(e.initial_knot) << "</td></tr>\n"
+       << "<tr><th>final rope</th><td><code>" << Escape(Code(e.final_gauss_code)) << "</code>, knot "
+       << Escape(e.final_knot) << (e.untangled_paper ? " (untangled by the paper's test too)" : "")
+       << "</td></tr>\n<tr><th>time</th><td>" << Num(e.wall_s) << " s</td></tr></table>\n";
+
+  html << "<h2>Steps</h2>\n<table><tr><th>step</th><th>moves so far</th><th>perceived</th><th>truth</th>"
+          "<th>nodes right</th><th>graph right</th><th>decision</th><th>action</th><th>move correct</th>"
+          "<th>executed</th></tr>\n";
+  for (const StepRecord& s : e.steps) {
+    html << "<tr><td><a href=\"#step" << s.index << "\">" << s.index << "</a></td><td>" << s.move << "</td><td>"
+         << (s.perception_status == "ok" ? "<code>" + Escape(Code(s.perceived_gauss_code)) + "</code> " +
+                                               Escape(s.perceived_knot)
+                                         : Escape(s.perception_status))
+         << "</td><td><code>" << Escape(Code(s.true_gauss_code)) << "</code> " << Escape(s.true_knot) << "</td><td>"
+         << s.match.nodes_right << " / " << s.match.nodes_total << "</td><td>" << YesNo(s.match.int_graph)
+         << "</td><td>" << Escape(s.decision) << "</td><td>";
+    if (s.action) {
+      html << manipulation::ToString(s.action->type);
+      if (s.action->end) html << " at " << s.action->end;
+      html << " (crossings";
+      for (int label : s.action->removes) html << ' ' << label;
+      html << ")</td><td>" << YesNo(s.move_correct)
+           << (s.move_correct ? "" : " <small>" + Escape(s.move_judgement) + "</small>") << "</td><td>"
+           << YesNo(s.execution_ok) << " <small>" << s.true_crossings << " &rarr; " << s.true_crossings_after
+           << " true crossings</small></td>";
+    } else {
+      html << "</td><td></td><td></td>";
+    }
+    html << "</tr>\n";
+  }
+  html << "</table>\n";
+
+  for (const StepRecord& s : e.steps) {
+    html << "<h2 id=\"step" << s.index << "\">Step " << s.index << ": " << Escape(s.decision) << "</h2>\n<p>";
+    if (s.perception_status == "ok") {
+      html << "Perceived " << s.perceived_crossings << " crossings <code>" << Escape(Code(s.perceived_gauss_code))
+           << "</code> (" << Escape(s.perceived_knot) << ", untangled: " << knot::ToString(s.perceived_untangled)
+           << ") in " << Num(s.infer_ms, 0) << " ms; ";
+    } else {
+      html << "Perception failed: " << Escape(s.perception_status) << "; ";
+    }
+    html << "truth: " << s.true_crossings << " crossings <code>" << Escape(Code(s.true_gauss_code)) << "</code> ("
+         << Escape(s.true_knot) << ").";
+    if (s.action) {
+      const manipulation::Action& a = *s.action;
+      html << " Chosen: <b>" << manipulation::ToString(a.type) << (a.end ? std::string(" at ") + a.end : "")
+           << "</b>, score " << Num(a.score, 2) << " (best of " << s.candidates << " candidates, "
+           << s.attempts << " offered to the simulator); " << (s.move_correct ? "correct on the truth"
+                                                                             : Escape(s.move_judgement))
+           << "; executed: " << sim::ToString(s.outcome.status)
+           << (s.outcome.grasp_slipped ? ", grasp slipped" : "")
+           << (s.outcome.target_reached ? ", drop reached" : ", drop missed by " + Num(100 * s.outcome.drop_error_m) + " cm")
+           << (s.outcome.rope_in_view ? "" : ", rope left the view") << ".";
+    }
+    html << "</p>\n";
+    if (!s.figures) continue;
+    const StepFigures& f = *s.figures;
+    const std::string stem = "step" + std::to_string(s.index);
+    io::WriteRgbPng(folder / (stem + "_rgb.png"), f.rgb);
+    io::WriteRgbPng(folder / (stem + "_depth.png"), DepthColormap(f.depth));
+    WriteFileAtomically(folder / (stem + "_inferred.svg"), f.inferred_svg);
+    WriteFileAtomically(folder / (stem + "_truth.svg"), f.truth_svg);
+    html << "<div class=\"grid\">"
+         << "<figure>" << ActionOnImage(stem + "_rgb.png", f, f.rgb.width, f.rgb.height)
+         << "<figcaption>RGB view" << (s.action ? "; the action: pick (circle) dragged to drop (arrow), hold (square)" : "")
+         << "</figcaption></figure>"
+         << "<figure><img src=\"" << stem << "_depth.png\" alt=\"depth\"><figcaption>depth (near = yellow, far = "
+            "purple, no reading = grey)</figcaption></figure>"
+         << "<figure><img src=\"" << stem
+         << "_inferred.svg\" alt=\"inferred rope\"><figcaption>inferred rope (blue = end A to red = end B) and "
+            "crossings (O/U)</figcaption></figure>"
+         << "<figure><img src=\"" << stem
+         << "_truth.svg\" alt=\"ground truth\"><figcaption>ground truth (top view, gaps at under-crossings)"
+            "</figcaption></figure></div>\n";
+  }
+  html << "<p><small>Written by tangled. Perception never sees the ground truth; the truth is shown only to "
+          "judge it.</small></p></body></html>\n";
+  WriteFileAtomically(folder / "report.html", html.str());
+}
+
+}  // namespace tangled::experiments
