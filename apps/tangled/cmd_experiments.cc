@@ -1,7 +1,9 @@
 // plan, untangle, experiment and demo: choosing untangling actions for a cloud, and the
 // closed loop (perceive -> choose -> execute in the simulator -> repeat) of the paper's
 // §VII-B, one episode or the whole Table III.
+#include <array>
 #include <atomic>
+#include <map>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -14,6 +16,7 @@
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
 #include "tangled/core/progress.h"
+#include "tangled/experiments/action_trials.h"
 #include "tangled/experiments/closed_loop.h"
 #include "tangled/experiments/report.h"
 #include "tangled/experiments/table3.h"
@@ -290,6 +293,95 @@ int RunExperiment(const ExperimentCliOptions& o) {
   return 0;
 }
 
+// ---- action-trials ------------------------------------------------------------------------
+
+struct TrialsCliOptions {
+  int seeds = 1;
+  std::uint64_t seed = 1;
+  std::string ropes, knots, out;
+  int jobs = 2;
+  int max_trials = 8;
+  double pull_factor = 1.0, lift_m = 0.05;
+  bool json = false;
+};
+
+int RunTrials(const TrialsCliOptions& o) {
+  if (o.seeds < 1 || o.seeds > 1000) throw Error("--seeds " + std::to_string(o.seeds) + " must be in 1..1000");
+  if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
+  experiments::TrialOptions options;
+  options.max_trials = o.max_trials;
+  options.candidates.pull_factor = o.pull_factor;
+  options.candidates.lift_height_m = o.lift_m;
+  manipulation::Validate(options.candidates);
+  struct Cell {
+    sim::RopeType rope;
+    int configuration, index;
+  };
+  std::vector<Cell> cells;
+  for (sim::RopeType rope : RopeList(o.ropes))
+    for (int id : ConfigurationList(o.knots))
+      for (int k = 0; k < o.seeds; ++k) cells.push_back({rope, id, k});
+  std::vector<std::vector<experiments::ActionTrial>> trials(cells.size());
+  std::vector<std::string> errors(cells.size());
+  Progress progress("action-trials", static_cast<long>(cells.size()));
+  std::mutex mutex;
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (;;) {
+      const std::size_t i = next++;
+      if (i >= cells.size()) return;
+      sim::SceneSpec spec;
+      spec.rope = cells[i].rope;
+      spec.configuration = cells[i].configuration;
+      spec.seed = sim::CellSeed(o.seed, cells[i].rope, cells[i].configuration, cells[i].index);
+      try {
+        trials[i] = experiments::RunActionTrials(spec, options);
+      } catch (const Error& e) {
+        errors[i] = e.what();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      progress.Advance(1);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < std::min<int>(o.jobs, static_cast<int>(cells.size())); ++t) threads.emplace_back(work);
+  for (auto& t : threads) t.join();
+  progress.Finish();
+  for (const std::string& e : errors)
+    if (!e.empty()) throw Error(e);
+  // Summary by move type: executed, removed as intended, progress toward untangled.
+  std::map<std::string, std::array<int, 4>> by_type;  // trials, executed ok, removed, progress
+  nlohmann::json all = nlohmann::json::array();
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    for (const auto& t : trials[i]) {
+      auto& row = by_type[manipulation::ToString(t.action.type)];
+      ++row[0];
+      row[1] += t.outcome.status == sim::ActionStatus::kExecuted && !t.outcome.grasp_slipped;
+      row[2] += t.removed;
+      row[3] += t.progress;
+      nlohmann::json j = experiments::TrialJson(t);
+      j["rope"] = sim::ToString(cells[i].rope);
+      j["configuration"] = cells[i].configuration;
+      j["scene_index"] = cells[i].index;
+      all.push_back(j);
+    }
+  }
+  if (!o.out.empty()) WriteFileAtomically(o.out, all.dump(1) + "\n");
+  nlohmann::json summary = nlohmann::json::object();
+  for (const auto& [type, row] : by_type)
+    summary[type] = {{"trials", row[0]}, {"executed", row[1]}, {"removed", row[2]}, {"progress", row[3]}};
+  if (o.json) {
+    PrintJson({{"by_type", summary}, {"trials", all.size()}, {"pull_factor", o.pull_factor}, {"lift_m", o.lift_m}});
+    return 0;
+  }
+  std::ostringstream out;
+  out << "| move | trials | executed | removed as intended | progress |\n|---|---|---|---|---|\n";
+  for (const auto& [type, row] : by_type)
+    out << "| " << type << " | " << row[0] << " | " << row[1] << " | " << row[2] << " | " << row[3] << " |\n";
+  std::cout << out.str();
+  return 0;
+}
+
 }  // namespace
 
 void AddExperimentCommands(CLI::App& app, Action& action) {
@@ -336,6 +428,22 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--out", o->out, "write table3.md, table3.json and episodes.json here");
     cmd->add_flag("--json", o->json, "print Table III as JSON");
     cmd->callback([o, &action] { action = [o] { return RunExperiment(*o); }; });
+  }
+  {
+    auto o = std::make_shared<TrialsCliOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "action-trials", "Execute each scene's best candidate actions (planned on the truth) and label the outcomes");
+    cmd->add_option("--seeds", o->seeds, "scenes per rope x knot cell (default 1)");
+    cmd->add_option("--seed", o->seed, "base seed; a cell's scene seed is derived from it");
+    cmd->add_option("--ropes", o->ropes, "comma-separated rope types (default all five)");
+    cmd->add_option("--knots", o->knots, "comma-separated configurations (default all ten)");
+    cmd->add_option("--max-trials", o->max_trials, "feasible candidates executed per scene (default 8)");
+    cmd->add_option("--pull-factor", o->pull_factor, "node deletion: pull this many end-piece lengths (default 1)");
+    cmd->add_option("--lift", o->lift_m, "carry height of the picked point, m (default 0.05)");
+    cmd->add_option("--jobs", o->jobs, "scenes run in parallel (default 2)");
+    cmd->add_option("--out", o->out, "write every trial (features, outcome, labels) to this JSON file");
+    cmd->add_flag("--json", o->json, "print the summary as JSON");
+    cmd->callback([o, &action] { action = [o] { return RunTrials(*o); }; });
   }
   {
     auto o = std::make_shared<UntangleCliOptions>();

@@ -163,16 +163,19 @@ std::string JudgeMove(const manipulation::Action& action, const knot::RopeKnotSu
     }
     case manipulation::MoveType::kNodeDeletion: {
       // Which true end the perceived end is: the perceived rope may run from B to A.
+      // Either true end may be the perceived one (the rope may be perceived from B), and
+      // both may remove the same crossings (a curl): the move is right if it is right for
+      // one of them.
+      std::string why = "no true end is pulled out through those crossings";
       for (char end : {'A', 'B'}) {
         const NodeDeletion deletion = NodeDeletionAt(code, end);
         if (deletion.removed != true_ids) continue;
         // The pick point must lie beyond the under-crossing, on the rope that is pulled.
         const double s_under = cx(deletion.under).s_under_m;
-        const bool beyond = end == 'A' ? pick_s > s_under : pick_s < s_under;
-        if (!beyond) return "the pick point is on the end's side of the under-crossing";
-        return "correct";
+        if (end == 'A' ? pick_s > s_under : pick_s < s_under) return "correct";
+        why = "the pick point is on the end's side of the under-crossing";
       }
-      return "no true end is pulled out through those crossings";
+      return why;
     }
   }
   return "unknown move";
@@ -296,6 +299,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         move.pick_s_m = step.true_pick_s_m;
         move.hold_s_m = step.true_hold_s_m;
         move.drop_xy_m = step.drop_T;
+        move.lift_height_m = a.lift_height_m;
         step.outcome = scene.Execute(move);
         if (step.outcome.status == sim::ActionStatus::kRefused) continue;
         step.action = a;

@@ -177,13 +177,24 @@ class CandidateBuilder {
     const double end_piece = end == 'A' ? s_under : length - s_under;
     site.after_dir = curve_.TangentAt(site.pick_s) * sign;
     site.base_xy = curve_.PointAt(site.pick_s).head<2>();
-    site.offset_xy = site.after_dir * (end_piece + clear_m_ + options_.pull_margin_m);
+    site.offset_xy = site.after_dir * (options_.pull_factor * end_piece + clear_m_ + options_.pull_margin_m);
     site.moved_begin = end == 'A' ? 0.0 : site.pick_s;
     site.moved_end = end == 'A' ? site.pick_s : length;
     const knot::RopeCrossing& c = Crossing(code_.visits[k].crossing);
     AddHold(c.s_over_m - clear_m_, &site);
     AddHold(c.s_over_m + clear_m_, &site);
-    if (!site.hold_s.empty()) sites->push_back(site);
+    if (site.hold_s.empty()) return;
+    sites->push_back(site);
+    // The same pull straight away from the knot (the crossings' centroid): dragging along
+    // the rope's own direction can sweep through the knot's loops and tighten them.
+    Vec2 centre = Vec2::Zero();
+    for (const knot::RopeCrossing& x : summary_.crossings) centre += x.p_xy_m;
+    centre /= static_cast<double>(summary_.crossings.size());
+    const Vec2 away = site.base_xy - centre;
+    if (away.norm() > d_ && away.normalized().dot(site.after_dir) < 0.95) {
+      site.offset_xy = away.normalized() * site.offset_xy.norm();
+      sites->push_back(site);
+    }
   }
 
   Action MakeAction(const MoveSite& site, double hold_s, const Vec2& drop_xy, double on_plan) const {
@@ -196,6 +207,7 @@ class CandidateBuilder {
     a.pick_W = curve_.PointAt(site.pick_s);
     a.hold_W = curve_.PointAt(hold_s);
     a.drop_xy_m = drop_xy;
+    a.lift_height_m = options_.lift_height_m;
     a.moved_begin_s_m = site.moved_begin;
     a.moved_end_s_m = site.moved_end;
 
@@ -267,6 +279,8 @@ void Validate(const CandidateOptions& o) {
   if (!(o.crossing_clearance_diameters > 0))
     fail("crossing_clearance_diameters", o.crossing_clearance_diameters, "> 0");
   if (!(o.pull_margin_m >= 0)) fail("pull_margin_m", o.pull_margin_m, ">= 0");
+  if (!(o.pull_factor > 0 && o.pull_factor <= 5)) fail("pull_factor", o.pull_factor, "in (0, 5]");
+  if (!(o.lift_height_m > 0 && o.lift_height_m <= 0.5)) fail("lift_height_m", o.lift_height_m, "in (0, 0.5]");
   if (!(o.max_stretch > 0 && o.max_stretch <= 1)) fail("max_stretch", o.max_stretch, "in (0, 1]");
   if ((o.workspace_min_m.array() >= o.workspace_max_m.array()).any())
     throw Error("CandidateOptions::workspace_min_m must be below workspace_max_m");

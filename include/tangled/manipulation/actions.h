@@ -62,6 +62,7 @@ struct Action {
   Vec3 pick_W = Vec3::Zero();
   Vec3 hold_W = Vec3::Zero();
   Vec2 drop_xy_m = Vec2::Zero();  // where the picked point is put down (table plane)
+  double lift_height_m = 0.05;    // height the picked point is carried at
   // The arc-length interval [begin, end] of the rope the move displaces.
   double moved_begin_s_m = 0, moved_end_s_m = 0;
   ActionFeatures chi = {};
@@ -80,8 +81,14 @@ struct CandidateOptions {
   // How far past a crossing along the rope the pick (node deletion) or hold point sits
   // (rope diameters), so that a gripper never closes on two strands.
   double crossing_clearance_diameters = 3.0;
+  // A node deletion drags the pick point this many times the end piece's length (the
+  // rope from the end to the crossing), plus `pull_margin_m`: a curved end piece first
+  // straightens, then slides out.
+  double pull_factor = 1.0;
   // Extra pull beyond the end piece's length for a node deletion (m).
   double pull_margin_m = 0.04;
+  // Height the picked point is carried at (m).
+  double lift_height_m = 0.05;
   // Feasibility: the drop must lie in this table rectangle (m, table frame).
   Vec2 workspace_min_m = Vec2(-0.45, -0.35);
   Vec2 workspace_max_m = Vec2(0.45, 0.35);

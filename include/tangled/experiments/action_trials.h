@@ -1,0 +1,43 @@
+// Simulated trials of untangling actions: a scene's candidate actions, computed on its
+// ground truth, each executed on a fresh copy of the scene and labelled by what it did.
+// The labels say which executions work (how far to pull, how high to lift) and are the
+// data ω is learned from (the paper learned Γ = ωᵀχ from robot trials).
+#pragma once
+
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tangled/manipulation/actions.h"
+#include "tangled/sim/scene.h"
+
+namespace tangled::experiments {
+
+struct TrialOptions {
+  sim::SceneOptions scene;
+  manipulation::CandidateOptions candidates;  // rope_diameter_m is set from the rope
+  manipulation::ActionModel model;            // orders the candidates; the best are tried
+  // Feasible candidates executed per scene, best first (each on a fresh scene).
+  int max_trials = 8;
+};
+
+struct ActionTrial {
+  manipulation::Action action;  // on the true rope (simulator table frame)
+  sim::ActionOutcome outcome;
+  int crossings_before = 0, crossings_after = 0;
+  int optimal_before = -1, optimal_after = -1;  // knot planner, before and after
+  std::string knot_before, knot_after;
+  // The intended crossings are gone and none came instead: at least |removes| fewer.
+  bool removed = false;
+  // Closer to untangled: fewer optimal moves left, or rigorously untangled after.
+  bool progress = false;
+  bool untangled_after = false;  // rigorous test on the true rope after the move
+};
+
+// Runs the trials of one scene. Throws tangled::Error for an invalid spec or options;
+// a physics failure of one trial is recorded as its outcome's reason (status kNotRun).
+std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const TrialOptions& options);
+
+nlohmann::json TrialJson(const ActionTrial& trial);
+
+}  // namespace tangled::experiments

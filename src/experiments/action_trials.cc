@@ -1,0 +1,72 @@
+#include "tangled/experiments/action_trials.h"
+
+#include "tangled/core/error.h"
+#include "tangled/sim/rope_physics.h"
+
+namespace tangled::experiments {
+
+std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const TrialOptions& options) {
+  if (options.max_trials < 1) throw Error("TrialOptions::max_trials = " + std::to_string(options.max_trials) + "; must be >= 1");
+  std::vector<manipulation::Action> candidates;
+  sim::SceneTruth before;
+  {
+    sim::Scene scene(spec, options.scene);
+    before = scene.Truth();
+    manipulation::CandidateOptions c = options.candidates;
+    c.rope_diameter_m = scene.rope().diameter_m;
+    candidates = manipulation::CandidateActions(before.centerline_W, before.knot, options.model, c);
+  }
+  std::vector<ActionTrial> trials;
+  for (const manipulation::Action& a : candidates) {
+    if (!a.feasible || static_cast<int>(trials.size()) >= options.max_trials) break;
+    ActionTrial t;
+    t.action = a;
+    t.crossings_before = static_cast<int>(before.knot.crossings.size());
+    t.optimal_before = before.knot.optimal_moves;
+    t.knot_before = before.knot.knot;
+    sim::Scene scene(spec, options.scene);
+    sim::PickPlaceAction move;
+    move.pick_s_m = a.pick_s_m;
+    move.hold_s_m = a.hold_s_m;
+    move.drop_xy_m = a.drop_xy_m;
+    move.lift_height_m = a.lift_height_m;
+    try {
+      t.outcome = scene.Execute(move);
+    } catch (const sim::SimulationError& e) {
+      t.outcome.reason = e.what();
+      trials.push_back(t);
+      continue;
+    }
+    if (t.outcome.status == sim::ActionStatus::kRefused) continue;
+    const sim::SceneTruth after = scene.Truth();
+    t.crossings_after = static_cast<int>(after.knot.crossings.size());
+    t.optimal_after = after.knot.optimal_moves;
+    t.knot_after = after.knot.knot;
+    t.untangled_after = after.knot.untangled_rigorous == knot::Verdict::kYes;
+    t.removed = t.crossings_after <= t.crossings_before - static_cast<int>(a.removes.size());
+    t.progress = t.untangled_after || (t.optimal_after >= 0 && t.optimal_after < t.optimal_before);
+    trials.push_back(t);
+  }
+  return trials;
+}
+
+nlohmann::json TrialJson(const ActionTrial& t) {
+  nlohmann::json chi = nlohmann::json::array();
+  for (double c : t.action.chi) chi.push_back(c);
+  return {{"type", manipulation::ToString(t.action.type)},
+          {"removes", t.action.removes},
+          {"chi", chi},
+          {"score", t.action.score},
+          {"status", sim::ToString(t.outcome.status)},
+          {"reason", t.outcome.reason},
+          {"target_reached", t.outcome.target_reached},
+          {"grasp_slipped", t.outcome.grasp_slipped},
+          {"crossings", {t.crossings_before, t.crossings_after}},
+          {"optimal", {t.optimal_before, t.optimal_after}},
+          {"knot", {t.knot_before, t.knot_after}},
+          {"removed", t.removed},
+          {"progress", t.progress},
+          {"untangled_after", t.untangled_after}};
+}
+
+}  // namespace tangled::experiments

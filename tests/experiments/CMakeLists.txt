@@ -1,0 +1,1 @@
+tangled_test(experiments DEPS tangled::experiments)

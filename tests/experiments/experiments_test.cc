@@ -1,0 +1,213 @@
+// The closed loop's judgements (JudgeMove, Table III) on hand-made ropes, and the loop
+// itself on a few simulated scenes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+#include "tangled/core/error.h"
+#include "tangled/experiments/closed_loop.h"
+#include "tangled/experiments/table3.h"
+#include "tangled/knot/rope.h"
+#include "../manipulation/test_ropes.h"
+
+namespace tangled::experiments {
+namespace {
+
+using manipulation::Action;
+using manipulation::MoveType;
+
+sim::SceneTruth TruthOf(const Polyline3& rope) {
+  sim::SceneTruth t;
+  t.centerline_W = rope;
+  t.knot = knot::AnalyzeRope(rope);
+  return t;
+}
+
+manipulation::CandidateOptions Options() {
+  manipulation::CandidateOptions o;
+  o.rope_diameter_m = test_ropes::kDiameter;
+  o.workspace_min_m = Vec2(-1, -1);
+  o.workspace_max_m = Vec2(1, 1);
+  return o;
+}
+
+TEST(JudgeMove, EveryCandidateOfAPerfectPerceptionIsCorrect) {
+  for (const Polyline3& rope : {test_ropes::OverhandRope(), test_ropes::CurlRope(), test_ropes::BigonRope()}) {
+    const sim::SceneTruth truth = TruthOf(rope);
+    const auto actions = manipulation::CandidateActions(rope, truth.knot, {}, Options());
+    ASSERT_FALSE(actions.empty());
+    for (const Action& a : actions)
+      EXPECT_EQ(JudgeMove(a, truth.knot, Eigen::Isometry3d::Identity(), truth, 0.024), "correct")
+          << manipulation::ToString(a.type);
+  }
+}
+
+TEST(JudgeMove, ARopePerceivedFromTheOtherEndInAnotherFrameIsJudgedTheSame) {
+  // Perception may run the rope from B to A and fits its own table frame: the judgement
+  // maps both back to the truth.
+  const Polyline3 rope = test_ropes::OverhandRope();
+  const sim::SceneTruth truth = TruthOf(rope);
+  const Eigen::Isometry3d X_TW = Eigen::Translation3d(0.2, -0.1, 0) * Eigen::AngleAxisd(0.7, Vec3::UnitZ());
+  Polyline3 perceived(rope.rbegin(), rope.rend());
+  for (Vec3& p : perceived) p = X_TW.inverse() * p;
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(perceived);
+  const auto actions = manipulation::CandidateActions(perceived, summary, {}, Options());
+  int node_deletions = 0;
+  for (const Action& a : actions) {
+    if (a.type != MoveType::kNodeDeletion) continue;
+    ++node_deletions;
+    EXPECT_EQ(JudgeMove(a, summary, X_TW, truth, 0.024), "correct");
+  }
+  EXPECT_GT(node_deletions, 0);
+}
+
+TEST(JudgeMove, WrongCrossingsAndWrongPickPointsAreNamed) {
+  const Polyline3 rope = test_ropes::OverhandRope();
+  const sim::SceneTruth truth = TruthOf(rope);
+  auto actions = manipulation::CandidateActions(rope, truth.knot, {}, Options());
+  auto it = std::find_if(actions.begin(), actions.end(), [](const Action& a) { return a.end == 'A'; });
+  ASSERT_NE(it, actions.end());
+  // A perception that puts the crossings 10 cm off: none of them is a true one.
+  const Eigen::Isometry3d shifted(Eigen::Translation3d(0.1, 0, 0));
+  EXPECT_NE(JudgeMove(*it, truth.knot, shifted, truth, 0.024).find("is not a true crossing"), std::string::npos);
+  // The pick point moved to end A's side of the under-crossing: pulling there draws the
+  // rope further in.
+  Action wrong = *it;
+  wrong.pick_W = rope.front();
+  EXPECT_EQ(JudgeMove(wrong, truth.knot, Eigen::Isometry3d::Identity(), truth, 0.024),
+            "the pick point is on the end's side of the under-crossing");
+  // An RI claimed on a crossing of the overhand (which has no loop of one crossing).
+  Action loop = *it;
+  loop.type = MoveType::kReidemeisterI;
+  loop.removes = {truth.knot.crossings.front().label};
+  EXPECT_EQ(JudgeMove(loop, truth.knot, Eigen::Isometry3d::Identity(), truth, 0.024), "no true loop at that crossing");
+}
+
+// An episode of `moves` moves, `perceptions` perceptions each with the given node counts.
+EpisodeResult Episode(const std::string& rope, bool untangled, int moves, int optimal,
+                      const std::vector<std::pair<int, int>>& nodes, int correct_moves, int ok_moves) {
+  EpisodeResult e;
+  e.rope = rope;
+  e.untangled = untangled;
+  e.moves = moves;
+  e.optimal_moves = optimal;
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    StepRecord s;
+    s.match.nodes_right = nodes[i].first;
+    s.match.nodes_total = nodes[i].second;
+    s.match.int_graph = nodes[i].first == nodes[i].second;
+    if (static_cast<int>(i) < moves) {
+      s.action = Action{};
+      s.move_correct = static_cast<int>(i) < correct_moves;
+      s.execution_ok = static_cast<int>(i) < ok_moves;
+    }
+    e.steps.push_back(s);
+  }
+  return e;
+}
+
+TEST(Table3, PoolsStepsAndEpisodesAsThePaperDefinesThem) {
+  const std::vector<EpisodeResult> episodes = {
+      Episode("nylon", true, 1, 1, {{5, 5}, {2, 2}}, 1, 1),
+      Episode("nylon", false, 2, 2, {{4, 6}, {3, 4}, {2, 2}}, 1, 2),
+      Episode("hose", true, 3, 2, {{6, 6}, {4, 6}, {4, 4}, {2, 2}}, 3, 2),
+  };
+  const std::vector<Table3Row> rows = Table3(episodes);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].name, "nylon");
+  EXPECT_EQ(rows[1].name, "hose");
+  EXPECT_EQ(rows[2].name, "average");
+  EXPECT_NEAR(rows[0].node_inference, 16.0 / 19.0, 1e-12);
+  EXPECT_NEAR(rows[0].rope_inference, 3.0 / 5.0, 1e-12);
+  EXPECT_NEAR(rows[0].move_inference, 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(rows[0].move_execution, 1.0, 1e-12);
+  EXPECT_NEAR(rows[0].untangled, 0.5, 1e-12);
+  EXPECT_NEAR(rows[0].steps, 1.0, 1e-12);         // the untangled episode only
+  EXPECT_NEAR(rows[0].optimal_steps, 1.0, 1e-12);
+  EXPECT_NEAR(rows[0].optimal_steps_all, 1.5, 1e-12);
+  EXPECT_NEAR(rows[2].untangled, 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(rows[2].steps, 2.0, 1e-12);
+  EXPECT_NEAR(rows[2].optimal_steps, 1.5, 1e-12);
+  EXPECT_NEAR(rows[2].move_execution, 5.0 / 6.0, 1e-12);
+  const nlohmann::json j = Table3Json(episodes);
+  EXPECT_EQ(j["episodes"], 3);
+  EXPECT_TRUE(j["by_rope"].contains("hose"));
+  EXPECT_TRUE(j["paper"].contains("average"));
+  EXPECT_NE(Table3Markdown(episodes).find("| hose | 1 |"), std::string::npos);
+}
+
+TEST(EpisodeOptions, InvalidOptionsNameTheField) {
+  EpisodeOptions o;
+  o.max_moves = -1;
+  try {
+    o.Validate();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("max_moves"), std::string::npos);
+  }
+  o = {};
+  o.match_tolerance_diameters = 0;
+  EXPECT_THROW(o.Validate(), Error);
+}
+
+// The loop on the simulator. A few seeded scenes per property: each costs a settle and
+// several inferences.
+TEST(ClosedLoop, ARopeWithoutCrossingsIsSeenUntangledAndNotTouched) {
+  for (sim::RopeType rope : {sim::RopeType::kNylon, sim::RopeType::kPower}) {
+    sim::SceneSpec spec;
+    spec.rope = rope;
+    spec.configuration = 0;
+    for (int i = 0; i <= 40; ++i) spec.curve_W.push_back(Vec3(-0.3 + 0.015 * i, 0.08 * std::sin(0.15 * i), 0));
+    spec.seed = 11;
+    const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {});
+    EXPECT_EQ(e.initial_crossings, 0);
+    EXPECT_EQ(e.moves, 0);
+    EXPECT_TRUE(e.untangled);
+    EXPECT_TRUE(e.perceived_untangled);
+    EXPECT_EQ(e.stop_reason, "untangled");
+    ASSERT_EQ(e.steps.size(), 2u);  // seen untangled, then confirmed on a second frame
+    EXPECT_EQ(e.steps[0].decision, "confirm untangled");
+    EXPECT_EQ(e.steps[1].decision, "untangled");
+  }
+}
+
+TEST(ClosedLoop, EpisodesOnKnotsEndWithAReasonAndTheirStepsAreJudgedOnTheTruth) {
+  const std::set<std::string> reasons = {"untangled", "move limit", "no feasible action", "no candidate action"};
+  for (int configuration : {1, 4}) {
+    sim::SceneSpec spec;
+    spec.configuration = configuration;
+    spec.seed = 100 + configuration;
+    EpisodeOptions options;
+    options.max_moves = 1;
+    int callbacks = 0;
+    const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {}, options,
+                                       [&](const EpisodeResult&, const StepRecord&) { ++callbacks; });
+    EXPECT_TRUE(reasons.count(e.stop_reason)) << e.stop_reason;
+    ASSERT_FALSE(e.steps.empty());
+    EXPECT_EQ(callbacks, static_cast<int>(e.steps.size()));
+    EXPECT_LE(e.moves, 1);
+    EXPECT_GE(e.optimal_moves, 1);
+    EXPECT_EQ(e.steps.front().true_gauss_code, e.initial_gauss_code);
+    EXPECT_EQ(e.steps.front().true_crossings, e.initial_crossings);
+    int executed = 0;
+    for (const StepRecord& s : e.steps) {
+      EXPECT_LE(s.match.nodes_right, s.match.nodes_total);
+      EXPECT_EQ(s.match.nodes_total, std::max(s.true_crossings, s.perceived_crossings) + 2);
+      if (s.action) {
+        ++executed;
+        EXPECT_FALSE(s.move_judgement.empty());
+        EXPECT_EQ(s.move_correct, s.move_judgement == "correct");
+        EXPECT_GE(s.attempts, 1);
+      }
+    }
+    EXPECT_EQ(executed, e.moves);
+    // The final truth is what the episode reports.
+    const nlohmann::json j = EpisodeJson(e);
+    EXPECT_EQ(j["untangled"], e.untangled);
+    EXPECT_EQ(j["steps"].size(), e.steps.size());
+  }
+}
+
+}  // namespace
+}  // namespace tangled::experiments
