@@ -44,10 +44,10 @@ test-sanitize: deps
 bench: build
 	@for b in $(BUILD)/bench/*_bench; do echo "== $$b"; $$b --benchmark_repetitions=7 --benchmark_report_aggregates_only=true || exit 1; done
 
-# The main job on the embedded default. Until the closed loop exists this runs the
-# stages that exist on the files in data/ (scripts/demo.sh says which).
+# The main job on the embedded default: the closed loop on an overhand knot in nylon
+# rope (seed 0), a progress line per step, and the report in out/demo/report.html.
 demo: build
-	TANGLED=$(BUILD)/apps/tangled/tangled bash scripts/demo.sh
+	$(BUILD)/apps/tangled/tangled demo --out out/demo
 
 # libFuzzer targets (clang); each runs FUZZ_SECONDS seconds.
 fuzz:

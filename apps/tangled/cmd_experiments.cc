@@ -382,6 +382,66 @@ int RunTrials(const TrialsCliOptions& o) {
   return 0;
 }
 
+// ---- train-actions -----------------------------------------------------------------------
+
+struct TrainActionsCliOptions {
+  std::vector<std::string> trials;
+  std::string out, base;
+  double c = 1.0;
+};
+
+int RunTrainActions(const TrainActionsCliOptions& o) {
+  // Trials of one scene form one ranking group: good (closer to untangled) above bad.
+  std::map<std::string, std::vector<manipulation::LabelledAction>> groups;
+  for (const std::string& path : o.trials) {
+    nlohmann::json all;
+    try {
+      all = nlohmann::json::parse(ReadFile(path));
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
+    }
+    if (!all.is_array()) throw Error(path + ": expected the JSON array `tangled action-trials --out` writes");
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      const nlohmann::json& t = all[i];
+      const std::string where = path + " trial " + std::to_string(i);
+      if (!t.is_object() || !t.contains("chi") || !t["chi"].is_array() ||
+          t["chi"].size() != static_cast<std::size_t>(manipulation::kNumActionFeatures) ||
+          !t.contains("progress") || !t["progress"].is_boolean())
+        throw Error(where + ": needs \"chi\" (" + std::to_string(manipulation::kNumActionFeatures) +
+                    " numbers) and \"progress\" (bool)");
+      manipulation::LabelledAction a;
+      for (int k = 0; k < manipulation::kNumActionFeatures; ++k) {
+        if (!t["chi"][k].is_number()) throw Error(where + ": chi[" + std::to_string(k) + "] is not a number");
+        a.chi[k] = t["chi"][k].get<double>();
+      }
+      a.good = t["progress"].get<bool>();
+      const std::string key = path + "|" + t.value("rope", std::string()) + "|" +
+                              std::to_string(t.value("configuration", 0)) + "|" +
+                              std::to_string(t.value("scene_index", 0));
+      groups[key].push_back(a);
+    }
+  }
+  std::vector<std::vector<manipulation::LabelledAction>> list;
+  for (auto& [key, g] : groups) list.push_back(std::move(g));
+  const manipulation::ActionModel hand_set;
+  const manipulation::ActionModel learned =
+      manipulation::TrainActionModel(list, o.c, "ranking SVM (C = " + std::to_string(o.c) + ") on " +
+                                                    std::to_string(list.size()) + " scenes of action trials");
+  // The model file: the base's inference weights, with the learned "actions".
+  const inference::Model base = o.base.empty() ? inference::DefaultModel() : inference::ReadModel(o.base);
+  nlohmann::json model = nlohmann::json::parse(inference::ModelToJson(base));
+  model["actions"] = manipulation::ActionModelJson(learned);
+  WriteFileAtomically(o.out, model.dump(2) + "\n");
+  std::ostringstream out;
+  out << "scenes: " << list.size() << "; pairs ordered right: hand-set "
+      << manipulation::PairwiseAccuracy(hand_set, list) * 100 << " %, learned "
+      << manipulation::PairwiseAccuracy(learned, list) * 100 << " % (training data)\nomega:";
+  for (double w : learned.omega) out << ' ' << w;
+  out << "\nwrote " << o.out << "\n";
+  std::cout << out.str();
+  return 0;
+}
+
 }  // namespace
 
 void AddExperimentCommands(CLI::App& app, Action& action) {
@@ -444,6 +504,16 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--out", o->out, "write every trial (features, outcome, labels) to this JSON file");
     cmd->add_flag("--json", o->json, "print the summary as JSON");
     cmd->callback([o, &action] { action = [o] { return RunTrials(*o); }; });
+  }
+  {
+    auto o = std::make_shared<TrainActionsCliOptions>();
+    CLI::App* cmd = app.add_subcommand("train-actions", "Learn the action weights from action trials (ranking SVM)");
+    cmd->add_option("TRIALS", o->trials, "JSON files written by `tangled action-trials --out`")->required();
+    cmd->add_option("--out", o->out, "model file to write (the base's inference weights + the learned ones)")
+        ->required();
+    cmd->add_option("--base", o->base, "model file whose inference weights to keep (default: the shipped one)");
+    cmd->add_option("--c", o->c, "SVM regularisation C (default 1)");
+    cmd->callback([o, &action] { action = [o] { return RunTrainActions(*o); }; });
   }
   {
     auto o = std::make_shared<UntangleCliOptions>();

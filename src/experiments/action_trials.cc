@@ -1,5 +1,7 @@
 #include "tangled/experiments/action_trials.h"
 
+#include <algorithm>
+
 #include "tangled/core/error.h"
 #include "tangled/sim/rope_physics.h"
 
@@ -16,9 +18,16 @@ std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const Trial
     c.rope_diameter_m = scene.rope().diameter_m;
     candidates = manipulation::CandidateActions(before.centerline_W, before.knot, options.model, c);
   }
+  // The feasible candidates come best first; trials spread over all of them (the best
+  // always among them) so that the labels cover what ω ranks low as well.
+  std::vector<manipulation::Action> chosen;
+  std::vector<manipulation::Action> feasible;
+  for (const manipulation::Action& a : candidates)
+    if (a.feasible) feasible.push_back(a);
+  const std::size_t n = feasible.size(), k = std::min<std::size_t>(n, options.max_trials);
+  for (std::size_t i = 0; i < k; ++i) chosen.push_back(feasible[i * n / k]);
   std::vector<ActionTrial> trials;
-  for (const manipulation::Action& a : candidates) {
-    if (!a.feasible || static_cast<int>(trials.size()) >= options.max_trials) break;
+  for (const manipulation::Action& a : chosen) {
     ActionTrial t;
     t.action = a;
     t.crossings_before = static_cast<int>(before.knot.crossings.size());

@@ -249,6 +249,15 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         figures->depth = rendered.depth;
         figures->inferred_svg = inference::OverlaySvg(r);
         figures->truth_svg = scene.TopViewSvg(truth);
+        Eigen::Vector2i lo(rendered.depth.width, rendered.depth.height), hi(-1, -1);
+        for (const auto& [pixel, s] : rendered.rope_pixels) {
+          const Eigen::Vector2i uv(pixel % rendered.depth.width, pixel / rendered.depth.width);
+          lo = lo.cwiseMin(uv);
+          hi = hi.cwiseMax(uv);
+        }
+        if (hi.x() < 0) lo = Eigen::Vector2i::Zero(), hi = Eigen::Vector2i(rendered.depth.width - 1, rendered.depth.height - 1);
+        figures->rope_min_px = lo;
+        figures->rope_max_px = hi;
       }
       auto push = [&](std::string decision) {
         step.decision = std::move(decision);

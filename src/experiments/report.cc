@@ -47,25 +47,45 @@ std::string ActionOnImage(const std::string& image, const StepFigures& f, int wi
       << Num(f.drop_px->x()) << "\" y2=\"" << Num(f.drop_px->y())
       << "\" stroke=\"#ffd000\" stroke-width=\"3\" marker-end=\"url(#arrow)\"/>";
   }
-  auto label = [&](const Vec2& p, const char* text, const char* colour) {
-    s << "<text x=\"" << Num(p.x() + 9) << "\" y=\"" << Num(p.y() - 7) << "\" fill=\"" << colour
-      << "\" stroke=\"black\" stroke-width=\"0.6\" font-size=\"16\" font-family=\"sans-serif\" "
+  // Labels beside their marks, on the side away from the nearer image edge; the hold's
+  // on the other side of the pick's so that they do not overlap.
+  auto label = [&](const Vec2& p, const char* text, const char* colour, bool left) {
+    left = left ? p.x() > 60 : p.x() > width - 60;
+    s << "<text x=\"" << Num(p.x() + (left ? -11 : 11)) << "\" y=\"" << Num(p.y() + 5) << "\" text-anchor=\""
+      << (left ? "end" : "start") << "\" fill=\"" << colour
+      << "\" stroke=\"black\" stroke-width=\"0.6\" font-size=\"15\" font-family=\"sans-serif\" "
          "font-weight=\"bold\">"
       << text << "</text>";
   };
   if (f.pick_px) {
     s << "<circle cx=\"" << Num(f.pick_px->x()) << "\" cy=\"" << Num(f.pick_px->y())
       << "\" r=\"7\" fill=\"none\" stroke=\"#ffd000\" stroke-width=\"3\"/>";
-    label(*f.pick_px, "pick", "#ffd000");
+    label(*f.pick_px, "pick", "#ffd000", f.hold_px && f.hold_px->x() > f.pick_px->x());
   }
-  if (f.drop_px) label(*f.drop_px, "drop", "#ffd000");
+  if (f.drop_px) label(*f.drop_px, "drop", "#ffd000", false);
   if (f.hold_px) {
     s << "<rect x=\"" << Num(f.hold_px->x() - 7) << "\" y=\"" << Num(f.hold_px->y() - 7)
       << "\" width=\"14\" height=\"14\" fill=\"none\" stroke=\"#00e0ff\" stroke-width=\"3\"/>";
-    label(*f.hold_px, "hold", "#00e0ff");
+    label(*f.hold_px, "hold", "#00e0ff", !(f.pick_px && f.hold_px->x() > f.pick_px->x()));
   }
   s << "</svg>";
   return s.str();
+}
+
+// The part of `image` inside [lo, hi] (pixels, inclusive, clamped to the image).
+io::RgbImage Crop(const io::RgbImage& image, Eigen::Vector2i lo, Eigen::Vector2i hi) {
+  lo = lo.cwiseMax(0);
+  hi = hi.cwiseMin(Eigen::Vector2i(image.width - 1, image.height - 1));
+  io::RgbImage out;
+  out.width = std::max(hi.x() - lo.x() + 1, 1);
+  out.height = std::max(hi.y() - lo.y() + 1, 1);
+  out.rgb.resize(static_cast<std::size_t>(out.width) * out.height * 3);
+  for (int v = 0; v < out.height; ++v)
+    for (int u = 0; u < out.width; ++u)
+      for (int c = 0; c < 3; ++c)
+        out.rgb[(static_cast<std::size_t>(v) * out.width + u) * 3 + c] =
+            image.rgb[(static_cast<std::size_t>(v + lo.y()) * image.width + u + lo.x()) * 3 + c];
+  return out;
 }
 
 const char* kStyle = R"(
@@ -90,26 +110,43 @@ io::RgbImage DepthColormap(const io::DepthImage& depth) {
   out.width = depth.width;
   out.height = depth.height;
   out.rgb.assign(static_cast<std::size_t>(depth.width) * depth.height * 3, 0);
-  std::vector<std::uint16_t> valid;
-  for (std::uint16_t v : depth.depth)
-    if (v) valid.push_back(v);
-  double lo = 0, hi = 1;
-  if (!valid.empty()) {
-    // Robust range: the 1st and 99th percentiles, so the table and the rope on it use
-    // the whole scale instead of one far outlier.
-    std::sort(valid.begin(), valid.end());
-    lo = valid[valid.size() / 100];
-    hi = std::max<double>(valid[valid.size() - 1 - valid.size() / 100], lo + 1);
+  // The table seen by a tilted camera is a depth ramp far larger than the rope's few
+  // millimetres: fit a plane z = a u + b v + c to every reading (the table dominates)
+  // and colour the height above it, so the rope stands out whatever the tilt.
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (int v = 0; v < depth.height; v += 2)
+    for (int u = 0; u < depth.width; u += 2) {
+      const std::uint16_t z = depth.depth[static_cast<std::size_t>(v) * depth.width + u];
+      if (!z) continue;
+      const Eigen::Vector3d x(u, v, 1);
+      A += x * x.transpose();
+      rhs += x * z;
+    }
+  const Eigen::Vector3d plane = A.determinant() > 0 ? Eigen::Vector3d(A.ldlt().solve(rhs)) : Eigen::Vector3d::Zero();
+  std::vector<double> above(depth.depth.size(), 0.0);
+  std::vector<double> positive;
+  for (int v = 0; v < depth.height; ++v)
+    for (int u = 0; u < depth.width; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * depth.width + u;
+      if (!depth.depth[i]) continue;
+      above[i] = plane.dot(Eigen::Vector3d(u, v, 1)) - depth.depth[i];
+      if (above[i] > 0) positive.push_back(above[i]);
+    }
+  double top = 10;  // mm
+  if (!positive.empty()) {
+    std::sort(positive.begin(), positive.end());
+    top = std::max(3.0, positive[positive.size() - 1 - positive.size() / 200]);
   }
-  // Colour stops from near (warm) to far (cool).
-  static const double stops[][3] = {{255, 245, 120}, {250, 140, 40}, {200, 40, 80}, {90, 30, 140}, {20, 20, 60}};
+  // Colour stops from the table (dark blue) to the highest rope (yellow).
+  static const double stops[][3] = {{20, 30, 70}, {40, 90, 160}, {200, 60, 90}, {250, 150, 40}, {255, 240, 110}};
   for (std::size_t i = 0; i < depth.depth.size(); ++i) {
     std::uint8_t* px = &out.rgb[3 * i];
     if (!depth.depth[i]) {
       px[0] = px[1] = px[2] = 150;
       continue;
     }
-    const double t = std::clamp((depth.depth[i] - lo) / (hi - lo), 0.0, 1.0) * 4.0;
+    const double t = std::clamp(above[i] / top, 0.0, 1.0) * 4.0;
     const int k = std::min(static_cast<int>(t), 3);
     const double f = t - k;
     for (int c = 0; c < 3; ++c) px[c] = static_cast<std::uint8_t>(stops[k][c] + f * (stops[k + 1][c] - stops[k][c]));
@@ -192,16 +229,29 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
     if (!s.figures) continue;
     const StepFigures& f = *s.figures;
     const std::string stem = "step" + std::to_string(s.index);
-    io::WriteRgbPng(folder / (stem + "_rgb.png"), f.rgb);
-    io::WriteRgbPng(folder / (stem + "_depth.png"), DepthColormap(f.depth));
+    // Both views cropped to the rope and the action, with a margin.
+    Eigen::Vector2i lo = f.rope_min_px, hi = f.rope_max_px;
+    for (const auto& p : {f.pick_px, f.drop_px, f.hold_px})
+      if (p) {
+        lo = lo.cwiseMin(p->cast<int>());
+        hi = hi.cwiseMax(p->cast<int>());
+      }
+    lo = (lo.array() - 30).max(0).matrix();
+    hi = (hi.array() + 30).min(Eigen::Array2i(f.rgb.width - 1, f.rgb.height - 1)).matrix();
+    const io::RgbImage rgb = Crop(f.rgb, lo, hi);
+    io::WriteRgbPng(folder / (stem + "_rgb.png"), rgb);
+    io::WriteRgbPng(folder / (stem + "_depth.png"), Crop(DepthColormap(f.depth), lo, hi));
+    StepFigures shifted = f;  // the action's pixels in the cropped view
+    for (auto* p : {&shifted.pick_px, &shifted.drop_px, &shifted.hold_px})
+      if (*p) **p -= lo.cast<double>();
     WriteFileAtomically(folder / (stem + "_inferred.svg"), f.inferred_svg);
     WriteFileAtomically(folder / (stem + "_truth.svg"), f.truth_svg);
     html << "<div class=\"grid\">"
-         << "<figure>" << ActionOnImage(stem + "_rgb.png", f, f.rgb.width, f.rgb.height)
+         << "<figure>" << ActionOnImage(stem + "_rgb.png", shifted, rgb.width, rgb.height)
          << "<figcaption>RGB view" << (s.action ? "; the action: pick (circle) dragged to drop (arrow), hold (square)" : "")
          << "</figcaption></figure>"
-         << "<figure><img src=\"" << stem << "_depth.png\" alt=\"depth\"><figcaption>depth (near = yellow, far = "
-            "purple, no reading = grey)</figcaption></figure>"
+         << "<figure><img src=\"" << stem << "_depth.png\" alt=\"depth\"><figcaption>depth: height above the table "
+            "(blue = table, yellow = highest; grey = no reading)</figcaption></figure>"
          << "<figure><img src=\"" << stem
          << "_inferred.svg\" alt=\"inferred rope\"><figcaption>inferred rope (blue = end A to red = end B) and "
             "crossings (O/U)</figcaption></figure>"

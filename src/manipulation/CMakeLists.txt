@@ -1,3 +1,5 @@
+find_package(dlib REQUIRED)
 tangled_library(manipulation
   SOURCES actions.cc
-  DEPS tangled::core tangled::knot nlohmann_json::nlohmann_json)
+  DEPS tangled::core tangled::knot nlohmann_json::nlohmann_json
+  PRIVATE_DEPS dlib::dlib)

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <dlib/svm.h>
+
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
 #include "tangled/knot/analysis.h"
@@ -224,6 +226,8 @@ class CandidateBuilder {
     a.chi[4] = curve_.CrossingsOutside(pick_xy, drop_xy, site.moved_begin, site.moved_end);
     a.chi[5] = std::min(DistanceToSegment(hold_xy, pick_xy, drop_xy) / d_, kMaxArmGapDiameters);
     a.chi[6] = on_plan;
+    const double rope_between_m = std::abs(site.pick_s - hold_s);
+    a.chi[7] = rope_between_m > 0 ? (drop_xy - hold_xy).norm() / rope_between_m : 10.0;
     a.score = 0;
     for (int i = 0; i < kNumActionFeatures; ++i) a.score += model_.omega[i] * a.chi[i];
 
@@ -300,7 +304,9 @@ ActionModel ParseActionModel(const nlohmann::json& file, const std::string& name
   for (const auto& [key, value] : w.items()) {
     bool known = false;
     for (int i = 0; i < kNumActionFeatures; ++i) known |= key == "chi" + std::to_string(i + 1);
-    if (!known) throw Error(name + ": unknown weight \"actions.weights." + key + "\" (expected chi1..chi7)");
+    if (!known)
+      throw Error(name + ": unknown weight \"actions.weights." + key + "\" (expected chi1..chi" +
+                  std::to_string(kNumActionFeatures) + ")");
   }
   for (int i = 0; i < kNumActionFeatures; ++i) {
     const std::string key = "chi" + std::to_string(i + 1);
@@ -327,6 +333,49 @@ nlohmann::json ActionModelJson(const ActionModel& model) {
   nlohmann::json w = nlohmann::json::object();
   for (int i = 0; i < kNumActionFeatures; ++i) w["chi" + std::to_string(i + 1)] = model.omega[i];
   return {{"description", model.description}, {"weights", w}};
+}
+
+ActionModel TrainActionModel(const std::vector<std::vector<LabelledAction>>& groups, double c,
+                             const std::string& description) {
+  if (!(c > 0) || !std::isfinite(c)) throw Error("action model C = " + std::to_string(c) + "; must be > 0");
+  using Sample = dlib::matrix<double, 0, 1>;
+  auto sample = [](const ActionFeatures& chi) {
+    Sample x(kNumActionFeatures);
+    for (int i = 0; i < kNumActionFeatures; ++i) x(i) = chi[i];
+    return x;
+  };
+  std::vector<dlib::ranking_pair<Sample>> pairs;
+  for (const auto& group : groups) {
+    dlib::ranking_pair<Sample> p;
+    for (const LabelledAction& a : group) (a.good ? p.relevant : p.nonrelevant).push_back(sample(a.chi));
+    if (!p.relevant.empty() && !p.nonrelevant.empty()) pairs.push_back(std::move(p));
+  }
+  if (pairs.empty()) throw Error("no scene has both a good and a bad action: nothing to rank");
+  dlib::svm_rank_trainer<dlib::linear_kernel<Sample>> trainer;
+  trainer.set_c(c);
+  const auto df = trainer.train(pairs);
+  ActionModel model;
+  for (int i = 0; i < kNumActionFeatures; ++i) model.omega[i] = df.basis_vectors(0)(i);
+  model.description = description;
+  return model;
+}
+
+double PairwiseAccuracy(const ActionModel& model, const std::vector<std::vector<LabelledAction>>& groups) {
+  auto score = [&](const ActionFeatures& chi) {
+    double s = 0;
+    for (int i = 0; i < kNumActionFeatures; ++i) s += model.omega[i] * chi[i];
+    return s;
+  };
+  long right = 0, total = 0;
+  for (const auto& group : groups)
+    for (const LabelledAction& g : group)
+      if (g.good)
+        for (const LabelledAction& b : group)
+          if (!b.good) {
+            ++total;
+            right += score(g.chi) > score(b.chi);
+          }
+  return total > 0 ? static_cast<double>(right) / total : 0.0;
 }
 
 std::vector<Action> CandidateActions(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,

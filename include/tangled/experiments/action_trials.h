@@ -17,7 +17,8 @@ struct TrialOptions {
   sim::SceneOptions scene;
   manipulation::CandidateOptions candidates;  // rope_diameter_m is set from the rope
   manipulation::ActionModel model;            // orders the candidates; the best are tried
-  // Feasible candidates executed per scene, best first (each on a fresh scene).
+  // Feasible candidates executed per scene (each on a fresh scene): the best one and
+  // others evenly spread down the ranking.
   int max_trials = 8;
 };
 

@@ -53,6 +53,8 @@ struct StepFigures {
   std::string truth_svg;     // sim::Scene::TopViewSvg of the truth before the move
   // The chosen action in the image (pixels of the depth image), when there is one.
   std::optional<Vec2> pick_px, drop_px, hold_px;
+  // The image box the rope covers (pixels, inclusive), for cropping the views.
+  Eigen::Vector2i rope_min_px = Eigen::Vector2i::Zero(), rope_max_px = Eigen::Vector2i::Zero();
 };
 
 // One perception of the scene and what the loop did with it.

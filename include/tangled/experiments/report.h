@@ -17,7 +17,8 @@ namespace tangled::experiments {
 // cannot be written.
 void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult& episode);
 
-// A false-colour picture of a depth image (near = warm, far = cool, no reading = grey).
+// A false-colour picture of a depth image: the height above the plane fitted to all its
+// readings (the table), blue for the table to yellow for the highest; grey = no reading.
 io::RgbImage DepthColormap(const io::DepthImage& depth);
 
 }  // namespace tangled::experiments

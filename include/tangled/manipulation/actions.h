@@ -33,12 +33,14 @@ std::string ToString(MoveType type);  // "reidemeister_1", "reidemeister_2", "no
 //  χ6 closest approach of the dragging gripper's path to the hold point (diameters,
 //     capped at 20): the paper's failures were mostly arm collisions
 //  χ7 1 if the move is a first step of a fewest-move untangling plan, else 0
-inline constexpr int kNumActionFeatures = 7;
+//  χ8 stretch: distance from the drop to the hold point over the rope between pick and
+//     hold (near 1 the move drags the held rope taut: a loop held closes on its strand)
+inline constexpr int kNumActionFeatures = 8;
 using ActionFeatures = std::array<double, kNumActionFeatures>;
 
 // ω, the weights of Γ = ωᵀχ.
 struct ActionModel {
-  ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0};
+  ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0, 0.0};
   std::string description = "hand-set";
 };
 
@@ -51,6 +53,22 @@ ActionModel ParseActionModel(const nlohmann::json& model_file, const std::string
 ActionModel ReadActionModel(const std::filesystem::path& model_file);
 // The "actions" object of a model file for `model`.
 nlohmann::json ActionModelJson(const ActionModel& model);
+
+// One executed candidate, for learning ω: its features and whether it worked.
+struct LabelledAction {
+  ActionFeatures chi = {};
+  bool good = false;
+};
+
+// ω learned with a ranking SVM (dlib's svm_rank_trainer, linear): within each group (the
+// candidates of one scene) every good action should score above every bad one. Groups
+// with only good or only bad actions carry no ranking and are skipped. Throws
+// tangled::Error when no group has both, or for c <= 0.
+ActionModel TrainActionModel(const std::vector<std::vector<LabelledAction>>& groups, double c,
+                             const std::string& description);
+
+// Share of the ranking pairs (good, bad) of `groups` that `model` orders right.
+double PairwiseAccuracy(const ActionModel& model, const std::vector<std::vector<LabelledAction>>& groups);
 
 struct Action {
   MoveType type = MoveType::kNodeDeletion;

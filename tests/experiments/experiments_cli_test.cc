@@ -1,0 +1,130 @@
+// tangled plan / untangle / experiment / demo / action-trials / train-actions: what a user
+// sees, bad input included.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "../test_util.h"
+#include "tangled/core/atomic_file.h"
+#include "tangled/inference/score.h"
+#include "tangled/manipulation/actions.h"
+
+namespace tangled {
+namespace {
+
+using testing_util::CountFiles;
+using testing_util::FreshDir;
+using testing_util::RunCli;
+
+int Lines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
+
+TEST(PlanCli, ChoosesAnActionForASimulatedCloud) {
+  const auto dir = FreshDir("plan_cli");
+  ASSERT_EQ(RunCli("simulate --knot figure-eight --rope poly --seed 3 --out " + (dir / "scene").string()).exit_code, 0);
+  const auto r = RunCli("plan " + (dir / "scene").string() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j["action"].is_object()) << r.out;
+  for (const char* key : {"type", "pick_m", "drop_m", "hold_m", "score"}) EXPECT_TRUE(j["action"].contains(key)) << key;
+  EXPECT_EQ(j["action"]["pick_m"].size(), 3u);
+  EXPECT_EQ(j["action"]["drop_m"].size(), 2u);
+  EXPECT_TRUE(j["action"]["feasible"].get<bool>());
+  EXPECT_LE(j["runners_up"].size(), 3u);
+  // The plain summary names the move and its three points.
+  const auto text = RunCli("plan " + (dir / "scene" / "cloud.pcd").string());
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  for (const char* word : {"action:", "pick:", "drop:", "hold:"}) EXPECT_NE(text.out.find(word), std::string::npos);
+}
+
+TEST(PlanCli, BadInputIsOneLineAndExitCodeOne) {
+  const auto dir = FreshDir("plan_cli_bad");
+  WriteFileAtomically(dir / "empty.pcd", "");
+  for (const std::string& cloud : {(dir / "missing.pcd").string(), (dir / "empty.pcd").string()}) {
+    const auto r = RunCli("plan " + cloud);
+    EXPECT_EQ(r.exit_code, 1) << cloud;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_TRUE(r.out.empty());
+  }
+  WriteFileAtomically(dir / "bad_model.json", R"({"format": "tangled-inference-model", "version": 1,
+    "weights": {"phi1": 1, "phi2": 1, "phi3": 1, "phi4": 1, "phi5": 1, "phi6": 1, "phi7": 1, "phi8": 1},
+    "actions": {"weights": {"chi1": 1}}})");
+  ASSERT_EQ(RunCli("simulate --knot 1 --seed 2 --out " + (dir / "scene").string()).exit_code, 0);
+  const auto m = RunCli("plan " + (dir / "scene").string() + " --model " + (dir / "bad_model.json").string());
+  EXPECT_EQ(m.exit_code, 1);
+  EXPECT_NE(m.err.find("actions.weights.chi2"), std::string::npos) << m.err;
+}
+
+TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
+  EXPECT_EQ(RunCli("untangle --knot 1 --curve x.csv").exit_code, 2);  // excluded together
+  const auto none = RunCli("untangle");
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_NE(none.err.find("exactly one of --knot"), std::string::npos) << none.err;
+  const auto bad = RunCli("untangle --knot 1 --max-moves -3");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("--max-moves"), std::string::npos) << bad.err;
+  EXPECT_EQ(RunCli("untangle --knot 42").exit_code, 1);
+  EXPECT_EQ(RunCli("experiment --seeds 0").exit_code, 1);
+  EXPECT_EQ(RunCli("experiment --ropes silk").exit_code, 1);
+}
+
+TEST(UntangleCli, OneEpisodeAsJsonAndAsAReport) {
+  const auto dir = FreshDir("untangle_cli");
+  const auto r = RunCli("untangle --knot 4 --rope hose --seed 5 --max-moves 1 --json --out " + (dir / "report").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  for (const char* key : {"untangled", "moves", "optimal_moves", "steps", "stop_reason"}) EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_TRUE(j["untangled"].is_boolean());
+  EXPECT_LE(j["moves"].get<int>(), 1);
+  ASSERT_FALSE(j["steps"].empty());
+  for (const auto& s : j["steps"]) {
+    EXPECT_TRUE(s["perceived"].contains("gauss_code"));
+    EXPECT_TRUE(s["true"].contains("gauss_code"));
+    if (s.contains("action")) EXPECT_TRUE(s["executed_ok"].is_boolean());
+  }
+  // One progress line per step on stderr.
+  EXPECT_EQ(Lines(r.err), static_cast<int>(j["steps"].size())) << r.err;
+  const std::string html = ReadFile(dir / "report" / "report.html");
+  EXPECT_NE(html.find("</html>"), std::string::npos);
+  EXPECT_NE(html.find("step0_rgb.png"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "report" / "step0_truth.svg"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "report" / "episode.json"));
+}
+
+TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
+  const auto dir = FreshDir("experiment_cli");
+  const auto r = RunCli("experiment --ropes power --knots 4 --max-moves 1 --json --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["episodes"], 1);
+  EXPECT_TRUE(j["by_rope"].contains("power"));
+  for (const char* key : {"node_inference", "rope_inference", "move_inference", "move_execution", "untangled"})
+    EXPECT_TRUE(j["average"].contains(key)) << key;
+  EXPECT_EQ(CountFiles(dir), 3);  // table3.md, table3.json, episodes.json; no temporaries
+}
+
+TEST(TrainActionsCli, LearnsWeightsFromTrialsAndRefusesBadFiles) {
+  const auto dir = FreshDir("train_actions_cli");
+  // Trials written by hand: within each scene the good action has the larger chi3.
+  nlohmann::json trials = nlohmann::json::array();
+  for (int scene = 0; scene < 6; ++scene)
+    for (int k = 0; k < 3; ++k) {
+      nlohmann::json chi = nlohmann::json::array();
+      for (int i = 0; i < manipulation::kNumActionFeatures; ++i) chi.push_back(i == 2 ? (k == 0 ? 0.9 : -0.2 * k) : 0.1 * scene);
+      trials.push_back({{"chi", chi}, {"progress", k == 0}, {"rope", "nylon"}, {"configuration", 1}, {"scene_index", scene}});
+    }
+  WriteFileAtomically(dir / "trials.json", trials.dump());
+  const auto r = RunCli("train-actions " + (dir / "trials.json").string() + " --out " + (dir / "m.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const manipulation::ActionModel m = manipulation::ReadActionModel(dir / "m.json");
+  EXPECT_GT(m.omega[2], 0.0);
+  EXPECT_NO_THROW(inference::ReadModel(dir / "m.json"));  // still an inference model file
+  WriteFileAtomically(dir / "bad.json", R"([{"chi": [1, 2], "progress": true}])");
+  const auto bad = RunCli("train-actions " + (dir / "bad.json").string() + " --out " + (dir / "m2.json").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("bad.json trial 0"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m2.json"));
+}
+
+}  // namespace
+}  // namespace tangled
