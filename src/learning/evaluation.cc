@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
 #include "tangled/core/progress.h"
 #include "tangled/io/point_cloud.h"
@@ -48,17 +49,45 @@ Vec3 PointAtArcLength(const Polyline3& line, double s) {
 struct Tally {
   int scenes = 0;
   double loss = 0, int_graph = 0, nodes = 0;
+  long rope_segments = 0, pure_segments = 0;
   void Add(const SceneScore& s) {
     ++scenes;
     loss += s.loss;
     int_graph += s.int_graph;
     nodes += s.nodes;
+    rope_segments += s.rope_segments;
+    pure_segments += s.pure_segments;
   }
   nlohmann::json Json() const {
     const double n = std::max(scenes, 1);
-    return {{"scenes", scenes}, {"loss", loss / n}, {"int_graph", int_graph / n}, {"nodes", nodes / n}};
+    // Purity pools the segments of all scenes (a scene with many segments weighs more).
+    const double purity = static_cast<double>(pure_segments) / static_cast<double>(std::max(rope_segments, 1L));
+    return {{"scenes", scenes},       {"loss", loss / n},     {"int_graph", int_graph / n}, {"nodes", nodes / n},
+            {"purity", purity},       {"rope_segments", rope_segments}};
   }
 };
+
+// Counts the rope segments of `perception` and the pure ones among them (SceneScore).
+void CountPureSegments(const perception::PerceptionResult& perception, const PixelArcLengths& pixels,
+                       double rope_diameter_m, double purity_share, SceneScore* score) {
+  std::vector<double> s;
+  for (const auto& seg : perception.segments.segments) {
+    s.clear();
+    for (int k : seg.point_indices) {
+      const auto it = pixels.find(perception.rope_cloud_index[k]);
+      if (it != pixels.end()) s.push_back(it->second);
+    }
+    if (s.empty() || 2 * s.size() < seg.point_indices.size()) continue;  // not rope
+    ++score->rope_segments;
+    std::sort(s.begin(), s.end());
+    std::size_t best = 1, run = 1;
+    for (std::size_t k = 1; k < s.size(); ++k) {
+      run = s[k] - s[k - 1] > 2 * rope_diameter_m ? 1 : run + 1;
+      best = std::max(best, run);
+    }
+    score->pure_segments += static_cast<double>(best) >= purity_share * static_cast<double>(s.size());
+  }
+}
 
 }  // namespace
 
@@ -68,6 +97,11 @@ void Validate(const EvaluationOptions& options) {
   if (!(options.match_tolerance_diameters > 0) || !std::isfinite(options.match_tolerance_diameters)) {
     std::ostringstream m;
     m << "EvaluationOptions::match_tolerance_diameters = " << options.match_tolerance_diameters << "; must be > 0";
+    throw Error(m.str());
+  }
+  if (!(options.purity_share > 0 && options.purity_share <= 1)) {
+    std::ostringstream m;
+    m << "EvaluationOptions::purity_share = " << options.purity_share << "; must be in (0, 1]";
     throw Error(m.str());
   }
   if (options.threads < 1)
@@ -82,6 +116,17 @@ SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& mod
   score.true_crossings = static_cast<int>(scene.crossings.size());
   const io::PointCloud cloud = io::ReadCloud(scene.folder / "cloud.pcd");
   const inference::InferResult r = inference::InferRope(cloud, model, options.infer);
+  if (r.ok()) {
+    const auto truth_path = scene.folder / "truth.json";
+    nlohmann::json truth;
+    try {
+      truth = nlohmann::json::parse(ReadFile(truth_path));
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(truth_path.string() + ": not valid JSON (" + e.what() + ")");
+    }
+    CountPureSegments(r.perception, ParseRopePixels(truth, truth_path.string()), scene.rope_diameter_m,
+                      options.purity_share, &score);
+  }
   const int true_nodes = score.true_crossings + 2;
   if (!r.ok() || r.rope_W.size() < 2 || scene.truth.ordering.empty()) {
     score.loss = 1.0;
@@ -235,7 +280,9 @@ nlohmann::json ScoresJson(const std::vector<SceneScore>& scores) {
                         {"int_graph", s.int_graph},
                         {"nodes", s.nodes},
                         {"true_crossings", s.true_crossings},
-                        {"inferred_crossings", s.inferred_crossings}};
+                        {"inferred_crossings", s.inferred_crossings},
+                        {"rope_segments", s.rope_segments},
+                        {"pure_segments", s.pure_segments}};
     if (s.fold >= 0) j["fold"] = s.fold;
     per_scene.push_back(j);
   }
@@ -251,11 +298,12 @@ nlohmann::json ScoresJson(const std::vector<SceneScore>& scores) {
 std::string ScoresMarkdown(const std::vector<SceneScore>& scores) {
   const nlohmann::json j = ScoresJson(scores);
   std::ostringstream out;
-  out << "| | scenes | Loss | Int. Graph (%) | Nodes (%) |\n|---|---:|---:|---:|---:|\n";
+  out << "| | scenes | Loss | Int. Graph (%) | Nodes (%) | Purity (%) |\n|---|---:|---:|---:|---:|---:|\n";
   auto row = [&out](const std::string& name, const nlohmann::json& t) {
     char line[200];
-    std::snprintf(line, sizeof(line), "| %s | %d | %.3f | %.1f | %.1f |\n", name.c_str(), t["scenes"].get<int>(),
-                  t["loss"].get<double>(), 100 * t["int_graph"].get<double>(), 100 * t["nodes"].get<double>());
+    std::snprintf(line, sizeof(line), "| %s | %d | %.3f | %.1f | %.1f | %.1f |\n", name.c_str(),
+                  t["scenes"].get<int>(), t["loss"].get<double>(), 100 * t["int_graph"].get<double>(),
+                  100 * t["nodes"].get<double>(), 100 * t["purity"].get<double>());
     out << line;
   };
   for (const char* rope : {"nylon", "hose", "manila", "poly", "power"})

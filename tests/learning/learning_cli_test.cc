@@ -69,7 +69,7 @@ TEST(LearningCli, BadOptionsAreRefused) {
 }
 
 void ExpectTableJson(const nlohmann::json& j, int scenes) {
-  for (const char* key : {"loss", "int_graph", "nodes"}) {
+  for (const char* key : {"loss", "int_graph", "nodes", "purity"}) {
     ASSERT_TRUE(j.contains(key)) << key;
     EXPECT_GE(j[key].get<double>(), 0.0);
     EXPECT_LE(j[key].get<double>(), 1.0);
@@ -79,6 +79,8 @@ void ExpectTableJson(const nlohmann::json& j, int scenes) {
   EXPECT_TRUE(j["by_difficulty"].contains("easy"));
   EXPECT_TRUE(j["by_difficulty"].contains("medium"));
   EXPECT_EQ(j["per_scene"].size(), static_cast<std::size_t>(scenes));
+  // Every simulated scene has rope segments, so purity is measured on some.
+  EXPECT_GT(j["rope_segments"].get<long>(), 0);
 }
 
 // Two scenes (nylon, configurations 1 and 4): train, read the model back, evaluate it and

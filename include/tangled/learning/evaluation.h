@@ -23,6 +23,8 @@ struct EvaluationOptions {
   // 46 of 50 simulated scenes (seed 20261213) no two true crossings are closer than 3 d;
   // closer pairs (near-tangent strands) are matched one-to-one, nearest first.
   double match_tolerance_diameters = 3.0;
+  // A segment is pure when at least this share of its rope points lie on one stretch.
+  double purity_share = 0.9;
   // Scenes evaluated in parallel.
   int threads = 1;
   bool progress = false;
@@ -37,9 +39,16 @@ struct SceneScore {
   bool int_graph = false;      // same Gauss code up to reversal, all crossings matched
   double nodes = 0;            // |V_inf ∩ V_sol| / max(|V_inf|, |V_sol|), ends included
   int true_crossings = 0, inferred_crossings = 0;
+  // Segment purity (issue 5): of the inferred segments that are rope (at least half of
+  // their points are rope pixels of the truth), how many are pure: at least
+  // `purity_share` of their rope points come from one stretch of the rope, i.e. their
+  // arc lengths form one run without a jump of more than 2 rope diameters (two strands
+  // at a crossing are far apart along the rope however close they lie on the table).
+  int rope_segments = 0, pure_segments = 0;
 };
 
-// Infers the rope of `scene` (re-reading its cloud) with `model` and scores it.
+// Infers the rope of `scene` (re-reading its cloud and the truth's rope pixels) with
+// `model` and scores it. Throws tangled::Error for a malformed truth.json.
 SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options);
 
 // Scores every scene with one model.
@@ -61,7 +70,8 @@ CrossValidationResult CrossValidate(const Dataset& dataset, int folds, std::uint
                                     const TrainOptions& train, const EvaluationOptions& options);
 
 // Table II: averages overall, by rope and by difficulty.
-//   {"loss", "int_graph", "nodes" (fractions), "scenes", "by_rope": {rope: {...}},
+//   {"loss", "int_graph", "nodes" (fractions), "purity" (pure / rope segments, pooled over
+//    the scenes), "rope_segments", "scenes", "by_rope": {rope: {...}},
 //    "by_difficulty": {...}, "per_scene": [...]}
 nlohmann::json ScoresJson(const std::vector<SceneScore>& scores);
 // The same as a markdown table (percentages), rows by rope, then by difficulty, then all.
