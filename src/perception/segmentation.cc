@@ -119,7 +119,30 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
   result.segment_length_m = length;
   // Join points across holes of a pixel or two (missing depth), never across a strand.
   const double radius = std::min(std::max(2.5 * result.point_spacing_m, 0.25 * d), 0.6 * d);
-  const double max_step = std::max(options.max_height_step_diameters * d, 3.5 * options.height_noise_m);
+  // Depth cameras quantise depth (Kinect disparity steps grow with the square of the
+  // distance): far from the sensor, neighbouring heights differ by 0 or by a whole step
+  // of several millimetres, more than the allowed step on a thin rope, and region growing
+  // would cut the rope into strips along its height levels (two tracks per strand). The
+  // step is the lower quartile of the non-zero height differences between neighbours (a
+  // tube's slopes make continuous differences small there). Levels rounded to whole
+  // millimetres alternate between steps of q and 1.5 q (2 and 3 mm), so 1.55 q is allowed,
+  // though never beyond 0.45 d, below the 0.5 d by which an over strand stands above the
+  // under strand.
+  {
+    std::vector<double> steps;
+    std::vector<std::pair<std::uint32_t, double>> found;
+    const int stride = std::max(1, n / 1000);
+    for (int i = 0; i < n; i += stride) {
+      index.Radius(points[i].x(), points[i].y(), radius, &found);
+      for (const auto& [j, d2] : found) {
+        const double dz = std::abs(points[j].z() - points[i].z());
+        if (dz > 1e-5) steps.push_back(dz);
+      }
+    }
+    result.height_quantum_m = Quantile(steps, 0.25);
+  }
+  const double max_step = std::max({options.max_height_step_diameters * d, 3.5 * options.height_noise_m,
+                                    std::min(1.55 * result.height_quantum_m, 0.45 * d)});
 
   // Neighbour lists (CSR), only between points of similar height, and the shadowed points.
   std::vector<int> start(n + 1, 0), neighbours;

@@ -174,6 +174,33 @@ TEST(SegmentRope, SegmentsArePureAndShortOverSeededKnots) {
   EXPECT_GE(purity_sum / scenes, 0.95);
 }
 
+// Far from the sensor a Kinect's depth comes in steps of millimetres: on a thick rope
+// the heights of neighbouring points then differ by 0 or a whole step, more than the
+// height step allowed on a thin one. Segments must still span the rope's width (not
+// split it into strips along its height levels, two tracks per strand) and stay pure.
+TEST(SegmentRope, QuantisedDepthKeepsOneSegmentAcrossTheRope) {
+  for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+    SceneOptions o;
+    o.seed = 300 + seed;
+    o.rope_diameter_m = 0.012 + 0.001 * seed;
+    o.noise_scale = 0;  // the steps alone, as a far sensor's rounding leaves them
+    const auto curve = seed % 2 ? synthetic::Trefoil(0.06) : synthetic::Loop(0.14);
+    auto scene = Render(synthetic::LayOnTable(curve, o.rope_diameter_m, Stacking::kAlternating), o);
+    const auto plain = Perceive(scene.cloud);
+    ASSERT_EQ(plain.status, PerceptionStatus::kOk);
+    // Depth rounded to steps of 3.5 mm (a Kinect's at ~1.9 m), more than 0.2 d, along
+    // each pixel's ray.
+    const float step = 0.0035f;
+    for (auto& p : scene.cloud.xyz)
+      if (std::isfinite(p.z())) p *= std::round(p.z() / step) * step / p.z();
+    const auto r = Perceive(scene.cloud);
+    ASSERT_EQ(r.status, PerceptionStatus::kOk);
+    EXPECT_NEAR(r.segments.height_quantum_m, step, 0.6 * step) << seed;
+    EXPECT_LE(r.segments.segments.size(), 1.3 * plain.segments.segments.size()) << seed;
+    EXPECT_GT(SegmentPurity(r, scene), 0.9) << seed;
+  }
+}
+
 TEST(SegmentRope, TooFewPointsGiveNoSegments) {
   std::vector<Vec3> p{Vec3(0, 0, 0.005), Vec3(0.001, 0, 0.005)};
   const auto r = SegmentRope(p);

@@ -66,6 +66,9 @@ struct SegmentSet {
   double segment_length_m = 0;    // the target length used
   double point_spacing_m = 0;     // median distance between neighbouring points
   int dropped_points = 0;         // points in segments below min_points or shadowed
+  // Lower quartile of the non-zero height differences between neighbouring points: the
+  // depth quantisation step where the sensor quantises, else a fraction of the noise.
+  double height_quantum_m = 0;
 };
 
 // Splits `points_W` (table frame, meters; z = height above the table) into segments.
