@@ -91,13 +91,48 @@ int BlockLength(std::mt19937& rng, int max_len) {
   return UniformInt(rng, 1, max_len);
 }
 
+// Gap (3D, in meters) of each link base[k] -> base[k + 1].
+void LinkGaps(const Scorer& scorer, const Ordering& base, std::vector<double>* gaps) {
+  gaps->resize(base.empty() ? 0 : base.size() - 1);
+  for (std::size_t k = 0; k + 1 < base.size(); ++k)
+    (*gaps)[k] = (scorer.Entry(base[k + 1]) - scorer.Exit(base[k])).norm();
+}
+
+// Indices 0..n-1 with the `count` largest `badness`, largest first.
+std::vector<int> Worst(const std::vector<double>& badness, int count) {
+  std::vector<int> idx(badness.size());
+  for (std::size_t k = 0; k < idx.size(); ++k) idx[k] = static_cast<int>(k);
+  const std::size_t m = std::min<std::size_t>(static_cast<std::size_t>(count), idx.size());
+  std::partial_sort(idx.begin(), idx.begin() + static_cast<std::ptrdiff_t>(m), idx.end(),
+                    [&](int a, int b) { return badness[a] > badness[b] || (badness[a] == badness[b] && a < b); });
+  idx.resize(m);
+  return idx;
+}
+
+// m1 and m4 score only this many candidates exactly: those whose removal (of a segment,
+// or of a link by rotation) drops the most gap and turn, a local estimate of the gain.
+// The exact score of the rest is within the estimate's error of these, and scoring all
+// n of them dominated the filter's time.
+constexpr int kLocalCandidates = 16;
+
 bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
   Best best;
   const std::vector<double> phi4 = scorer.Phi4Cache(base);
-  std::vector<Piece> pieces;
+  std::vector<double> gaps, badness(n);
+  LinkGaps(scorer, base, &gaps);
+  // What leaving a segment out saves: its two links and its turn, less the link that
+  // replaces them (between its neighbours).
   for (int k = 0; k < n; ++k) {
+    double b = (1 - phi4[k]) * scorer.diameter_m();
+    if (k > 0) b += gaps[k - 1];
+    if (k + 1 < n) b += gaps[k];
+    if (k > 0 && k + 1 < n) b -= (scorer.Entry(base[k + 1]) - scorer.Exit(base[k - 1])).norm();
+    badness[k] = b;
+  }
+  std::vector<Piece> pieces;
+  for (int k : Worst(badness, kLocalCandidates)) {
     pieces.clear();
     AddRun(&pieces, 0, k);
     AddRun(&pieces, k + 1, n);
@@ -164,7 +199,14 @@ bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
   if (n < 3) return false;
   Best best;
   const std::vector<double> phi4 = scorer.Phi4Cache(base);
-  for (int k = 1; k < n; ++k) Consider(scorer, base, sums, phi4, {Piece::Run(k, n), Piece::Run(0, k)}, &best);
+  // Rotating to start at k cuts the link k-1 -> k and closes the cycle with the link from
+  // the last segment to the first: worth it only where a long link is cut.
+  std::vector<double> gaps;
+  LinkGaps(scorer, base, &gaps);
+  for (int link : Worst(gaps, kLocalCandidates)) {
+    const int k = link + 1;
+    Consider(scorer, base, sums, phi4, {Piece::Run(k, n), Piece::Run(0, k)}, &best);
+  }
   return Finish(scorer, base, best, out);
 }
 
@@ -277,22 +319,35 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
   FeatureSums current_sums = scorer.SumsAfter(base, sums, {Piece::Run(0, cut)});
   std::vector<Piece> pieces;
   std::vector<int> places;
+  // Positions and turns of `current`, updated after each insertion: one changes the turns
+  // of the inserted segment and its two neighbours only.
+  std::vector<int> pos = Positions(current, scorer.num_segments());
+  std::vector<double> phi4 = scorer.Phi4Cache(current);
   for (int k = cut; k < n; ++k) {
     const int m = static_cast<int>(current.size());
-    const std::vector<int> pos = Positions(current, scorer.num_segments());
     PlacesNear(scorer, base[k].segment, pos, m, [](int p) { return p; }, &places);
     Best best;
-    const std::vector<double> phi4 = scorer.Phi4Cache(current);
+    int best_q = -1;
+    bool best_rev = false;
     for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
         pieces.clear();
         AddRun(&pieces, 0, q);
-        pieces.push_back(Piece::Single(base[k].segment, rev ? !base[k].reversed : base[k].reversed));
+        const bool reversed = rev ? !base[k].reversed : base[k].reversed;
+        pieces.push_back(Piece::Single(base[k].segment, reversed));
         AddRun(&pieces, q, m);
+        const double before = best.score;
         Consider(scorer, current, current_sums, phi4, pieces, &best);
+        if (best.score != before) {
+          best_q = q;
+          best_rev = reversed;
+        }
       }
-    current = Scorer::Assemble(current, best.pieces);
+    current.insert(current.begin() + best_q, OrderedSegment{base[k].segment, best_rev});
     current_sums = best.sums;
+    for (int i = best_q; i <= m; ++i) pos[current[i].segment] = i;
+    phi4.insert(phi4.begin() + best_q, 0.0);
+    for (int i = std::max(0, best_q - 1); i <= std::min(m, best_q + 1); ++i) phi4[i] = scorer.Phi4At(current, i);
   }
   out->ordering = std::move(current);
   out->sums = current_sums;
@@ -437,14 +492,28 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
       p.move = 0;
       pool.push_back(p);
     }
-    for (const auto& p : particles)
+    for (const auto& p : particles) {
+      bool removed = false;  // m1 applied: m3 continues from its result (m1 then m2)
+      Ordering removed_ordering;
+      FeatureSums removed_sums;
       for (int m = 1; m <= kNumMoves; ++m) {
         Particle c;
         c.move = m;
-        if (!ApplyMove(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, options, rng, &c.c)) continue;
+        if (m == static_cast<int>(Move::kReplace)) {
+          if (!removed || !AddExcluded(scorer, removed_ordering, removed_sums, options.tries_per_move, rng, &c.c))
+            continue;
+        } else if (!ApplyMove(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, options, rng, &c.c)) {
+          continue;
+        }
+        if (m == static_cast<int>(Move::kRemoveWorst)) {
+          removed = true;
+          removed_ordering = c.c.ordering;
+          removed_sums = c.c.sums;
+        }
         if (options.score_bonus) c.c.score += options.score_bonus(c.c.ordering);
         pool.push_back(std::move(c));
       }
+    }
     std::stable_sort(pool.begin(), pool.end(), by_score);
     particles.clear();
     seen.clear();

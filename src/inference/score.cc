@@ -283,6 +283,8 @@ std::vector<double> Scorer::Phi4Cache(const Ordering& ordering) const {
   return phi4;
 }
 
+double Scorer::Phi4At(const Ordering& ordering, int k) const { return Phi4(VectorView{ordering}, k); }
+
 FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces,
                               const std::vector<double>* phi4_cache) const {
   // A node's features depend on its neighbours, an edge's on the nodes next to its two

@@ -72,6 +72,7 @@ class Scorer {
   Scorer(const perception::SegmentSet& segments, const Model& model);
 
   int num_segments() const { return static_cast<int>(entry_.size()) / 2; }
+  double diameter_m() const { return 1.0 / inverse_diameter_; }
   const Model& model() const { return model_; }
 
   // phi(G) of the whole ordering, already divided by |V| and |E| as in Psi, so that
@@ -107,6 +108,8 @@ class Scorer {
                         const std::vector<double>* phi4_cache = nullptr) const;
   // phi4 at every position of `ordering`.
   std::vector<double> Phi4Cache(const Ordering& ordering) const;
+  // phi4 at position k of `ordering` (0 <= k < size).
+  double Phi4At(const Ordering& ordering, int k) const;
   // The ordering made of `pieces` of `base`.
   static Ordering Assemble(const Ordering& base, const std::vector<Piece>& pieces);
 
