@@ -87,6 +87,13 @@ class CandidateBuilder {
     return after >= 0 && after == plan_moves_ - 1;
   }
 
+  // Whether arc length s lies within the crossing clearance of a passage of any crossing.
+  bool NearCrossing(double s) const {
+    for (const knot::RopeCrossing& c : summary_.crossings)
+      if (std::abs(s - c.s_over_m) < clear_m_ || std::abs(s - c.s_under_m) < clear_m_) return true;
+    return false;
+  }
+
   // Keeps a hold point only if it lies on the rope.
   void AddHold(double s, MoveSite* site) const {
     if (s >= 0 && s <= curve_.length()) site->hold_s.push_back(s);
@@ -185,6 +192,12 @@ class CandidateBuilder {
     const knot::RopeCrossing& c = Crossing(code_.visits[k].crossing);
     AddHold(c.s_over_m - clear_m_, &site);
     AddHold(c.s_over_m + clear_m_, &site);
+    // Or hold the rope far enough along, away from the end, that the rope between the
+    // grippers stays slack through the pull (stretch ≤ 0.45): a loop held close to its
+    // crossing is pulled shut on the strand that should slide out of it (action trials:
+    // moves with χ8 < 0.5 made progress 38 times in 38, those with χ8 ≥ 0.5 in 11 of 94).
+    const double far_s = site.pick_s + sign * site.offset_xy.norm() / 0.45;
+    if (far_s > 0 && far_s < length && !NearCrossing(far_s)) site.hold_s.push_back(far_s);
     if (site.hold_s.empty()) return;
     sites->push_back(site);
     // The same pull straight away from the knot (the crossings' centroid): dragging along
