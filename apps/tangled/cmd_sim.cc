@@ -2,6 +2,7 @@
 // camera, with ground truth), one at a time or as the paper's 5 ropes x 10 knots grid.
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -13,6 +14,7 @@
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
 #include "tangled/core/progress.h"
+#include "tangled/sim/layout_metrics.h"
 #include "tangled/sim/scene.h"
 
 namespace tangled::cli {
@@ -38,8 +40,28 @@ struct DatasetOptions {
   bool json = false;
 };
 
+// A finite number, or null (JSON has no infinity).
+std::string Fmt3(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.3g", v);
+  return buffer;
+}
+
+nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json LayoutJson(const sim::LayoutMetrics& m) {
+  return {{"min_crossing_spacing_d", Finite(m.min_crossing_spacing_d())},
+          {"min_crossing_angle_deg", Finite(m.min_crossing_angle_deg())},
+          {"closest_gap_d", Finite(m.closest_gap_d)},
+          {"nearest_crossing_d", m.nearest_crossing_d},
+          {"crossing_angle_deg", m.crossing_angle_deg}};
+}
+
 nlohmann::json SceneSummary(const sim::Scene& scene, const sim::SceneTruth& truth) {
+  const sim::LayoutMetrics layout =
+      sim::MeasureLayout(truth.centerline_W, truth.knot.crossings, scene.rope().diameter_m);
   return {{"knot", truth.knot.knot},
+          {"layout", LayoutJson(layout)},
           {"intended_knot", scene.intended_knot()},
           {"knot_as_intended", truth.knot.knot == scene.intended_knot()},
           {"crossings", truth.knot.crossings.size()},
@@ -178,7 +200,29 @@ int RunDataset(const DatasetOptions& o) {
                                                 : "an end left the table or the camera's view"}});
     }
   }
+  // How loose the scenes lie: per crossing the distance to the nearest other crossing and
+  // the crossing angle, per scene the closest gap between pieces that do not cross.
+  std::vector<double> spacing, angle, gap;
+  for (const auto& r : results) {
+    if (!r.contains("layout")) continue;
+    const auto& l = r["layout"];
+    for (const auto& v : l["nearest_crossing_d"]) {
+      if (v.is_number()) spacing.push_back(v.get<double>());
+    }
+    for (const auto& v : l["crossing_angle_deg"]) angle.push_back(v.get<double>());
+    if (l["closest_gap_d"].is_number()) gap.push_back(l["closest_gap_d"].get<double>());
+  }
+  auto distribution = [](const std::vector<double>& v) {
+    return nlohmann::json{{"n", v.size()},
+                          {"min", Finite(sim::Quantile(v, 0.0))},
+                          {"p5", Finite(sim::Quantile(v, 0.05))},
+                          {"median", Finite(sim::Quantile(v, 0.5))}};
+  };
+  const nlohmann::json layout = {{"crossing_spacing_d", distribution(spacing)},
+                                 {"crossing_angle_deg", distribution(angle)},
+                                 {"closest_gap_d", distribution(gap)}};
   nlohmann::json summary = {{"scenes", results.size()},
+                            {"layout", layout},
                             {"knot_as_intended", as_intended},
                             {"ends_in_view_on_table", in_view},
                             {"all_checks_pass", ok},
@@ -192,6 +236,15 @@ int RunDataset(const DatasetOptions& o) {
     std::cout << results.size() << " scenes in " << o.out << ": knot type as intended "
               << as_intended << "/" << results.size() << ", ends on the table in view " << in_view
               << "/" << results.size() << ", both " << ok << "/" << results.size() << "\n";
+    auto line = [&](const char* what, const char* key, const char* unit) {
+      const auto& v = layout[key];
+      auto num = [](const nlohmann::json& x) { return x.is_number() ? Fmt3(x.get<double>()) : std::string("-"); };
+      std::cout << "  " << what << " (" << unit << "): min " << num(v["min"]) << ", 5th percentile "
+                << num(v["p5"]) << ", median " << num(v["median"]) << " (n = " << v["n"].get<int>() << ")\n";
+    };
+    line("crossing to nearest crossing", "crossing_spacing_d", "rope diameters");
+    line("crossing angle", "crossing_angle_deg", "deg");
+    line("closest gap between pieces that do not cross, per scene", "closest_gap_d", "rope diameters");
     for (const auto& f : failures) {
       std::cout << "  " << f["path"].get<std::string>() << ": " << f["reason"].get<std::string>() << "\n";
     }

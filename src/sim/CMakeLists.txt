@@ -6,6 +6,7 @@ tangled_library(sim
     camera.cc
     curve_util.cc
     knot_library.cc
+    layout_metrics.cc
     lay_on_table.cc
     manipulation.cc
     rope_physics.cc

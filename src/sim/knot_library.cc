@@ -65,6 +65,15 @@ Layout LayoutOf(int id) {
   return l;
 }
 
+// Looseness (see docs/SIMULATION.md, "How loose"): strands of a diagram lie at least
+// kMinSpacingDiameters diameters (and kMinSpacingM) apart, times a slack of U(1, kSlack),
+// and consecutive crossings of a twist run kCrossingSpacingDiameters apart, so that once
+// settled the crossings stay >= 5 d apart and the strands' gaps >= 2 d.
+constexpr double kMinSpacingM = 0.034;
+constexpr double kMinSpacingDiameters = 3.6;
+constexpr double kSlack = 1.12;
+constexpr double kCrossingSpacingDiameters = 6.2;
+
 // Control points in diagram units (strand spacing 1), z = intent (+1 over, -1 under).
 struct Builder {
   std::vector<Vec3> points;
@@ -221,7 +230,15 @@ Polyline3 ConfigurationCurve(int id, const DiagramOptions& options) {
   b.jitter = 0.04;
 
   // Tail of end A, coming in from the left to the first piece's top-left column.
-  const double tail_a = uniform(1.8, 2.8);
+  // Size first: the strand spacing (m) sets how many diameters a diagram unit is, and the
+  // twist pitch is chosen so that consecutive crossings of a twist run lie at least
+  // kCrossingSpacing diameters apart, whatever the rope's thickness.
+  const double d = options.rope_diameter_m;
+  const double min_spacing_m = std::max(kMinSpacingM, kMinSpacingDiameters * d);
+  const double spacing_m = min_spacing_m * uniform(1.0, kSlack);
+  const double min_pitch = std::max(1.05, kCrossingSpacingDiameters * d / spacing_m);
+
+  const double tail_a = uniform(1.3, 2.0);
   const double rise_a = uniform(-0.3, 0.6);
   double x0 = 0;
   b.Add(x0 - tail_a - (layout.twist_loop ? 2.4 : 0), rise_a);
@@ -241,7 +258,7 @@ Polyline3 ConfigurationCurve(int id, const DiagramOptions& options) {
   const int num_pieces = static_cast<int>(layout.pieces.size());
   for (int p = 0; p < num_pieces; ++p) {
     const Piece& piece = layout.pieces[p];
-    const double pitch = uniform(1.0, 1.35);
+    const double pitch = min_pitch * uniform(1.0, 1.15);
     const bool tail_over = layout.tail_over && p == num_pieces - 1;
     // Room for the tail lying over the bottom strand: it reaches 1 unit into the gap.
     const double bottom_gap = tail_over ? 1.0 : 0.0;
@@ -251,10 +268,11 @@ Polyline3 ConfigurationCurve(int id, const DiagramOptions& options) {
     // around the bottom-left cap and right along underneath the piece.
     const double y3 = -3.0 - bottom_gap;
     const double bottom = y3 - 1.0 - uniform(0.0, 0.2);
-    b.Add(x0 - 0.95, -1.2);
-    b.Add(x0 - 1.3, -2.2 - 0.5 * bottom_gap);
-    b.Add(x0 - 1.2, y3 - 0.3);
-    b.Add(x0 - 0.6, bottom + 0.1);
+    // Wide of the bottom-left cap (which reaches x0 - 0.5), so the two lie well apart.
+    b.Add(x0 - 1.1, -1.25);
+    b.Add(x0 - 1.6, -2.2 - 0.5 * bottom_gap);
+    b.Add(x0 - 1.45, y3 - 0.35);
+    b.Add(x0 - 0.7, bottom + 0.1);
     if (tail_over) {
       // The tail lies over the bottom strand (position 3, straight all along) and back,
       // a hairpin 1.6 units wide reaching 1 unit past the strand.
@@ -273,23 +291,22 @@ Polyline3 ConfigurationCurve(int id, const DiagramOptions& options) {
     }
     if (p + 1 < num_pieces) {
       // Rise between this piece and the next one, whose top-left column is 3 units on.
-      const double x_rise = x_end + 1.15;
+      // Midway between this piece's right caps (to x_end + 0.5) and the next piece's
+      // route of end B (from x0 - 1.6).
+      const double x_rise = x_end + 1.35;
       b.Add(x_end + 0.3, bottom + 0.05);
       b.Add(x_rise, -3.3);
       b.Add(x_rise + 0.1, -1.5);
       b.Add(x_rise + 0.6, -0.1);
-      x0 = x_end + 3.0;
+      x0 = x_end + 4.0;
       b.Add(x0 - 0.8, 0.0);
     } else {
       b.Add(x_end + 0.5, bottom);
-      const double tail_b = uniform(1.5, 2.5);
+      const double tail_b = uniform(1.2, 1.8);
       b.Add(x_end + 0.5 + tail_b, bottom + uniform(-0.4, 0.8));
     }
   }
 
-  // Size: strands several diameters apart; slack varies the spacing.
-  const double min_spacing_m = std::max(0.034, 3.4 * options.rope_diameter_m);
-  const double spacing_m = min_spacing_m * uniform(1.0, 1.25);
   Polyline3 curve = Smooth(b.points, 8);
   // Bend the whole diagram along a gentle arc (shape variation), then scale to meters.
   const double bend = uniform(-1.0, 1.0) / 14.0;  // 1/radius in diagram units

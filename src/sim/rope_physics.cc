@@ -51,6 +51,7 @@ void PhysicsOptions::Validate() const {
   if (!(timestep_s > 0 && timestep_s <= 0.01)) fail("timestep_s", timestep_s, "in (0, 0.01]");
   if (solver_iterations < 1) fail("solver_iterations", solver_iterations, ">= 1");
   if (!(bend_stability_margin >= 1)) fail("bend_stability_margin", bend_stability_margin, ">= 1");
+  if (!(bend_lead_steps >= 0 && bend_lead_steps <= 2)) fail("bend_lead_steps", bend_lead_steps, "in [0, 2]");
   if (!(linear_drag_per_s >= 0)) fail("linear_drag_per_s", linear_drag_per_s, ">= 0");
   if (!(angular_drag_per_s >= 0)) fail("angular_drag_per_s", angular_drag_per_s, ">= 0");
   if (!(explosion_speed_mps > 0)) fail("explosion_speed_mps", explosion_speed_mps, "> 0");
@@ -201,13 +202,13 @@ RopePhysics::RopePhysics(const RopeParameters& rope, const Polyline3& joints_W,
   }
   mj_forward(m, impl_->data);
   CheckState("building the model");
-  // The rope's rest shape is its laid shape flattened onto the table: the bends of the
-  // diagram are at rest, while the lifts over crossings spring back down onto the strands
-  // below.
+  // The rope's rest shape is its laid shape, lifts over crossings included: a rest shape
+  // flattened onto the table made every lift a bent spring pushing down onto the strand
+  // below, which kicked stiff ropes (manila, hose) into sliding, and their strands ended
+  // side by side or on top of each other. Gravity and the plastic memory drape them.
   std::vector<Eigen::Matrix3d> rot(num_links_);
   for (int i = 0; i < num_links_; ++i) {
     Vec3 axis = joints_W[i + 1] - joints_W[i];
-    axis.z() = 0;
     if (axis.norm() < 1e-9) axis = Vec3::UnitX();
     rot[i] = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitX(), axis.normalized()).toRotationMatrix();
   }
@@ -267,8 +268,11 @@ void RopePhysics::ApplyBendingAndDrag() {
   for (int i = 0; i + 1 < n; ++i) {
     const Vec3 r = RelativeRotation(i, rot);
     Vec3& rest = impl_->rest_rotation[i];
-    const Vec3 torque_W = rot[i] * (-impl_->bend_k * (r - rest)) -
-                          impl_->bend_c * (omega_W[i + 1] - omega_W[i]);
+    const Vec3 w_rel_W = omega_W[i + 1] - omega_W[i];
+    // The spring acts on the rotation predicted bend_lead_steps ahead (see PhysicsOptions).
+    const double lead = options_.bend_lead_steps * options_.timestep_s;
+    const Vec3 torque_W = rot[i] * (-impl_->bend_k * (r + lead * (rot[i].transpose() * w_rel_W) - rest)) -
+                          impl_->bend_c * w_rel_W;
     if (plastic) rest += relax * (r - rest);
     mjtNum* f0 = d->xfrc_applied + 6 * impl_->link_body[i];
     mjtNum* f1 = d->xfrc_applied + 6 * impl_->link_body[i + 1];

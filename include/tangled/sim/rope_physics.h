@@ -34,7 +34,12 @@ struct PhysicsOptions {
   // The bend spring between links is applied explicitly, so each link's rotational
   // inertia is raised to at least this multiple of k * dt^2 (k the link bend spring,
   // N m / rad) to keep it stable. Larger is more stable and more sluggish in bending.
-  double bend_stability_margin = 12.0;
+  double bend_stability_margin = 24.0;
+  // The explicit bend spring acts on the relative rotation predicted this many steps
+  // ahead from the current relative angular velocity (a semi-implicit step, in [0, 2]).
+  // With 0 and a margin of 12, stiff ropes resting across a crossing went into a growing
+  // oscillation in about 1 settle in 10; 1 step (with the margin 24) removes almost all.
+  double bend_lead_steps = 1.0;
   // Linear drag on every link (1/s): the fraction of its velocity lost per second, as
   // air and table dust would; it lets scenes come to rest.
   double linear_drag_per_s = 4.0;
