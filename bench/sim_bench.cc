@@ -93,6 +93,20 @@ void BM_RenderFrame640x480(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderFrame640x480)->Unit(benchmark::kMillisecond);
 
+// The same frames with a FrameRenderer and one RenderedFrame reused from frame to frame,
+// as the closed loop and the dataset render (bit for bit the same output).
+void BM_RenderFrameReused640x480(benchmark::State& state) {
+  const Frame& f = SharedFrame();
+  FrameRenderer renderer;
+  RenderedFrame frame;
+  std::uint64_t seed = 1;
+  for (auto _ : state) {
+    renderer.Render(f.capsules, f.scene.rope(), f.scene.camera(), {}, seed++, &frame);
+    benchmark::DoNotOptimize(frame.depth.depth.data());
+  }
+}
+BENCHMARK(BM_RenderFrameReused640x480)->Unit(benchmark::kMillisecond);
+
 // Sensor numbers. A straight rope of each type on the table, camera 0.9 m straight down.
 std::vector<Capsule> StraightRope(double diameter_m) {
   std::vector<Capsule> capsules;

@@ -20,20 +20,26 @@ std::uint64_t Mix(std::uint64_t x) {
   x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
   return x ^ (x >> 31);
 }
-double Uniform01(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
-  const std::uint64_t h = Mix(Mix(seed ^ (stream * 0xD1B54A32D192ED03ull)) + index);
-  return (static_cast<double>(h >> 11) + 0.5) * (1.0 / 9007199254740992.0);
-}
-// Approximately standard normal: the sum of four 16-bit uniforms of one hash (Irwin-Hall,
-// rescaled to unit variance; tails end at 3.46 sigma), ~10x cheaper than Box-Muller,
-// which matters at 300k pixels per frame.
-double Gaussian(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
-  const std::uint64_t h = Mix(Mix(seed ^ (stream * 0xD1B54A32D192ED03ull)) + index);
-  const double sum = static_cast<double>((h & 0xFFFF) + ((h >> 16) & 0xFFFF) +
-                                         ((h >> 32) & 0xFFFF) + (h >> 48));
-  constexpr double kMean = 2.0 * 65535.0, kSigma = 65536.0 * 0.5773502691896258;  // sqrt(4/12)
-  return (sum - kMean) / kSigma;
-}
+// Uniform01(index) in (0, 1) and an approximately standard normal Gaussian(index) of one
+// random stream of a frame: the seed and the stream are hashed once into the key (per
+// frame, not per pixel), the index per call. The Gaussian is the sum of four 16-bit
+// uniforms of one hash (Irwin-Hall, rescaled to unit variance; tails end at 3.46 sigma),
+// ~10x cheaper than Box-Muller, which matters at 300k pixels per frame.
+struct StreamKey {
+  std::uint64_t key;
+  StreamKey(std::uint64_t seed, std::uint64_t stream) : key(Mix(seed ^ (stream * 0xD1B54A32D192ED03ull))) {}
+  double Uniform01(std::uint64_t index) const {
+    const std::uint64_t h = Mix(key + index);
+    return (static_cast<double>(h >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+  }
+  double Gaussian(std::uint64_t index) const {
+    const std::uint64_t h = Mix(key + index);
+    const double sum = static_cast<double>((h & 0xFFFF) + ((h >> 16) & 0xFFFF) +
+                                           ((h >> 32) & 0xFFFF) + (h >> 48));
+    constexpr double kMean = 2.0 * 65535.0, kInvSigma = 1.0 / (65536.0 * 0.5773502691896258);
+    return (sum - kMean) * kInvSigma;
+  }
+};
 
 enum Stream : std::uint64_t {
   kDepthNoise = 1,
@@ -151,30 +157,48 @@ bool ProjectToPixel(const CameraSetup& camera, const Vec3& p_W, Vec2* pixel) {
 }
 
 RayCastImage RayCast(const std::vector<Capsule>& capsules_W, const CameraSetup& camera) {
+  RayCastImage image;
+  RayCastInto(capsules_W, camera, &image);
+  return image;
+}
+
+void RayCastInto(const std::vector<Capsule>& capsules_W, const CameraSetup& camera, RayCastImage* out) {
+  TANGLED_CHECK(out != nullptr, "RayCastInto needs an image");
+  RayCastImage& image = *out;
   const auto& K = camera.intrinsics;
   const int w = K.width, h = K.height;
-  RayCastImage image;
+  const std::size_t n = static_cast<std::size_t>(w) * h;
   image.width = w;
   image.height = h;
-  image.depth_m.assign(static_cast<std::size_t>(w) * h, 0.0f);
-  image.link.assign(static_cast<std::size_t>(w) * h, -2);
-  image.arclength_m.assign(static_cast<std::size_t>(w) * h, 0.0f);
+  // resize() keeps the capacity (no allocation when the size is unchanged); the table
+  // pass below writes every pixel.
+  image.depth_m.resize(n);
+  image.link.resize(n);
+  image.arclength_m.resize(n);
   const Eigen::Matrix3d R = camera.X_WC.block<3, 3>(0, 0);
   const Vec3 o = camera.X_WC.block<3, 1>(0, 3);
   const Vec3 n_C = R.transpose() * Vec3::UnitZ();  // table normal in the camera frame
   const double plane_offset = o.z();               // camera height above the table plane
+  // The rays' x' = (u - cx) / fx of every column, computed once.
+  std::vector<double> xu(w);
+  for (int u = 0; u < w; ++u) xu[u] = (u - K.cx) / K.fx;
 
   // Table: z_C along a pixel's ray (x', y', 1) hits z_W = 0 where o.z + z (R ray).z = 0.
   for (int v = 0; v < h; ++v) {
     const double yv = (v - K.cy) / K.fy;
+    float* depth_row = image.depth_m.data() + static_cast<std::size_t>(v) * w;
+    int* link_row = image.link.data() + static_cast<std::size_t>(v) * w;
+    float* arclength_row = image.arclength_m.data() + static_cast<std::size_t>(v) * w;
     for (int u = 0; u < w; ++u) {
-      const double xu = (u - K.cx) / K.fx;
-      const double denom = n_C.x() * xu + n_C.y() * yv + n_C.z();
-      if (denom >= -1e-9) continue;  // ray parallel to or away from the table
-      const double z = -plane_offset / denom;
-      const std::size_t i = static_cast<std::size_t>(v) * w + u;
-      image.depth_m[i] = static_cast<float>(z);
-      image.link[i] = -1;
+      const double denom = n_C.x() * xu[u] + n_C.y() * yv + n_C.z();
+      arclength_row[u] = 0.0f;
+      if (denom >= -1e-9) {  // ray parallel to or away from the table: nothing
+        depth_row[u] = 0.0f;
+        link_row[u] = -2;
+        continue;
+      }
+      depth_row[u] = static_cast<float>(-plane_offset / denom);
+      link_row[u] = -1;
     }
   }
   // Capsules, each over the pixels of its screen bounding box.
@@ -207,8 +231,9 @@ RayCastImage RayCast(const std::vector<Capsule>& capsules_W, const CameraSetup& 
     const Vec3 ba = cap.p1_W - cap.p0_W;
     const double baba = std::max(ba.squaredNorm(), 1e-18);
     for (int v = v0; v <= v1; ++v) {
+      const double yv = (v - K.cy) / K.fy;
       for (int u = u0; u <= u1; ++u) {
-        const Vec3 ray_C((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
+        const Vec3 ray_C(xu[u], yv, 1.0);
         const double z = RayCapsule(Vec3::Zero(), ray_C, a_C, b_C, cap.radius_m);
         if (!std::isfinite(z)) continue;
         const std::size_t i = static_cast<std::size_t>(v) * w + u;
@@ -222,46 +247,65 @@ RayCastImage RayCast(const std::vector<Capsule>& capsules_W, const CameraSetup& 
       }
     }
   }
-  return image;
 }
 
 RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopeParameters& rope,
                           const CameraSetup& camera, const CameraOptions& options,
                           std::uint64_t seed) {
+  FrameRenderer renderer;
+  RenderedFrame frame;
+  renderer.Render(capsules_W, rope, camera, options, seed, &frame);
+  return frame;
+}
+
+void FrameRenderer::Render(const std::vector<Capsule>& capsules_W, const RopeParameters& rope,
+                           const CameraSetup& camera, const CameraOptions& options,
+                           std::uint64_t seed, RenderedFrame* out) {
+  TANGLED_CHECK(out != nullptr, "FrameRenderer::Render needs a frame");
   options.Validate();
-  const RayCastImage cast = RayCast(capsules_W, camera);
+  RenderedFrame& frame = *out;
+  RayCastInto(capsules_W, camera, &cast_);
+  const RayCastImage& cast = cast_;
   const int w = cast.width, h = cast.height;
   const std::size_t n = static_cast<std::size_t>(w) * h;
   const double fb = camera.intrinsics.fx * options.baseline_m;  // disparity = fb / z (px)
+  // The per-stream half of the counter-based hash, once per frame instead of per pixel.
+  const StreamKey edge_key(seed, kEdgeDropout), block_key(seed, kSurfaceBlock),
+      pixel_key(seed, kSurfacePixel), noise_key(seed, kDepthNoise), colour_key(seed, kColourNoise),
+      texture_key(seed, kTableTexture);
 
   const std::vector<float>& z = cast.depth_m;  // the true depth (m), 0 = none
-  std::vector<std::uint8_t> valid(n, 0);
+  const int* link = cast.link.data();
+  std::vector<std::uint8_t>& valid = valid_;
+  valid.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    valid[i] = cast.link[i] != -2 && z[i] >= options.min_range_m && z[i] <= options.max_range_m;
+    valid[i] = link[i] != -2 && z[i] >= options.min_range_m && z[i] <= options.max_range_m;
   }
   if (options.noise) {
     // Edges: a 4-neighbour more than edge_jump_m away in depth. The table is a plane
     // (neighbours differ by < 0.5 mm at any allowed tilt), so edges only occur at rope
     // pixels and their neighbours: only those are visited.
-    std::vector<std::uint8_t> visited(n, 0);
-    for (std::size_t r = 0; r < n; ++r) {
-      if (cast.link[r] < 0) continue;
-      const int ru = static_cast<int>(r % w), rv = static_cast<int>(r / w);
-      for (int c = 0; c < 5; ++c) {
-        const int u = ru + (c == 1) - (c == 2), v = rv + (c == 3) - (c == 4);
-        if (u < 0 || v < 0 || u >= w || v >= h) continue;
-        const std::size_t i = static_cast<std::size_t>(v) * w + u;
-        if (visited[i] || !valid[i]) continue;
-        visited[i] = 1;
-        bool edge = false;
-        const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
-        for (int k = 0; k < 4 && !edge; ++k) {
-          const int uu = u + du[k], vv = v + dv[k];
-          if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
-          const std::size_t j = static_cast<std::size_t>(vv) * w + uu;
-          edge = cast.link[j] != -2 && std::abs(cast.depth_m[j] - cast.depth_m[i]) > options.edge_jump_m;
+    std::vector<std::uint8_t>& visited = visited_;
+    visited.assign(n, 0);
+    for (int rv = 0; rv < h; ++rv) {
+      for (int ru = 0; ru < w; ++ru) {
+        if (link[static_cast<std::size_t>(rv) * w + ru] < 0) continue;
+        for (int c = 0; c < 5; ++c) {
+          const int u = ru + (c == 1) - (c == 2), v = rv + (c == 3) - (c == 4);
+          if (u < 0 || v < 0 || u >= w || v >= h) continue;
+          const std::size_t i = static_cast<std::size_t>(v) * w + u;
+          if (visited[i] || !valid[i]) continue;
+          visited[i] = 1;
+          bool edge = false;
+          const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+          for (int k = 0; k < 4 && !edge; ++k) {
+            const int uu = u + du[k], vv = v + dv[k];
+            if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+            const std::size_t j = static_cast<std::size_t>(vv) * w + uu;
+            edge = link[j] != -2 && std::abs(z[j] - z[i]) > options.edge_jump_m;
+          }
+          if (edge && edge_key.Uniform01(i) < options.edge_dropout) valid[i] = 0;
         }
-        if (edge && Uniform01(seed, kEdgeDropout, i) < options.edge_dropout) valid[i] = 0;
       }
     }
     // Projector shadow: the projector sits baseline_m along +x of the camera, so a raised
@@ -269,11 +313,11 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
     for (int v = 0; v < h; ++v) {
       for (int u = 0; u < w; ++u) {
         const std::size_t i = static_cast<std::size_t>(v) * w + u;
-        if (cast.link[i] < 0) continue;
-        const double zf = cast.depth_m[i];
+        if (link[i] < 0) continue;
+        const double zf = z[i];
         for (int k = 1; k <= 4 && u + k < w; ++k) {
           const std::size_t j = i + k;
-          const double zb = cast.depth_m[j];
+          const double zb = z[j];
           if (zb <= zf + options.edge_jump_m) continue;
           if (k < fb * (1.0 / zf - 1.0 / zb)) valid[j] = 0;
         }
@@ -281,33 +325,38 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
     }
     // Dark surfaces: blotches of 3x3 pixel blocks plus single pixels.
     if (rope.surface_dropout > 0) {
-      for (std::size_t i = 0; i < n; ++i) {
-        if (cast.link[i] < 0 || !valid[i]) continue;
-        const int u = static_cast<int>(i % w), v = static_cast<int>(i / w);
-        const std::uint64_t block = static_cast<std::uint64_t>(v / 3) * 100003ull + u / 3;
-        const bool dropped = Uniform01(seed, kSurfaceBlock, block) < 0.7 * rope.surface_dropout ||
-                             Uniform01(seed, kSurfacePixel, i) < 0.3 * rope.surface_dropout;
-        if (dropped) valid[i] = 0;
+      for (int v = 0; v < h; ++v) {
+        for (int u = 0; u < w; ++u) {
+          const std::size_t i = static_cast<std::size_t>(v) * w + u;
+          if (link[i] < 0 || !valid[i]) continue;
+          const std::uint64_t block = static_cast<std::uint64_t>(v / 3) * 100003ull + u / 3;
+          const bool dropped = block_key.Uniform01(block) < 0.7 * rope.surface_dropout ||
+                               pixel_key.Uniform01(i) < 0.3 * rope.surface_dropout;
+          if (dropped) valid[i] = 0;
+        }
       }
     }
   }
-  RenderedFrame frame;
   frame.camera = camera;
   frame.depth.width = w;
   frame.depth.height = h;
-  frame.depth.depth.assign(n, 0);
+  frame.depth.depth.resize(n);  // every pixel is written below
+  frame.rope_pixels.clear();
   // Noise in disparity space, where sigma_z = c z^2 is a constant sigma_d = c f b (pixels)
   // and the quantisation a constant step; quantised disparities map to millimetres
   // through a table.
   const double step = options.disparity_step_px;
   const bool quantise = options.noise && step > 0;
-  std::vector<std::uint16_t> mm_of_step;
   if (quantise) {
     const int k_max = static_cast<int>(std::ceil(fb / (options.min_range_m * step))) + 64;
-    mm_of_step.assign(k_max + 1, 0);
-    for (int k = 1; k <= k_max; ++k) {
-      const long mm = RoundPositive(1000.0 * fb / (k * step));
-      mm_of_step[k] = static_cast<std::uint16_t>(std::min(mm, 65535L));
+    if (mm_of_step_fb_ != fb || mm_of_step_step_ != step || static_cast<int>(mm_of_step_.size()) != k_max + 1) {
+      mm_of_step_.assign(k_max + 1, 0);
+      for (int k = 1; k <= k_max; ++k) {
+        const long mm = RoundPositive(1000.0 * fb / (k * step));
+        mm_of_step_[k] = static_cast<std::uint16_t>(std::min(mm, 65535L));
+      }
+      mm_of_step_fb_ = fb;
+      mm_of_step_step_ = step;
     }
   }
   auto sigma_disparity = [&](double factor) {
@@ -317,28 +366,72 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
     return std::sqrt(std::max(sigma_d * sigma_d - step * step / 12.0, 0.0));
   };
   const double sigma_table = sigma_disparity(1.0), sigma_rope = sigma_disparity(rope.depth_noise_factor);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!valid[i]) continue;
-    const bool on_rope = cast.link[i] >= 0;
-    long mm = 0;
-    if (quantise) {
-      const double disparity = fb / z[i] + (on_rope ? sigma_rope : sigma_table) *
-                                                Gaussian(seed, kDepthNoise, i);
-      const long k = std::clamp(RoundPositive(std::max(disparity, 0.0) / step), 1L,
-                                static_cast<long>(mm_of_step.size()) - 1);
-      mm = mm_of_step[k];
-    } else {
-      double depth = z[i];
-      if (options.noise) {
-        const double factor = on_rope ? rope.depth_noise_factor : 1.0;
-        depth += factor * options.axial_noise_per_m * depth * depth * Gaussian(seed, kDepthNoise, i);
+  std::uint16_t* depth_out = frame.depth.depth.data();
+  const long k_last = static_cast<long>(mm_of_step_.size()) - 1;
+  // Dividing by a power of two is multiplying by its exact reciprocal (the default 1/8 px).
+  int step_exponent = 0;
+  const bool step_power_of_two = quantise && std::frexp(step, &step_exponent) == 0.5;
+  const double inv_step = step_power_of_two ? 1.0 / step : 0.0;
+  // The organised cloud is filled in the same pass: the back-projection of
+  // io::CloudFromDepth (same expressions, tested equal), into reused buffers.
+  io::PointCloud& cloud = frame.cloud;
+  cloud.width = static_cast<std::uint32_t>(w);
+  cloud.height = static_cast<std::uint32_t>(h);
+  cloud.xyz.resize(n);
+  cloud.rgba.resize(n);
+  cloud.intensity.clear();
+  cloud.normals.clear();
+  cloud.curvature.clear();
+  cloud.label.clear();
+  cloud.extra.clear();
+  cloud.viewpoint = io::PointCloud{}.viewpoint;
+  const auto& K = camera.intrinsics;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const double inv_fx = 1.0 / K.fx, inv_fy = 1.0 / K.fy;
+  column_offset_.resize(w);
+  for (int u = 0; u < w; ++u) column_offset_[u] = u - K.cx;
+  Eigen::Vector3f* xyz = cloud.xyz.data();
+  const std::uint8_t* valid_px = valid.data();
+  const float* z_px = z.data();
+  const std::uint16_t* mm_table = mm_of_step_.data();
+  const double scale_m = K.depth_scale_m;
+  const double* column_offset = column_offset_.data();
+  for (int v = 0; v < h; ++v) {
+    const double row_offset = v - K.cy;
+    const std::size_t row = static_cast<std::size_t>(v) * w;
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = row + u;
+      long mm = 0;
+      if (valid_px[i]) {
+        const bool on_rope = link[i] >= 0;
+        if (quantise) {
+          const double disparity = fb / z_px[i] + (on_rope ? sigma_rope : sigma_table) * noise_key.Gaussian(i);
+          const double positive = std::max(disparity, 0.0);
+          const double steps = step_power_of_two ? positive * inv_step : positive / step;
+          mm = mm_table[std::clamp(RoundPositive(steps), 1L, k_last)];
+        } else {
+          double depth = z_px[i];
+          if (options.noise) {
+            const double factor = on_rope ? rope.depth_noise_factor : 1.0;
+            depth += factor * options.axial_noise_per_m * depth * depth * noise_key.Gaussian(i);
+          }
+          mm = depth > 0 ? RoundPositive(depth * 1000.0) : 0;
+        }
+        if (mm > 65535) mm = 0;
       }
-      if (!(depth > 0)) continue;
-      mm = RoundPositive(depth * 1000.0);
+      depth_out[i] = static_cast<std::uint16_t>(mm);
+      if (mm > 0) {
+        const double z_m = static_cast<std::uint16_t>(mm) * scale_m;
+        xyz[i] = Eigen::Vector3f(static_cast<float>(column_offset[u] * z_m * inv_fx),
+                                 static_cast<float>(row_offset * z_m * inv_fy), static_cast<float>(z_m));
+      } else {
+        xyz[i] = Eigen::Vector3f::Constant(nan);
+      }
     }
-    if (mm <= 0 || mm > 65535) continue;
-    frame.depth.depth[i] = static_cast<std::uint16_t>(mm);
-    if (on_rope) frame.rope_pixels.emplace_back(static_cast<int>(i), cast.arclength_m[i]);
+  }
+  // Rope pixels with a reading, in pixel order.
+  for (std::size_t i = 0; i < n; ++i) {
+    if (link[i] >= 0 && depth_out[i] != 0) frame.rope_pixels.emplace_back(static_cast<int>(i), cast.arclength_m[i]);
   }
 
   // RGB: Lambert shading under a light from above, registered a few pixels off.
@@ -354,26 +447,35 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
   frame.rgb_offset_px = {dx, dy};
   frame.rgb.width = w;
   frame.rgb.height = h;
-  frame.rgb.rgb.assign(3 * n, 0);
+  frame.rgb.rgb.resize(3 * n);  // every pixel is written below
   const Vec3 light = Vec3(0.3, -0.2, 1.0).normalized();
-  const auto& K = camera.intrinsics;
   const Eigen::Matrix3d R = camera.X_WC.block<3, 3>(0, 0);
   const Vec3 o = camera.X_WC.block<3, 1>(0, 3);
+  std::uint8_t* rgb_out = frame.rgb.rgb.data();
+  std::uint32_t* rgba = cloud.rgba.data();
+  // Table grain is one value per 4 consecutive source pixels: remember the last one.
+  std::size_t grain_block = static_cast<std::size_t>(-1);
+  double grain = 0;
   for (int v = 0; v < h; ++v) {
+    const int sv = std::clamp(v - dy, 0, h - 1);
     for (int u = 0; u < w; ++u) {
-      const int su = std::clamp(u - dx, 0, w - 1), sv = std::clamp(v - dy, 0, h - 1);
+      const int su = std::clamp(u - dx, 0, w - 1);
       const std::size_t src = static_cast<std::size_t>(sv) * w + su;
       const std::size_t dst = static_cast<std::size_t>(v) * w + u;
       double rgb[3] = {30, 30, 30};  // beyond the table
-      if (cast.link[src] == -1) {
+      const int hit = link[src];
+      if (hit == -1) {
         // Light wood with a faint grain along the table's x.
-        const double grain = 6.0 * (Uniform01(seed, kTableTexture, src / 4) - 0.5);
+        if (src / 4 != grain_block) {
+          grain_block = src / 4;
+          grain = 6.0 * (texture_key.Uniform01(grain_block) - 0.5);
+        }
         rgb[0] = 196 + grain;
         rgb[1] = 178 + grain;
         rgb[2] = 150 + grain;
-      } else if (cast.link[src] >= 0) {
+      } else if (hit >= 0) {
         // Surface normal from the hit point and the capsule's axis.
-        const Capsule& cap = capsules_W[cast.link[src]];
+        const Capsule& cap = capsules_W[hit];
         const Vec3 ray_C((su - K.cx) / K.fx, (sv - K.cy) / K.fy, 1.0);
         const Vec3 p = o + R * (static_cast<double>(cast.depth_m[src]) * ray_C);
         const Vec3 ba = cap.p1_W - cap.p0_W;
@@ -383,15 +485,15 @@ RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopePara
         for (int k = 0; k < 3; ++k) rgb[k] = rope.color_rgb[k] * shade;
       }
       // Sensor noise of the colour camera, as brightness noise (one draw per pixel).
-      const double noise = options.noise ? 3.0 * Gaussian(seed, kColourNoise, dst) : 0.0;
+      const double noise = options.noise ? 3.0 * colour_key.Gaussian(dst) : 0.0;
+      std::uint8_t c[3];
       for (int k = 0; k < 3; ++k) {
-        frame.rgb.rgb[3 * dst + k] =
-            static_cast<std::uint8_t>(RoundPositive(std::clamp(rgb[k] + noise, 0.0, 255.0)));
+        c[k] = static_cast<std::uint8_t>(RoundPositive(std::clamp(rgb[k] + noise, 0.0, 255.0)));
+        rgb_out[3 * dst + k] = c[k];
       }
+      rgba[dst] = 0xFF000000u | (std::uint32_t{c[0]} << 16) | (std::uint32_t{c[1]} << 8) | c[2];
     }
   }
-  frame.cloud = io::CloudFromDepth(frame.depth, camera.intrinsics, &frame.rgb);
-  return frame;
 }
 
 }  // namespace tangled::sim

@@ -111,8 +111,16 @@ bool Scene::RopeInView(double margin_px) const {
 }
 
 RenderedFrame Scene::Render(int frame) const {
+  FrameRenderer renderer;
+  RenderedFrame out;
+  Render(frame, &renderer, &out);
+  return out;
+}
+
+void Scene::Render(int frame, FrameRenderer* renderer, RenderedFrame* out) const {
+  TANGLED_CHECK(renderer != nullptr && out != nullptr, "Scene::Render needs a renderer and a frame");
   const std::uint64_t seed = Mix(spec_.seed ^ (kSeedFrame << 56) ^ static_cast<std::uint64_t>(frame + actions_ * 1000003));
-  return RenderFrame(physics_->Capsules(), rope(), camera_, options_.camera, seed);
+  renderer->Render(physics_->Capsules(), rope(), camera_, options_.camera, seed, out);
 }
 
 SceneTruth Scene::Truth() const {

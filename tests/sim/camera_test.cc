@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstring>
 #include <set>
 
 #include "tangled/core/error.h"
@@ -172,6 +173,56 @@ TEST(Camera, NoiseOffGivesTheRayCastDepthInMillimetres) {
   const RenderedFrame f = RenderFrame(capsules, rope, camera, o, 1);
   for (std::size_t i = 0; i < cast.depth_m.size(); i += 97) {
     EXPECT_EQ(f.depth.depth[i], static_cast<std::uint16_t>(std::lround(cast.depth_m[i] * 1000)));
+  }
+}
+
+// The reusing renderer is an optimisation only: over frames of different scenes, ropes,
+// cameras, sizes and noise settings, one FrameRenderer and one RenderedFrame reused give
+// exactly what a fresh RenderFrame gives, and the organised cloud is io::CloudFromDepth's.
+TEST(Camera, FrameRendererReusingItsBuffersGivesTheSameBytesAsAFreshRender) {
+  auto same_floats = [](const std::vector<Eigen::Vector3f>& a, const std::vector<Eigen::Vector3f>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
+  };
+  FrameRenderer renderer;
+  RenderedFrame reused;
+  int frames = 0;
+  for (RopeType type : {RopeType::kPower, RopeType::kHose, RopeType::kManila, RopeType::kNylon}) {
+    const RopeParameters& rope = GetRopeParameters(type);
+    std::vector<Capsule> capsules = StraightRope(rope.diameter_m);
+    // A second strand lying across the first, so there are edges and shadows over a strand.
+    for (Capsule c : StraightRope(rope.diameter_m)) {
+      c.p0_W = Vec3(c.p0_W.y() + 0.01, c.p0_W.x(), 3 * c.radius_m);
+      c.p1_W = Vec3(c.p1_W.y() + 0.01, c.p1_W.x(), 3 * c.radius_m);
+      c.s0_m += 1.0;
+      capsules.push_back(c);
+    }
+    for (int variant = 0; variant < 3; ++variant) {
+      CameraOptions o;
+      if (variant == 1) o.noise = false;
+      if (variant == 2) {
+        o.width_px = 320;  // another size: the buffers are resized
+        o.height_px = 240;
+        o.fx_px = o.fy_px = 262.5;
+      }
+      const CameraSetup camera = LookDownAt(o, 0.85 + 0.05 * variant, 0.1, 0.5 * frames, 0.3 * frames, Vec3::Zero());
+      const std::uint64_t seed = 100 + frames;
+      const RenderedFrame fresh = RenderFrame(capsules, rope, camera, o, seed);
+      renderer.Render(capsules, rope, camera, o, seed, &reused);
+      ++frames;
+      EXPECT_EQ(reused.depth.depth, fresh.depth.depth) << ToString(type) << " " << variant;
+      EXPECT_EQ(reused.rgb.rgb, fresh.rgb.rgb) << ToString(type) << " " << variant;
+      EXPECT_EQ(reused.rope_pixels, fresh.rope_pixels) << ToString(type) << " " << variant;
+      EXPECT_EQ(reused.rgb_offset_px, fresh.rgb_offset_px);
+      EXPECT_TRUE(same_floats(reused.cloud.xyz, fresh.cloud.xyz)) << ToString(type) << " " << variant;
+      EXPECT_EQ(reused.cloud.rgba, fresh.cloud.rgba);
+      EXPECT_GT(fresh.rope_pixels.size(), 100u);
+      const io::PointCloud io_cloud = io::CloudFromDepth(fresh.depth, fresh.camera.intrinsics, &fresh.rgb);
+      EXPECT_EQ(fresh.cloud.width, io_cloud.width);
+      EXPECT_EQ(fresh.cloud.height, io_cloud.height);
+      EXPECT_TRUE(same_floats(fresh.cloud.xyz, io_cloud.xyz)) << ToString(type) << " " << variant;
+      EXPECT_EQ(fresh.cloud.rgba, io_cloud.rgba);
+      EXPECT_EQ(fresh.cloud.viewpoint, io_cloud.viewpoint);
+    }
   }
 }
 

@@ -83,6 +83,8 @@ struct RayCastImage {
   std::vector<float> arclength_m;
 };
 RayCastImage RayCast(const std::vector<Capsule>& capsules_W, const CameraSetup& camera);
+// The same into `image` (not null), reusing its buffers when the size is unchanged.
+void RayCastInto(const std::vector<Capsule>& capsules_W, const CameraSetup& camera, RayCastImage* image);
 
 struct RenderedFrame {
   CameraSetup camera;
@@ -96,9 +98,28 @@ struct RenderedFrame {
 };
 
 // Renders what the camera sees of the rope on the table. Throws tangled::Error for
-// invalid options.
+// invalid options. Allocates every buffer afresh; FrameRenderer reuses them.
 RenderedFrame RenderFrame(const std::vector<Capsule>& capsules_W, const RopeParameters& rope,
                           const CameraSetup& camera, const CameraOptions& options,
                           std::uint64_t seed);
+
+// Renders frames bit for bit like RenderFrame, but keeps its scratch buffers (the ray cast,
+// the masks, the disparity table) from one frame to the next and writes into the caller's
+// RenderedFrame, whose buffers are reused as well: once the sizes are set, a frame
+// allocates nothing but the rope_pixels list's growth. One renderer per thread.
+class FrameRenderer {
+ public:
+  // Overwrites *frame (not null). Throws tangled::Error for invalid options.
+  void Render(const std::vector<Capsule>& capsules_W, const RopeParameters& rope,
+              const CameraSetup& camera, const CameraOptions& options, std::uint64_t seed,
+              RenderedFrame* frame);
+
+ private:
+  RayCastImage cast_;
+  std::vector<std::uint8_t> valid_, visited_;
+  std::vector<double> column_offset_;      // u - cx of every column
+  std::vector<std::uint16_t> mm_of_step_;  // depth (mm) of each quantised disparity step
+  double mm_of_step_fb_ = 0, mm_of_step_step_ = 0;
+};
 
 }  // namespace tangled::sim

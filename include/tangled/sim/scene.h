@@ -70,6 +70,9 @@ class Scene {
 
   // Renders frame number `frame` (its noise is seeded by the spec's seed and `frame`).
   RenderedFrame Render(int frame = 0) const;
+  // The same frame into *out with `renderer`'s and *out's buffers reused (no allocation
+  // per frame once the sizes are set); bit for bit the same as Render(frame). Both not null.
+  void Render(int frame, FrameRenderer* renderer, RenderedFrame* out) const;
   SceneTruth Truth() const;
   // truth.json of the folder format (docs/SIMULATION.md, "truth.json").
   nlohmann::json TruthJson(const SceneTruth& truth, const RenderedFrame& frame) const;
