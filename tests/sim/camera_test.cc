@@ -196,15 +196,25 @@ TEST(Camera, FrameRendererReusingItsBuffersGivesTheSameBytesAsAFreshRender) {
       c.s0_m += 1.0;
       capsules.push_back(c);
     }
-    for (int variant = 0; variant < 3; ++variant) {
+    // Variants 3 and 4 keep variant 0's camera while the rope moves (the renderer keeps
+    // the table's pass and puts back the pixels the rope covered before).
+    for (int variant = 0; variant < 5; ++variant) {
       CameraOptions o;
       if (variant == 1) o.noise = false;
+      if (variant >= 3) {
+        for (Capsule& c : capsules) {
+          c.p0_W += Vec3(0.03, -0.02 * variant, 0);
+          c.p1_W += Vec3(0.03, -0.02 * variant, 0);
+        }
+      }
       if (variant == 2) {
         o.width_px = 320;  // another size: the buffers are resized
         o.height_px = 240;
         o.fx_px = o.fy_px = 262.5;
       }
-      const CameraSetup camera = LookDownAt(o, 0.85 + 0.05 * variant, 0.1, 0.5 * frames, 0.3 * frames, Vec3::Zero());
+      const int pose = variant >= 3 ? 0 : variant;
+      const CameraSetup camera = LookDownAt(o, 0.85 + 0.05 * pose, 0.1, 0.5 * (frames - variant + pose),
+                                            0.3 * (frames - variant + pose), Vec3::Zero());
       const std::uint64_t seed = 100 + frames;
       const RenderedFrame fresh = RenderFrame(capsules, rope, camera, o, seed);
       renderer.Render(capsules, rope, camera, o, seed, &reused);
