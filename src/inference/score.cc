@@ -135,8 +135,9 @@ Model ParseModel(std::string_view text, const std::string& name) {
     throw Error(name + ": not valid JSON (" + std::string(e.what()) + ")");
   }
   if (!j.is_object()) throw Error(name + ": a model file must hold a JSON object");
+  // "actions" holds the manipulation weights ω, read by manipulation::ReadActionModel.
   for (const auto& [key, value] : j.items())
-    if (key != "format" && key != "version" && key != "description" && key != "weights")
+    if (key != "format" && key != "version" && key != "description" && key != "weights" && key != "actions")
       throw Error(name + ": unknown key \"" + key + "\"");
   if (j.value("format", std::string()) != "tangled-inference-model")
     throw Error(name + ": \"format\" must be \"tangled-inference-model\"");
@@ -281,6 +282,8 @@ std::vector<double> Scorer::Phi4Cache(const Ordering& ordering) const {
   for (int k = 0; k < view.size(); ++k) phi4[k] = Phi4(view, k);
   return phi4;
 }
+
+double Scorer::Phi4At(const Ordering& ordering, int k) const { return Phi4(VectorView{ordering}, k); }
 
 FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces,
                               const std::vector<double>* phi4_cache) const {

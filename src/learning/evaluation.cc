@@ -10,55 +10,57 @@
 #include <sstream>
 #include <thread>
 
+#include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
+#include "tangled/core/polyline.h"
 #include "tangled/core/progress.h"
 #include "tangled/io/point_cloud.h"
 
 namespace tangled::learning {
 namespace {
 
-// Arc length along `line` of its point nearest to p (in the table plane).
-double NearestArcLength(const Polyline3& line, const Vec2& p) {
-  double best = std::numeric_limits<double>::infinity(), best_s = 0, s = 0;
-  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
-    const Vec2 a = line[i].head<2>(), b = line[i + 1].head<2>();
-    const double len = (b - a).norm();
-    const double t = len > 0 ? std::clamp((p - a).dot(b - a) / (len * len), 0.0, 1.0) : 0.0;
-    const double dist = (a + t * (b - a) - p).norm();
-    if (dist < best) {
-      best = dist;
-      best_s = s + t * len;
-    }
-    s += len;
-  }
-  return best_s;
-}
-
-// The point at arc length s along `line` (clamped to its ends).
-Vec3 PointAtArcLength(const Polyline3& line, double s) {
-  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
-    const double len = (line[i + 1] - line[i]).norm();
-    if (s <= len || i + 2 == line.size())
-      return line[i] + std::clamp(s / std::max(len, 1e-12), 0.0, 1.0) * (line[i + 1] - line[i]);
-    s -= len;
-  }
-  return line.empty() ? Vec3::Zero() : line.back();
-}
-
 struct Tally {
   int scenes = 0;
   double loss = 0, int_graph = 0, nodes = 0;
+  long rope_segments = 0, pure_segments = 0;
   void Add(const SceneScore& s) {
     ++scenes;
     loss += s.loss;
     int_graph += s.int_graph;
     nodes += s.nodes;
+    rope_segments += s.rope_segments;
+    pure_segments += s.pure_segments;
   }
   nlohmann::json Json() const {
     const double n = std::max(scenes, 1);
-    return {{"scenes", scenes}, {"loss", loss / n}, {"int_graph", int_graph / n}, {"nodes", nodes / n}};
+    // Purity pools the segments of all scenes (a scene with many segments weighs more).
+    const double purity = static_cast<double>(pure_segments) / static_cast<double>(std::max(rope_segments, 1L));
+    return {{"scenes", scenes}, {"loss", loss / n},     {"int_graph", int_graph / n},
+            {"nodes", nodes / n}, {"purity", purity}, {"rope_segments", rope_segments}};
   }
 };
+
+// Counts the rope segments of `perception` and the pure ones among them (SceneScore).
+void CountPureSegments(const perception::PerceptionResult& perception, const PixelArcLengths& pixels,
+                       double rope_diameter_m, double purity_share, SceneScore* score) {
+  std::vector<double> s;
+  for (const auto& seg : perception.segments.segments) {
+    s.clear();
+    for (int k : seg.point_indices) {
+      const auto it = pixels.find(perception.rope_cloud_index[k]);
+      if (it != pixels.end()) s.push_back(it->second);
+    }
+    if (s.empty() || 2 * s.size() < seg.point_indices.size()) continue;  // not rope
+    ++score->rope_segments;
+    std::sort(s.begin(), s.end());
+    std::size_t best = 1, run = 1;
+    for (std::size_t k = 1; k < s.size(); ++k) {
+      run = s[k] - s[k - 1] > 2 * rope_diameter_m ? 1 : run + 1;
+      best = std::max(best, run);
+    }
+    score->pure_segments += static_cast<double>(best) >= purity_share * static_cast<double>(s.size());
+  }
+}
 
 }  // namespace
 
@@ -70,50 +72,44 @@ void Validate(const EvaluationOptions& options) {
     m << "EvaluationOptions::match_tolerance_diameters = " << options.match_tolerance_diameters << "; must be > 0";
     throw Error(m.str());
   }
+  if (!(options.purity_share > 0 && options.purity_share <= 1)) {
+    std::ostringstream m;
+    m << "EvaluationOptions::purity_share = " << options.purity_share << "; must be in (0, 1]";
+    throw Error(m.str());
+  }
   if (options.threads < 1)
     throw Error("EvaluationOptions::threads = " + std::to_string(options.threads) + "; must be >= 1");
 }
 
-SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options) {
-  SceneScore score;
-  score.path = scene.path;
-  score.rope = scene.rope;
-  score.difficulty = scene.difficulty;
-  score.true_crossings = static_cast<int>(scene.crossings.size());
-  const io::PointCloud cloud = io::ReadCloud(scene.folder / "cloud.pcd");
-  const inference::InferResult r = inference::InferRope(cloud, model, options.infer);
-  const int true_nodes = score.true_crossings + 2;
-  if (!r.ok() || r.rope_W.size() < 2 || scene.truth.ordering.empty()) {
-    score.loss = 1.0;
-    return score;  // nothing inferred: loss 1, graph wrong, no node right
-  }
-  score.loss = OrderingLoss(scene.truth.Ids(), r.filter.best);
-  score.inferred_crossings = static_cast<int>(r.knot.crossings.size());
-
-  // Our table frame W (fitted by perception) -> the simulator's table frame T.
-  const Eigen::Isometry3d X_TW = scene.X_TC * r.perception.table.X_WC.inverse();
-  const double d = scene.rope_diameter_m;
-  const double tolerance = options.match_tolerance_diameters * d;
-  int matched = 0;
+GraphMatch MatchGraph(const Polyline3& rope_W, const knot::RopeKnotSummary& inferred,
+                      const Eigen::Isometry3d& X_TW, const Polyline3& centerline_T,
+                      const std::vector<knot::RopeCrossing>& true_crossings, const std::string& true_gauss_code,
+                      double rope_diameter_m, double tolerance_m) {
+  GraphMatch match;
+  const int true_count = static_cast<int>(true_crossings.size());
+  const int inferred_count = static_cast<int>(inferred.crossings.size());
+  match.nodes_total = std::max(true_count, inferred_count) + 2;
+  if (rope_W.size() < 2 || centerline_T.size() < 2) return match;
+  const double d = rope_diameter_m;
   // Ends: the better of the two ways of pairing our ends with the true ones.
   {
-    const Vec2 a = (X_TW * r.rope_W.front()).head<2>(), b = (X_TW * r.rope_W.back()).head<2>();
-    const Vec2 A = scene.centerline_T.front().head<2>(), B = scene.centerline_T.back().head<2>();
-    const int same = ((a - A).norm() < tolerance) + ((b - B).norm() < tolerance);
-    const int swapped = ((a - B).norm() < tolerance) + ((b - A).norm() < tolerance);
-    matched += std::max(same, swapped);
+    const Vec2 a = (X_TW * rope_W.front()).head<2>(), b = (X_TW * rope_W.back()).head<2>();
+    const Vec2 A = centerline_T.front().head<2>(), B = centerline_T.back().head<2>();
+    const int same = ((a - A).norm() < tolerance_m) + ((b - B).norm() < tolerance_m);
+    const int swapped = ((a - B).norm() < tolerance_m) + ((b - A).norm() < tolerance_m);
+    match.nodes_right += std::max(same, swapped);
   }
   // Crossings: each inferred one takes the nearest unmatched true one within tolerance; it
   // counts as a right node when its over strand is the true over strand, judged by where
   // a point of our over strand one diameter beside the crossing lies on the true rope.
-  std::vector<char> used(scene.crossings.size(), 0);
+  std::vector<char> used(true_crossings.size(), 0);
   bool all_matched = true;
-  for (const auto& c : r.knot.crossings) {
+  for (const auto& c : inferred.crossings) {
     const Vec2 p = (X_TW * Vec3(c.p_xy_m.x(), c.p_xy_m.y(), 0)).head<2>();
     int best = -1;
-    double best_d = tolerance;
-    for (std::size_t k = 0; k < scene.crossings.size(); ++k) {
-      const double dist = (p - scene.crossings[k].p_xy_m).norm();
+    double best_d = tolerance_m;
+    for (std::size_t k = 0; k < true_crossings.size(); ++k) {
+      const double dist = (p - true_crossings[k].p_xy_m).norm();
       if (!used[k] && dist < best_d) {
         best_d = dist;
         best = static_cast<int>(k);
@@ -124,18 +120,52 @@ SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& mod
       continue;
     }
     used[best] = 1;
-    const Vec3 over_W = PointAtArcLength(r.rope_W, c.s_over_m + (c.s_over_m > d ? -d : d));
-    const double s_true = NearestArcLength(scene.centerline_T, (X_TW * over_W).head<2>());
-    const auto& t = scene.crossings[best];
-    if (std::abs(s_true - t.s_over_m) < std::abs(s_true - t.s_under_m)) ++matched;
+    const Vec3 over_W = PointAtArcLength(rope_W, c.s_over_m + (c.s_over_m > d ? -d : d));
+    const double s_true = NearestArcLength(centerline_T, Vec2((X_TW * over_W).head<2>()));
+    const auto& t = true_crossings[best];
+    if (std::abs(s_true - t.s_over_m) < std::abs(s_true - t.s_under_m)) ++match.nodes_right;
   }
-  if (std::count(used.begin(), used.end(), 1) != static_cast<long>(scene.crossings.size())) all_matched = false;
-  score.nodes = static_cast<double>(matched) / std::max(true_nodes, score.inferred_crossings + 2);
+  if (std::count(used.begin(), used.end(), 1) != static_cast<long>(true_crossings.size())) all_matched = false;
   try {
-    score.int_graph = all_matched && knot::SameGaussCodeUpToReversal(r.knot.gauss_code, scene.gauss_code);
+    match.int_graph = all_matched && knot::SameGaussCodeUpToReversal(inferred.gauss_code, true_gauss_code);
   } catch (const Error&) {
-    score.int_graph = false;  // an unparsable code (e.g. none inferred) is not the truth's
+    match.int_graph = false;  // an unparsable code (e.g. none inferred) is not the truth's
   }
+  return match;
+}
+
+SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options) {
+  SceneScore score;
+  score.path = scene.path;
+  score.rope = scene.rope;
+  score.difficulty = scene.difficulty;
+  score.true_crossings = static_cast<int>(scene.crossings.size());
+  const io::PointCloud cloud = io::ReadCloud(scene.folder / "cloud.pcd");
+  const inference::InferResult r = inference::InferRope(cloud, model, options.infer);
+  if (r.ok()) {
+    const auto truth_path = scene.folder / "truth.json";
+    nlohmann::json truth;
+    try {
+      truth = nlohmann::json::parse(ReadFile(truth_path));
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(truth_path.string() + ": not valid JSON (" + e.what() + ")");
+    }
+    CountPureSegments(r.perception, ParseRopePixels(truth, truth_path.string()), scene.rope_diameter_m,
+                      options.purity_share, &score);
+  }
+  if (!r.ok() || r.rope_W.size() < 2 || scene.truth.ordering.empty()) {
+    score.loss = 1.0;
+    return score;  // nothing inferred: loss 1, graph wrong, no node right
+  }
+  score.loss = OrderingLoss(scene.truth.Ids(), r.filter.best);
+  score.inferred_crossings = static_cast<int>(r.knot.crossings.size());
+  // Our table frame W (fitted by perception) -> the simulator's table frame T.
+  const Eigen::Isometry3d X_TW = scene.X_TC * r.perception.table.X_WC.inverse();
+  const GraphMatch match = MatchGraph(r.rope_W, r.knot, X_TW, scene.centerline_T, scene.crossings, scene.gauss_code,
+                                      scene.rope_diameter_m,
+                                      options.match_tolerance_diameters * scene.rope_diameter_m);
+  score.nodes = match.nodes();
+  score.int_graph = match.int_graph;
   return score;
 }
 
@@ -235,7 +265,9 @@ nlohmann::json ScoresJson(const std::vector<SceneScore>& scores) {
                         {"int_graph", s.int_graph},
                         {"nodes", s.nodes},
                         {"true_crossings", s.true_crossings},
-                        {"inferred_crossings", s.inferred_crossings}};
+                        {"inferred_crossings", s.inferred_crossings},
+                        {"rope_segments", s.rope_segments},
+                        {"pure_segments", s.pure_segments}};
     if (s.fold >= 0) j["fold"] = s.fold;
     per_scene.push_back(j);
   }
@@ -251,11 +283,12 @@ nlohmann::json ScoresJson(const std::vector<SceneScore>& scores) {
 std::string ScoresMarkdown(const std::vector<SceneScore>& scores) {
   const nlohmann::json j = ScoresJson(scores);
   std::ostringstream out;
-  out << "| | scenes | Loss | Int. Graph (%) | Nodes (%) |\n|---|---:|---:|---:|---:|\n";
+  out << "| | scenes | Loss | Int. Graph (%) | Nodes (%) | Purity (%) |\n|---|---:|---:|---:|---:|---:|\n";
   auto row = [&out](const std::string& name, const nlohmann::json& t) {
     char line[200];
-    std::snprintf(line, sizeof(line), "| %s | %d | %.3f | %.1f | %.1f |\n", name.c_str(), t["scenes"].get<int>(),
-                  t["loss"].get<double>(), 100 * t["int_graph"].get<double>(), 100 * t["nodes"].get<double>());
+    std::snprintf(line, sizeof(line), "| %s | %d | %.3f | %.1f | %.1f | %.1f |\n", name.c_str(),
+                  t["scenes"].get<int>(), t["loss"].get<double>(), 100 * t["int_graph"].get<double>(),
+                  100 * t["nodes"].get<double>(), 100 * t["purity"].get<double>());
     out << line;
   };
   for (const char* rope : {"nylon", "hose", "manila", "poly", "power"})

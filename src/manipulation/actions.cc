@@ -4,6 +4,9 @@
 #include <cmath>
 #include <sstream>
 
+#include <dlib/svm.h>
+
+#include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
 #include "tangled/knot/analysis.h"
 #include "tangled/knot/reidemeister.h"
@@ -20,30 +23,6 @@ constexpr int kApexSamples = 48;                 // samples of a loop searched f
 Vec2 Rotate(const Vec2& v, double angle_rad) {
   const double c = std::cos(angle_rad), s = std::sin(angle_rad);
   return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
-}
-
-// The open-rope Gauss code with crossing id = label - 1, built from the summary's
-// crossings so that ids and labels agree by construction.
-knot::GaussCode CodeOf(const knot::RopeKnotSummary& summary) {
-  struct Passage {
-    double s;
-    int id;
-    bool over;
-  };
-  std::vector<Passage> passages;
-  knot::GaussCode code;
-  code.signs.resize(summary.crossings.size());
-  for (const knot::RopeCrossing& c : summary.crossings) {
-    TANGLED_CHECK(c.label >= 1 && c.label <= static_cast<int>(summary.crossings.size()),
-                  "crossing labels must be 1..n");
-    passages.push_back({c.s_over_m, c.label - 1, true});
-    passages.push_back({c.s_under_m, c.label - 1, false});
-    code.signs[c.label - 1] = c.sign;
-  }
-  std::sort(passages.begin(), passages.end(),
-            [](const Passage& a, const Passage& b) { return a.s < b.s; });
-  for (const Passage& p : passages) code.visits.push_back({p.id, p.over});
-  return code;
 }
 
 // A move before its drops are chosen: what it removes and where it grips.
@@ -65,7 +44,7 @@ class CandidateBuilder {
   CandidateBuilder(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,
                    const ActionModel& model, const CandidateOptions& options)
       : curve_(rope_W), summary_(summary), model_(model), options_(options),
-        d_(options.rope_diameter_m), code_(CodeOf(summary)) {
+        d_(options.rope_diameter_m), code_(knot::LabelledGaussCode(summary)) {
     clear_m_ = options.crossing_clearance_diameters * d_;
     knot::PlanOptions plan;
     plan.max_states = options.plan_max_states;
@@ -200,13 +179,24 @@ class CandidateBuilder {
     const double end_piece = end == 'A' ? s_under : length - s_under;
     site.after_dir = curve_.TangentAt(site.pick_s) * sign;
     site.base_xy = curve_.PointAt(site.pick_s).head<2>();
-    site.offset_xy = site.after_dir * (end_piece + clear_m_ + options_.pull_margin_m);
+    site.offset_xy = site.after_dir * (options_.pull_factor * end_piece + clear_m_ + options_.pull_margin_m);
     site.moved_begin = end == 'A' ? 0.0 : site.pick_s;
     site.moved_end = end == 'A' ? site.pick_s : length;
     const knot::RopeCrossing& c = Crossing(code_.visits[k].crossing);
     AddHold(c.s_over_m - clear_m_, &site);
     AddHold(c.s_over_m + clear_m_, &site);
-    if (!site.hold_s.empty()) sites->push_back(site);
+    if (site.hold_s.empty()) return;
+    sites->push_back(site);
+    // The same pull straight away from the knot (the crossings' centroid): dragging along
+    // the rope's own direction can sweep through the knot's loops and tighten them.
+    Vec2 centre = Vec2::Zero();
+    for (const knot::RopeCrossing& x : summary_.crossings) centre += x.p_xy_m;
+    centre /= static_cast<double>(summary_.crossings.size());
+    const Vec2 away = site.base_xy - centre;
+    if (away.norm() > d_ && away.normalized().dot(site.after_dir) < 0.95) {
+      site.offset_xy = away.normalized() * site.offset_xy.norm();
+      sites->push_back(site);
+    }
   }
 
   Action MakeAction(const MoveSite& site, double hold_s, const Vec2& drop_xy, double on_plan) const {
@@ -219,6 +209,7 @@ class CandidateBuilder {
     a.pick_W = curve_.PointAt(site.pick_s);
     a.hold_W = curve_.PointAt(hold_s);
     a.drop_xy_m = drop_xy;
+    a.lift_height_m = options_.lift_height_m;
     a.moved_begin_s_m = site.moved_begin;
     a.moved_end_s_m = site.moved_end;
 
@@ -235,6 +226,8 @@ class CandidateBuilder {
     a.chi[4] = curve_.CrossingsOutside(pick_xy, drop_xy, site.moved_begin, site.moved_end);
     a.chi[5] = std::min(DistanceToSegment(hold_xy, pick_xy, drop_xy) / d_, kMaxArmGapDiameters);
     a.chi[6] = on_plan;
+    const double rope_between_m = std::abs(site.pick_s - hold_s);
+    a.chi[7] = rope_between_m > 0 ? (drop_xy - hold_xy).norm() / rope_between_m : 10.0;
     a.score = 0;
     for (int i = 0; i < kNumActionFeatures; ++i) a.score += model_.omega[i] * a.chi[i];
 
@@ -290,10 +283,99 @@ void Validate(const CandidateOptions& o) {
   if (!(o.crossing_clearance_diameters > 0))
     fail("crossing_clearance_diameters", o.crossing_clearance_diameters, "> 0");
   if (!(o.pull_margin_m >= 0)) fail("pull_margin_m", o.pull_margin_m, ">= 0");
+  if (!(o.pull_factor > 0 && o.pull_factor <= 5)) fail("pull_factor", o.pull_factor, "in (0, 5]");
+  if (!(o.lift_height_m > 0 && o.lift_height_m <= 0.5)) fail("lift_height_m", o.lift_height_m, "in (0, 0.5]");
   if (!(o.max_stretch > 0 && o.max_stretch <= 1)) fail("max_stretch", o.max_stretch, "in (0, 1]");
   if ((o.workspace_min_m.array() >= o.workspace_max_m.array()).any())
     throw Error("CandidateOptions::workspace_min_m must be below workspace_max_m");
   if (o.plan_max_states < 1) fail("plan_max_states", o.plan_max_states, ">= 1");
+}
+
+ActionModel ParseActionModel(const nlohmann::json& file, const std::string& name) {
+  ActionModel model;
+  if (!file.is_object() || !file.contains("actions")) return model;
+  const nlohmann::json& a = file["actions"];
+  if (!a.is_object()) throw Error(name + ": \"actions\" must be an object");
+  for (const auto& [key, value] : a.items())
+    if (key != "description" && key != "weights") throw Error(name + ": unknown key \"actions." + key + "\"");
+  if (!a.contains("weights") || !a["weights"].is_object())
+    throw Error(name + ": \"actions.weights\" must be an object of chi1..chi" + std::to_string(kNumActionFeatures));
+  const nlohmann::json& w = a["weights"];
+  for (const auto& [key, value] : w.items()) {
+    bool known = false;
+    for (int i = 0; i < kNumActionFeatures; ++i) known |= key == "chi" + std::to_string(i + 1);
+    if (!known)
+      throw Error(name + ": unknown weight \"actions.weights." + key + "\" (expected chi1..chi" +
+                  std::to_string(kNumActionFeatures) + ")");
+  }
+  for (int i = 0; i < kNumActionFeatures; ++i) {
+    const std::string key = "chi" + std::to_string(i + 1);
+    if (!w.contains(key) || !w[key].is_number() || !std::isfinite(w[key].get<double>()))
+      throw Error(name + ": \"actions.weights." + key + "\" must be a finite number");
+    model.omega[i] = w[key].get<double>();
+  }
+  model.description = a.value("description", std::string("from ") + name);
+  return model;
+}
+
+ActionModel ReadActionModel(const std::filesystem::path& model_file) {
+  const std::string name = model_file.string();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ReadFile(model_file));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(name + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  return ParseActionModel(j, name);
+}
+
+nlohmann::json ActionModelJson(const ActionModel& model) {
+  nlohmann::json w = nlohmann::json::object();
+  for (int i = 0; i < kNumActionFeatures; ++i) w["chi" + std::to_string(i + 1)] = model.omega[i];
+  return {{"description", model.description}, {"weights", w}};
+}
+
+ActionModel TrainActionModel(const std::vector<std::vector<LabelledAction>>& groups, double c,
+                             const std::string& description) {
+  if (!(c > 0) || !std::isfinite(c)) throw Error("action model C = " + std::to_string(c) + "; must be > 0");
+  using Sample = dlib::matrix<double, 0, 1>;
+  auto sample = [](const ActionFeatures& chi) {
+    Sample x(kNumActionFeatures);
+    for (int i = 0; i < kNumActionFeatures; ++i) x(i) = chi[i];
+    return x;
+  };
+  std::vector<dlib::ranking_pair<Sample>> pairs;
+  for (const auto& group : groups) {
+    dlib::ranking_pair<Sample> p;
+    for (const LabelledAction& a : group) (a.good ? p.relevant : p.nonrelevant).push_back(sample(a.chi));
+    if (!p.relevant.empty() && !p.nonrelevant.empty()) pairs.push_back(std::move(p));
+  }
+  if (pairs.empty()) throw Error("no scene has both a good and a bad action: nothing to rank");
+  dlib::svm_rank_trainer<dlib::linear_kernel<Sample>> trainer;
+  trainer.set_c(c);
+  const auto df = trainer.train(pairs);
+  ActionModel model;
+  for (int i = 0; i < kNumActionFeatures; ++i) model.omega[i] = df.basis_vectors(0)(i);
+  model.description = description;
+  return model;
+}
+
+double PairwiseAccuracy(const ActionModel& model, const std::vector<std::vector<LabelledAction>>& groups) {
+  auto score = [&](const ActionFeatures& chi) {
+    double s = 0;
+    for (int i = 0; i < kNumActionFeatures; ++i) s += model.omega[i] * chi[i];
+    return s;
+  };
+  long right = 0, total = 0;
+  for (const auto& group : groups)
+    for (const LabelledAction& g : group)
+      if (g.good)
+        for (const LabelledAction& b : group)
+          if (!b.good) {
+            ++total;
+            right += score(g.chi) > score(b.chi);
+          }
+  return total > 0 ? static_cast<double>(right) / total : 0.0;
 }
 
 std::vector<Action> CandidateActions(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,

@@ -23,6 +23,8 @@ struct EvaluationOptions {
   // 46 of 50 simulated scenes (seed 20261213) no two true crossings are closer than 3 d;
   // closer pairs (near-tangent strands) are matched one-to-one, nearest first.
   double match_tolerance_diameters = 3.0;
+  // A segment is pure when at least this share of its rope points lie on one stretch.
+  double purity_share = 0.9;
   // Scenes evaluated in parallel.
   int threads = 1;
   bool progress = false;
@@ -37,9 +39,36 @@ struct SceneScore {
   bool int_graph = false;      // same Gauss code up to reversal, all crossings matched
   double nodes = 0;            // |V_inf ∩ V_sol| / max(|V_inf|, |V_sol|), ends included
   int true_crossings = 0, inferred_crossings = 0;
+  // Segment purity (issue 5): of the inferred segments that are rope (at least half of
+  // their points are rope pixels of the truth), how many are pure: at least
+  // `purity_share` of their rope points come from one stretch of the rope, i.e. their
+  // arc lengths form one run without a jump of more than 2 rope diameters (two strands
+  // at a crossing are far apart along the rope however close they lie on the table).
+  int rope_segments = 0, pure_segments = 0;
 };
 
-// Infers the rope of `scene` (re-reading its cloud) with `model` and scores it.
+// How an inferred intersection graph compares with the true one (the paper's Int. Graph
+// and Nodes metrics), for one perceived rope.
+struct GraphMatch {
+  bool int_graph = false;  // same Gauss code up to reversal, every crossing matched both ways
+  int nodes_right = 0;     // ends within tolerance + matched crossings with the right over strand
+  int nodes_total = 0;     // max(true crossings, inferred crossings) + the 2 ends
+  double nodes() const { return nodes_total > 0 ? static_cast<double>(nodes_right) / nodes_total : 0.0; }
+};
+
+// Compares the inferred rope `rope_W` (its table frame W) and its knot summary with the
+// true centreline and crossings (the simulator's table frame T); X_TW maps W to T.
+// Ends are paired the better of the two ways; each inferred crossing takes the nearest
+// unmatched true one within `tolerance_m` and is right when its over strand is the true
+// over strand (where a point of the inferred over strand one diameter beside the crossing
+// lies on the true rope).
+GraphMatch MatchGraph(const Polyline3& rope_W, const knot::RopeKnotSummary& inferred,
+                      const Eigen::Isometry3d& X_TW, const Polyline3& centerline_T,
+                      const std::vector<knot::RopeCrossing>& true_crossings, const std::string& true_gauss_code,
+                      double rope_diameter_m, double tolerance_m);
+
+// Infers the rope of `scene` (re-reading its cloud and the truth's rope pixels) with
+// `model` and scores it. Throws tangled::Error for a malformed truth.json.
 SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options);
 
 // Scores every scene with one model.
@@ -61,7 +90,8 @@ CrossValidationResult CrossValidate(const Dataset& dataset, int folds, std::uint
                                     const TrainOptions& train, const EvaluationOptions& options);
 
 // Table II: averages overall, by rope and by difficulty.
-//   {"loss", "int_graph", "nodes" (fractions), "scenes", "by_rope": {rope: {...}},
+//   {"loss", "int_graph", "nodes" (fractions), "purity" (pure / rope segments, pooled over
+//    the scenes), "rope_segments", "scenes", "by_rope": {rope: {...}},
 //    "by_difficulty": {...}, "per_scene": [...]}
 nlohmann::json ScoresJson(const std::vector<SceneScore>& scores);
 // The same as a markdown table (percentages), rows by rope, then by difficulty, then all.
