@@ -73,12 +73,31 @@ bool LocateOnPolyline(const Polyline3& rope, const std::vector<double>& arc, con
 
 }  // namespace
 
+knot::RopeKnotSummary AnalyzeInferredRope(const Polyline3& rope_W, int max_crossings) {
+  if (rope_W.size() < 2) return knot::AnalyzeRope(rope_W);
+  const auto crossings = knot::FindRopeCrossings(rope_W);
+  if (static_cast<int>(crossings.size()) <= max_crossings) return knot::AnalyzeRope(rope_W);
+  // The knot type and the plan search over Reidemeister moves grow fast with the crossing
+  // count (minutes at ~1000); so many crossings only come from a wrong ordering (long
+  // jumps across the rope). The diagram is still reported; what needs the search is not.
+  knot::RopeKnotSummary summary;
+  summary.crossings = crossings;
+  const knot::GaussCode code = knot::RopeGaussCode(rope_W);
+  summary.gauss_code = knot::ToString(code);
+  summary.graph = knot::BuildIntersectionGraph(rope_W, summary.crossings);
+  summary.knot = summary.knot_from_b = "unknown";
+  summary.untangled_paper = knot::OverUnderChanges(code) <= 1;
+  summary.untangled_rigorous = knot::Verdict::kUndecided;
+  summary.optimal_moves = -1;
+  return summary;
+}
+
 knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>& points, double d,
                                      const CrossingJudgementOptions& options, std::vector<CrossingEvidence>* evidence) {
   Validate(options);
   Polyline3& rope = *rope_W;
   evidence->clear();
-  if (rope.size() < 2) return knot::AnalyzeRope(rope);
+  if (rope.size() < 2) return AnalyzeInferredRope(rope);
   const auto crossings = knot::FindRopeCrossings(rope);
   std::vector<double> arc(rope.size(), 0);
   for (std::size_t i = 1; i < rope.size(); ++i) arc[i] = arc[i - 1] + (rope[i] - rope[i - 1]).norm();
@@ -153,7 +172,7 @@ knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>&
     }
     rope = std::move(out);
   }
-  knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  knot::RopeKnotSummary summary = AnalyzeInferredRope(rope);
   // Evidence in the order of the summary's crossings, matched by position.
   for (const auto& c : summary.crossings) {
     const CrossingEvidence* match = nullptr;

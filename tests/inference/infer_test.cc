@@ -99,6 +99,32 @@ TEST(InferRope, GaussCodesMatchTheTruthOverSeededSyntheticScenes) {
   EXPECT_GE(same, kRequired);
 }
 
+// A wrong ordering that zig-zags across the rope can cross itself a thousand times, where
+// the knot type's search would take minutes: such a rope gets its crossings and Gauss code
+// but knot "unknown"; a rope with few crossings gets the full analysis.
+TEST(InferRope, RopesWithTooManyCrossingsAreNotKnotTyped) {
+  Polyline3 rope;
+  for (int k = 0; k <= 10; ++k) {  // 11 strands along x, low
+    rope.emplace_back(k % 2 ? 0.1 : 0.0, 0.01 * k, 0.005);
+    rope.emplace_back(k % 2 ? 0.0 : 0.1, 0.01 * k, 0.005);
+  }
+  rope.emplace_back(0.12, 0.12, 0.005);
+  for (int k = 0; k <= 10; ++k) {  // 11 strands along y over them
+    const double x = 0.005 + 0.009 * k;
+    rope.emplace_back(x, k % 2 ? -0.005 : 0.105, 0.015);
+    rope.emplace_back(x, k % 2 ? 0.105 : -0.005, 0.015);
+  }
+  const auto many = AnalyzeInferredRope(rope);
+  EXPECT_GE(many.crossings.size(), 121u);
+  EXPECT_EQ(many.knot, "unknown");
+  EXPECT_EQ(many.untangled_rigorous, knot::Verdict::kUndecided);
+  EXPECT_EQ(knot::ParseGaussCode(many.gauss_code, false).NumCrossings(), static_cast<int>(many.crossings.size()));
+  // A piece of it with no crossing is analysed fully.
+  const auto few = AnalyzeInferredRope(Polyline3(rope.begin(), rope.begin() + 6));
+  EXPECT_EQ(few.knot, knot::AnalyzeRope(Polyline3(rope.begin(), rope.begin() + 6)).knot);
+  EXPECT_NE(few.knot, "unknown");
+}
+
 TEST(InferRope, ReportsSceneOutcomesWithoutThrowing) {
   io::PointCloud empty;
   EXPECT_EQ(InferRope(empty, DefaultModel()).perception.status, perception::PerceptionStatus::kEmptyCloud);

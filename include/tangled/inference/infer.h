@@ -66,9 +66,17 @@ struct InferResult {
 // segments (z = their top-surface heights), the exit of the last. Empty for an empty ordering.
 Polyline3 RopePolyline(const perception::SegmentSet& segments, const Ordering& ordering);
 
+// knot::AnalyzeRope of an inferred rope, unless it has more than `max_crossings`
+// crossings: then only the crossings, the Gauss code, the intersection graph and the
+// paper's untangled test are filled in, with knot "unknown", the rigorous test undecided
+// and no plan (their search takes minutes on a thousand crossings, which only a wrong
+// ordering produces; the knots of the paper have at most a dozen).
+inline constexpr int kMaxAnalysedCrossings = 60;
+knot::RopeKnotSummary AnalyzeInferredRope(const Polyline3& rope_W, int max_crossings = kMaxAnalysedCrossings);
+
 // Finds the crossings of `rope_W`, judges each crossing's over/under from the rope points
 // beside it (options), rewrites the heights of the polyline at the crossings accordingly
-// and analyses it with knot::AnalyzeRope. `rope_W` is updated in place.
+// and analyses it with AnalyzeInferredRope. `rope_W` is updated in place.
 knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>& rope_points_W,
                                      double rope_diameter_m, const CrossingJudgementOptions& options,
                                      std::vector<CrossingEvidence>* evidence);
