@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <unordered_set>
 
 #include "tangled/core/error.h"
 
@@ -54,25 +53,44 @@ bool LooksLikeMillimetres(const std::vector<Eigen::Vector3f>& xyz, const Eigen::
   return r[r.size() / 2] > 30.0;
 }
 
-// Cells of the table plane (in W) that hold table inliers, to keep clutter beyond the
-// table's edges out of the rope.
-class TableFootprint {
+// Cells of the table plane (in W) that hold some of `points` (x, y), a dense grid over
+// their bounding box: the table inliers, to keep clutter beyond the table's edges out of
+// the rope, or tall objects' footprints.
+class Footprint {
  public:
-  TableFootprint(double cell_m) : cell_(cell_m) {}
-  void Add(double x, double y) { cells_.insert(Key(Cell(x), Cell(y))); }
+  Footprint(const std::vector<Vec2>& points, double cell_m) : cell_(cell_m) {
+    if (points.empty()) return;
+    Vec2 lo = points.front(), hi = points.front();
+    for (const auto& p : points) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    origin_ = lo;
+    // A cloud's extent in cells is bounded by its points; clamp against absurd spans.
+    nx_ = static_cast<long>(std::min((hi.x() - lo.x()) / cell_, 4095.0)) + 1;
+    ny_ = static_cast<long>(std::min((hi.y() - lo.y()) / cell_, 4095.0)) + 1;
+    cells_.assign(static_cast<std::size_t>(nx_ * ny_), 0);
+    for (const auto& p : points) {
+      const long i = CellX(p.x()), j = CellY(p.y());
+      if (i >= 0 && i < nx_ && j >= 0 && j < ny_) cells_[static_cast<std::size_t>(j * nx_ + i)] = 1;
+    }
+  }
   bool Near(double x, double y, int reach) const {
-    const long cx = Cell(x), cy = Cell(y);
-    for (long i = -reach; i <= reach; ++i)
-      for (long j = -reach; j <= reach; ++j)
-        if (cells_.count(Key(cx + i, cy + j))) return true;
+    if (cells_.empty()) return false;
+    const long cx = CellX(x), cy = CellY(y);
+    for (long j = std::max(0L, cy - reach); j <= std::min(ny_ - 1, cy + reach); ++j)
+      for (long i = std::max(0L, cx - reach); i <= std::min(nx_ - 1, cx + reach); ++i)
+        if (cells_[static_cast<std::size_t>(j * nx_ + i)]) return true;
     return false;
   }
 
  private:
-  long Cell(double v) const { return static_cast<long>(std::floor(v / cell_)); }
-  static long long Key(long i, long j) { return (static_cast<long long>(i) << 32) ^ (j & 0xffffffffLL); }
+  long CellX(double x) const { return static_cast<long>(std::floor((x - origin_.x()) / cell_)); }
+  long CellY(double y) const { return static_cast<long>(std::floor((y - origin_.y()) / cell_)); }
   double cell_;
-  std::unordered_set<long long> cells_;
+  Vec2 origin_ = Vec2::Zero();
+  long nx_ = 0, ny_ = 0;
+  std::vector<char> cells_;
 };
 
 }  // namespace
@@ -116,20 +134,20 @@ PerceptionResult Perceive(const io::PointCloud& cloud, const PerceptionOptions& 
 
   const Eigen::Isometry3d& X_WC = result.table.X_WC;
   const double margin = options.rope.table_margin_m;
-  TableFootprint footprint(margin / 2);
   const float inlier = static_cast<float>(options.table.inlier_distance_m);
   // Objects taller than any rope knot: their sides pass through rope heights, so points
   // near them (in the table plane) are clutter, not rope.
-  TableFootprint tall(kTallCell_m);
   const float too_high = static_cast<float>(options.rope.max_height_m);
+  std::vector<Vec2> table_xy, tall_xy;
   for (std::size_t i = 0; i < n; ++i) {
     const bool table = std::abs(height[i]) < inlier;
     if (!table && !(height[i] > too_high)) continue;
     // Every 4th table point marks the 2 cm cells as well as all of them.
     if (table && i % 4 != 0) continue;
     const Eigen::Vector3d p = X_WC * (*xyz)[i].cast<double>();
-    (table ? footprint : tall).Add(p.x(), p.y());
+    (table ? table_xy : tall_xy).emplace_back(p.x(), p.y());
   }
+  const Footprint footprint(table_xy, margin / 2), tall(tall_xy, kTallCell_m);
 
   // Per-pixel depth noise of a Kinect is about independent between pixels; on an
   // organised cloud the 3x3 median of heights cuts its spread ~2.5x, which keeps table
@@ -166,10 +184,27 @@ PerceptionResult Perceive(const io::PointCloud& cloud, const PerceptionOptions& 
     }
     result.height_noise_m = count > 0 ? std::sqrt(sum_sq / count) : 0;
   }
+  // The median of a window reaches `lo` only if at most half of its values are below it:
+  // counting them rejects most table pixels without sorting their windows.
+  auto median_can_reach_lo = [&](std::size_t i) {
+    const int v = static_cast<int>(i) / w, u = static_cast<int>(i) % w;
+    int count = 0, below = 0;
+    for (int dv = -1; dv <= 1; ++dv)
+      for (int du = -1; du <= 1; ++du) {
+        const int vv = v + dv, uu = u + du;
+        if (vv < 0 || vv >= h || uu < 0 || uu >= w) continue;
+        const float x = height[static_cast<std::size_t>(vv) * w + uu];
+        if (!std::isfinite(x)) continue;
+        ++count;
+        below += x < lo;
+      }
+    return below <= count / 2;
+  };
   for (std::size_t i = 0; i < n; ++i) {
     const float hr = height[i];
     // Smoothing lowers a height by a few noise sigmas at most; skip what cannot pass.
     if (!(hr > 0.5f * lo && hr < 2 * hi)) continue;
+    if (organised && !median_can_reach_lo(i)) continue;
     const float hs = smoothed(i);
     if (!(hs >= lo && hs <= hi)) continue;
     const Eigen::Vector3d p = X_WC * (*xyz)[i].cast<double>();

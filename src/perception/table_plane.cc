@@ -107,20 +107,31 @@ TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& points_C, const Tab
   Eigen::Vector3d n = best_n, centroid = Eigen::Vector3d::Zero();
   double offset = best_offset;
   std::vector<int> inliers;
-  for (int round = 0; round <= options.refinement_rounds; ++round) {
+  // Refinement on 20000 evenly spread points: a plane from their inliers is as good as
+  // from all of them, and each round then costs a fifteenth of a pass over a VGA cloud.
+  std::vector<int> spread;
+  {
+    const std::size_t spread_stride = std::max<std::size_t>(1, finite.size() / 20000);
+    for (std::size_t k = 0; k < finite.size(); k += spread_stride) spread.push_back(finite[k]);
+  }
+  for (int round = 0; round < options.refinement_rounds; ++round) {
     inliers.clear();
-    for (int i : finite)
+    for (int i : spread)
       if (std::abs(n.dot(points_C[i].cast<double>()) + offset) < options.inlier_distance_m) inliers.push_back(i);
-    if (round == options.refinement_rounds) break;
-    // A plane from 20000 evenly spread inliers is as good as from all of them.
-    std::vector<int> subset;
-    const std::size_t subset_stride = std::max<std::size_t>(1, inliers.size() / 20000);
-    for (std::size_t k = 0; k < inliers.size(); k += subset_stride) subset.push_back(inliers[k]);
     Eigen::Vector3d n_ls, c_ls;
-    if (!FitLeastSquares(points_C, subset, &n_ls, &c_ls)) break;
+    if (!FitLeastSquares(points_C, inliers, &n_ls, &c_ls)) break;
     n = n_ls;
     centroid = c_ls;
     offset = -n.dot(centroid);
+  }
+  // The inliers among all points, in single precision (their distances are compared with
+  // millimetres, far above float's resolution at table distances).
+  inliers.clear();
+  {
+    const Eigen::Vector3f nf = n.cast<float>();
+    const float of = static_cast<float>(offset), tol = static_cast<float>(options.inlier_distance_m);
+    for (int i : finite)
+      if (std::abs(nf.dot(points_C[i]) + of) < tol) inliers.push_back(i);
   }
   if (options.refinement_rounds == 0 || centroid.isZero()) {
     centroid = Eigen::Vector3d::Zero();
