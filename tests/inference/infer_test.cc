@@ -205,7 +205,13 @@ TEST_F(InferCli, MillimetreCloudsGiveTheSameKnot) {
   ASSERT_EQ(mm.exit_code, 0) << mm.err;
   const auto jm = nlohmann::json::parse(m.out), jmm = nlohmann::json::parse(mm.out);
   EXPECT_TRUE(jmm["input_in_millimetres"].get<bool>());
-  EXPECT_EQ(jm["gauss_code"], jmm["gauss_code"]);
+  // Which end is A is a free choice, decided by float rounding that differs between the
+  // two unit systems: the same diagram, read from either end.
+  EXPECT_TRUE(knot::SameGaussCodeUpToReversal(jm["gauss_code"].get<std::string>(),
+                                              jmm["gauss_code"].get<std::string>()))
+      << jm["gauss_code"] << " vs " << jmm["gauss_code"];
+  EXPECT_EQ(jm["knot"], jmm["knot"]);
+  EXPECT_EQ(jm["crossings"].size(), jmm["crossings"].size());
 }
 
 TEST_F(InferCli, BadInputFailsWithOneLineAndNoOutputFile) {
