@@ -24,6 +24,7 @@ struct VectorView {
     *v = (*phi4)[k];
     return true;
   }
+  void Remember(int, double) const {}
 };
 
 // A vector that keeps up to 16 elements inline: moves evaluate thousands of candidates of
@@ -67,8 +68,14 @@ class PieceView {
   }
   int size() const { return starts_.back(); }
   int piece_start(std::size_t i) const { return starts_[i]; }
-  // A position inside a run (not at its ends) turns as it did in the base.
+  // A position inside a run (not at its ends) turns as it did in the base; others were
+  // maybe computed already (each is needed by a node and two edges).
   bool Cached(int k, double* v) const {
+    for (const auto& [pos, value] : memo_)
+      if (pos == k) {
+        *v = value;
+        return true;
+      }
     if (!phi4_) return false;
     std::size_t i = 0;
     while (starts_[i + 1] <= k) ++i;
@@ -78,6 +85,7 @@ class PieceView {
     *v = (*phi4_)[p.reversed ? p.end - 1 - o : p.begin + o];
     return true;
   }
+  void Remember(int k, double v) const { memo_.push_back({k, v}); }
   OrderedSegment at(int k) const {
     std::size_t i = 0;
     while (starts_[i + 1] <= k) ++i;
@@ -95,6 +103,7 @@ class PieceView {
   const std::vector<Scorer::Piece>& pieces_;
   const std::vector<double>* phi4_;
   SmallVector<int> starts_;
+  mutable SmallVector<std::pair<int, double>> memo_;
 };
 
 double Cosine(const Vec2& u, const Vec2& v) {
@@ -225,10 +234,17 @@ double Scorer::Phi4(const View& view, int k) const {
   const int n = view.size();
   if (n == 1) return 1.0;
   const OrderedSegment s = view.at(k);
-  if (k == 0) return Cosine(Direction(s), center_[view.at(1).segment] - center_[s.segment]);
-  if (k == n - 1) return Cosine(Direction(s), center_[s.segment] - center_[view.at(n - 2).segment]);
-  const Vec2& c = center_[s.segment];
-  return Cosine(c - center_[view.at(k - 1).segment], center_[view.at(k + 1).segment] - c);
+  double value;
+  if (k == 0) {
+    value = Cosine(Direction(s), center_[view.at(1).segment] - center_[s.segment]);
+  } else if (k == n - 1) {
+    value = Cosine(Direction(s), center_[s.segment] - center_[view.at(n - 2).segment]);
+  } else {
+    const Vec2& c = center_[s.segment];
+    value = Cosine(c - center_[view.at(k - 1).segment], center_[view.at(k + 1).segment] - c);
+  }
+  view.Remember(k, value);
+  return value;
 }
 
 template <class View>
