@@ -403,6 +403,23 @@ std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::Se
     const double heading = step.norm() > 1e-9 ? 1 - ds.dot(step.normalized()) : 0;
     return gap + 3.0 * turn + 1.5 * heading;
   };
+  // Segments that can follow each segment end (an end of theirs within the gap limit):
+  // the others cost infinity, so scanning only these gives the same chains.
+  std::vector<std::vector<int>> reachable(2 * n);
+  {
+    const double limit = options.greedy_max_gap_diameters * segments.rope_diameter_m;
+    const double limit_sq = limit * limit * (1 + 1e-9);
+    for (int i = 0; i < n; ++i)
+      for (int e = 0; e < 2; ++e) {
+        const Vec3& p = scorer.Exit({i, e == 1});
+        for (int j = 0; j < n; ++j) {
+          if (j == i) continue;
+          if ((scorer.Entry({j, false}) - p).squaredNorm() <= limit_sq ||
+              (scorer.Entry({j, true}) - p).squaredNorm() <= limit_sq)
+            reachable[2 * i + e].push_back(j);
+        }
+      }
+  }
   std::vector<int> starts(n);
   for (int i = 0; i < n; ++i) starts[i] = i;
   std::shuffle(starts.begin(), starts.end(), rng);
@@ -419,7 +436,7 @@ std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::Se
         OrderedSegment from = direction == 0 ? chain.back() : OrderedSegment{chain.front().segment, !chain.front().reversed};
         double best = std::numeric_limits<double>::infinity();
         OrderedSegment next{-1, false};
-        for (int j = 0; j < n; ++j) {
+        for (int j : reachable[2 * from.segment + from.reversed]) {
           if (used[j]) continue;
           for (int rev = 0; rev < 2; ++rev) {
             const double c = cost(from, {j, static_cast<bool>(rev)});
