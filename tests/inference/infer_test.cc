@@ -99,6 +99,32 @@ TEST(InferRope, GaussCodesMatchTheTruthOverSeededSyntheticScenes) {
   EXPECT_GE(same, kRequired);
 }
 
+// A wrong ordering that zig-zags across the rope can cross itself a thousand times, where
+// the knot type's search would take minutes: such a rope gets its crossings and Gauss code
+// but knot "unknown"; a rope with few crossings gets the full analysis.
+TEST(InferRope, RopesWithTooManyCrossingsAreNotKnotTyped) {
+  Polyline3 rope;
+  for (int k = 0; k <= 10; ++k) {  // 11 strands along x, low
+    rope.emplace_back(k % 2 ? 0.1 : 0.0, 0.01 * k, 0.005);
+    rope.emplace_back(k % 2 ? 0.0 : 0.1, 0.01 * k, 0.005);
+  }
+  rope.emplace_back(0.12, 0.12, 0.005);
+  for (int k = 0; k <= 10; ++k) {  // 11 strands along y over them
+    const double x = 0.005 + 0.009 * k;
+    rope.emplace_back(x, k % 2 ? -0.005 : 0.105, 0.015);
+    rope.emplace_back(x, k % 2 ? 0.105 : -0.005, 0.015);
+  }
+  const auto many = AnalyzeInferredRope(rope);
+  EXPECT_GE(many.crossings.size(), 121u);
+  EXPECT_EQ(many.knot, "unknown");
+  EXPECT_EQ(many.untangled_rigorous, knot::Verdict::kUndecided);
+  EXPECT_EQ(knot::ParseGaussCode(many.gauss_code, false).NumCrossings(), static_cast<int>(many.crossings.size()));
+  // A piece of it with no crossing is analysed fully.
+  const auto few = AnalyzeInferredRope(Polyline3(rope.begin(), rope.begin() + 6));
+  EXPECT_EQ(few.knot, knot::AnalyzeRope(Polyline3(rope.begin(), rope.begin() + 6)).knot);
+  EXPECT_NE(few.knot, "unknown");
+}
+
 TEST(InferRope, ReportsSceneOutcomesWithoutThrowing) {
   io::PointCloud empty;
   EXPECT_EQ(InferRope(empty, DefaultModel()).perception.status, perception::PerceptionStatus::kEmptyCloud);
@@ -179,7 +205,13 @@ TEST_F(InferCli, MillimetreCloudsGiveTheSameKnot) {
   ASSERT_EQ(mm.exit_code, 0) << mm.err;
   const auto jm = nlohmann::json::parse(m.out), jmm = nlohmann::json::parse(mm.out);
   EXPECT_TRUE(jmm["input_in_millimetres"].get<bool>());
-  EXPECT_EQ(jm["gauss_code"], jmm["gauss_code"]);
+  // Which end is A is a free choice, decided by float rounding that differs between the
+  // two unit systems: the same diagram, read from either end.
+  EXPECT_TRUE(knot::SameGaussCodeUpToReversal(jm["gauss_code"].get<std::string>(),
+                                              jmm["gauss_code"].get<std::string>()))
+      << jm["gauss_code"] << " vs " << jmm["gauss_code"];
+  EXPECT_EQ(jm["knot"], jmm["knot"]);
+  EXPECT_EQ(jm["crossings"].size(), jmm["crossings"].size());
 }
 
 TEST_F(InferCli, BadInputFailsWithOneLineAndNoOutputFile) {
