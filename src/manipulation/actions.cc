@@ -194,8 +194,9 @@ class CandidateBuilder {
     AddHold(c.s_over_m + clear_m_, &site);
     // Or hold the rope far enough along, away from the end, that the rope between the
     // grippers stays slack through the pull (stretch ≤ 0.45): a loop held close to its
-    // crossing is pulled shut on the strand that should slide out of it (action trials:
-    // moves with χ8 < 0.5 made progress 38 times in 38, those with χ8 ≥ 0.5 in 11 of 94).
+    // crossing can be pulled shut on the strand that should slide out of it. (In the
+    // action trials of seed 500, χ8 < 0.5 went with progress 38 times in 38, but those
+    // were figure-eight scenes; on overhands (seed 510) slack holds failed as well.)
     const double far_s = site.pick_s + sign * site.offset_xy.norm() / 0.45;
     if (far_s > 0 && far_s < length && !NearCrossing(far_s)) site.hold_s.push_back(far_s);
     if (site.hold_s.empty()) return;

@@ -40,7 +40,7 @@ using ActionFeatures = std::array<double, kNumActionFeatures>;
 
 // ω, the weights of Γ = ωᵀχ.
 struct ActionModel {
-  ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0, -6.0};
+  ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0, -1.0};
   std::string description = "hand-set";
 };
 
