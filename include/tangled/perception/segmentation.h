@@ -45,8 +45,12 @@ struct SegmentationOptions {
   // within shadow_radius_diameters (times d) lie beside a higher strand: the under strand
   // next to a crossing or the low flank of the over strand. They are left out of the
   // segments (0 = keep them), so that no segment joins the two strands of a crossing.
-  double shadow_drop_diameters = 0.6;
-  double shadow_radius_diameters = 0.75;
+  // Every shadowed point lengthens the under strand's hidden gap, which the ordering must
+  // jump: 0.75 d / 0.6 d left gaps of 2.5-3 d, which the filter preferred to avoid by
+  // bouncing off the crossing; 0.3 d / 0.5 d keep segments pure (99 %) with gaps of ~2 d
+  // (dev seeds 100-101: Int. Graph 74 -> 86 %, docs/PERCEPTION.md).
+  double shadow_drop_diameters = 0.5;
+  double shadow_radius_diameters = 0.3;
   // Connected groups of points spanning less than this many diameters (bounding-box
   // diagonal in the table plane) are depth speckle, not rope, and are left out.
   double min_component_extent_diameters = 1.5;
