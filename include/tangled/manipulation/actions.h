@@ -7,6 +7,10 @@
 // polyline from end A to end B in the table frame and its knot summary.
 #pragma once
 
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
 #include <array>
 #include <string>
 #include <vector>
@@ -29,14 +33,42 @@ std::string ToString(MoveType type);  // "reidemeister_1", "reidemeister_2", "no
 //  χ6 closest approach of the dragging gripper's path to the hold point (diameters,
 //     capped at 20): the paper's failures were mostly arm collisions
 //  χ7 1 if the move is a first step of a fewest-move untangling plan, else 0
-inline constexpr int kNumActionFeatures = 7;
+//  χ8 stretch: distance from the drop to the hold point over the rope between pick and
+//     hold (near 1 the move drags the held rope taut: a loop held closes on its strand)
+inline constexpr int kNumActionFeatures = 8;
 using ActionFeatures = std::array<double, kNumActionFeatures>;
 
 // ω, the weights of Γ = ωᵀχ.
 struct ActionModel {
-  ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0};
+  ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0, -6.0};
   std::string description = "hand-set";
 };
+
+// ω from a model file's "actions" object ({"description": .., "weights": {"chi1": ..,
+// ..., "chi7": ..}}, docs/MANIPULATION.md); the hand-set ω when the file has none.
+// `model_file` is the whole model file (data/models/default.json's format); `name` is used
+// in messages. Throws tangled::Error naming the file and the key for a malformed object,
+// a missing, unknown or non-finite weight.
+ActionModel ParseActionModel(const nlohmann::json& model_file, const std::string& name);
+ActionModel ReadActionModel(const std::filesystem::path& model_file);
+// The "actions" object of a model file for `model`.
+nlohmann::json ActionModelJson(const ActionModel& model);
+
+// One executed candidate, for learning ω: its features and whether it worked.
+struct LabelledAction {
+  ActionFeatures chi = {};
+  bool good = false;
+};
+
+// ω learned with a ranking SVM (dlib's svm_rank_trainer, linear): within each group (the
+// candidates of one scene) every good action should score above every bad one. Groups
+// with only good or only bad actions carry no ranking and are skipped. Throws
+// tangled::Error when no group has both, or for c <= 0.
+ActionModel TrainActionModel(const std::vector<std::vector<LabelledAction>>& groups, double c,
+                             const std::string& description);
+
+// Share of the ranking pairs (good, bad) of `groups` that `model` orders right.
+double PairwiseAccuracy(const ActionModel& model, const std::vector<std::vector<LabelledAction>>& groups);
 
 struct Action {
   MoveType type = MoveType::kNodeDeletion;
@@ -48,6 +80,7 @@ struct Action {
   Vec3 pick_W = Vec3::Zero();
   Vec3 hold_W = Vec3::Zero();
   Vec2 drop_xy_m = Vec2::Zero();  // where the picked point is put down (table plane)
+  double lift_height_m = 0.05;    // height the picked point is carried at
   // The arc-length interval [begin, end] of the rope the move displaces.
   double moved_begin_s_m = 0, moved_end_s_m = 0;
   ActionFeatures chi = {};
@@ -66,8 +99,14 @@ struct CandidateOptions {
   // How far past a crossing along the rope the pick (node deletion) or hold point sits
   // (rope diameters), so that a gripper never closes on two strands.
   double crossing_clearance_diameters = 3.0;
+  // A node deletion drags the pick point this many times the end piece's length (the
+  // rope from the end to the crossing), plus `pull_margin_m`: a curved end piece first
+  // straightens, then slides out.
+  double pull_factor = 1.0;
   // Extra pull beyond the end piece's length for a node deletion (m).
   double pull_margin_m = 0.04;
+  // Height the picked point is carried at (m).
+  double lift_height_m = 0.05;
   // Feasibility: the drop must lie in this table rectangle (m, table frame).
   Vec2 workspace_min_m = Vec2(-0.45, -0.35);
   Vec2 workspace_max_m = Vec2(0.45, 0.35);
