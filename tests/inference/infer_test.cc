@@ -99,6 +99,37 @@ TEST(InferRope, GaussCodesMatchTheTruthOverSeededSyntheticScenes) {
   EXPECT_GE(same, kRequired);
 }
 
+// Two ropes in view (the "several ropes"): the filter orders one rope; it does not
+// separate them, and either leaves the second out or joins both by a jump of decimetres,
+// which the result shows (the longest link). Never a crash or an error.
+TEST(InferRope, TwoRopesGiveOneOrderingWithTheJumpVisible) {
+  for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+    synthetic::SceneOptions o;
+    o.seed = 700 + seed;
+    const Polyline3 first = synthetic::LayOnTable(synthetic::SCurve(0.3, 0.04), o.rope_diameter_m, Stacking::kAlternating);
+    Polyline3 second = synthetic::LayOnTable(synthetic::Straight(0.25), o.rope_diameter_m, Stacking::kAlternating);
+    for (auto& p : second) p.y() += 0.15;  // 15 cm beside the first
+    const auto a = synthetic::Render(first, o), b = synthetic::Render(second, o);
+    // One camera, one table: each pixel sees the nearer of the two scenes' surfaces.
+    io::PointCloud both = a.cloud;
+    for (std::size_t i = 0; i < both.xyz.size(); ++i)
+      if (std::isfinite(b.cloud.xyz[i].z()) && !(both.xyz[i].z() <= b.cloud.xyz[i].z())) both.xyz[i] = b.cloud.xyz[i];
+    const InferResult r = InferRope(both, DefaultModel());
+    ASSERT_TRUE(r.ok()) << seed;
+    const auto& segs = r.perception.segments.segments;
+    // Both ropes were seen: more segments than of the first rope alone.
+    EXPECT_GT(segs.size(), perception::Perceive(a.cloud).segments.segments.size() + 5) << seed;
+    const Scorer scorer(r.perception.segments, DefaultModel());
+    double max_link = 0;
+    for (std::size_t k = 0; k + 1 < r.filter.best.size(); ++k)
+      max_link = std::max(max_link, (scorer.Entry(r.filter.best[k + 1]) - scorer.Exit(r.filter.best[k])).norm());
+    const bool joined = max_link > 0.05;
+    const bool left_out = r.filter.best.size() < segs.size();
+    EXPECT_TRUE(joined || left_out) << seed << ": " << r.filter.best.size() << " of " << segs.size();
+    EXPECT_GE(r.rope_W.size(), 2u);
+  }
+}
+
 // A wrong ordering that zig-zags across the rope can cross itself a thousand times, where
 // the knot type's search would take minutes: such a rope gets its crossings and Gauss code
 // but knot "unknown"; a rope with few crossings gets the full analysis.
