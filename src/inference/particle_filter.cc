@@ -343,6 +343,7 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
           best_rev = reversed;
         }
       }
+    if (best_q < 0) return false;  // no finite score (non-finite weights): no move
     current.insert(current.begin() + best_q, OrderedSegment{base[k].segment, best_rev});
     current_sums = best.sums;
     for (int i = best_q; i <= m; ++i) pos[current[i].segment] = i;
