@@ -209,6 +209,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   const double d_true = scene.rope().diameter_m;
   const double tolerance_m = options.match_tolerance_diameters * d_true;
 
+  sim::FrameRenderer renderer;
+  sim::RenderedFrame rendered;
   int frame = 0, failures = 0;
   bool confirming = false;
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
@@ -218,7 +220,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       step.index = static_cast<int>(result.steps.size());
       step.frame = frame;
       step.move = result.moves;
-      const sim::RenderedFrame rendered = scene.Render(frame);
+      scene.Render(frame, &renderer, &rendered);  // buffers reused frame to frame
       const sim::SceneTruth truth = scene.Truth();
       inference::InferOptions infer = options.infer;
       // New search and RANSAC seeds per frame: a confirmation must be independent.
