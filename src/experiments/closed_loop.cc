@@ -91,6 +91,13 @@ std::string Describe(const manipulation::Action& a) {
   return out.str();
 }
 
+// The knot type as the closures lifting either end see it: "3_1", or "3_1 (A) / unknot
+// (B)" when they differ (the rope is then untangled: pulled out by end B it comes free).
+std::string KnotLabel(const knot::RopeKnotSummary& s) {
+  if (s.knot_from_b.empty() || s.knot_from_b == s.knot) return s.knot;
+  return s.knot + " (A) / " + s.knot_from_b + " (B)";
+}
+
 std::string FieldError(const std::string& field, double value, const std::string& rule) {
   std::ostringstream m;
   m << "EpisodeOptions::" << field << " = " << value << "; must be " << rule;
@@ -201,7 +208,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   }
   {
     const sim::SceneTruth initial = scene.Truth();
-    result.initial_knot = initial.knot.knot;
+    result.initial_knot = KnotLabel(initial.knot);
     result.initial_gauss_code = initial.knot.gauss_code;
     result.initial_crossings = static_cast<int>(initial.knot.crossings.size());
     result.optimal_moves = initial.knot.optimal_moves;
@@ -232,7 +239,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       step.perception_status = perception::ToString(r.perception.status);
       step.true_crossings = static_cast<int>(truth.knot.crossings.size());
       step.true_gauss_code = truth.knot.gauss_code;
-      step.true_knot = truth.knot.knot;
+      step.true_knot = KnotLabel(truth.knot);
       step.true_untangled = truth.knot.untangled_rigorous;
       const Eigen::Isometry3d X_TC(rendered.camera.X_WC);
       const Eigen::Isometry3d X_TW = X_TC * r.perception.table.X_WC.inverse();
@@ -241,7 +248,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       if (r.ok()) {
         step.perceived_crossings = static_cast<int>(r.knot.crossings.size());
         step.perceived_gauss_code = r.knot.gauss_code;
-        step.perceived_knot = r.knot.knot;
+        step.perceived_knot = KnotLabel(r.knot);
         step.perceived_untangled = r.knot.untangled_rigorous;
       }
       std::shared_ptr<StepFigures> figures;
@@ -342,7 +349,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   const sim::SceneTruth end = scene.Truth();
   result.untangled = end.knot.untangled_rigorous == knot::Verdict::kYes;
   result.untangled_paper = end.knot.untangled_paper;
-  result.final_knot = end.knot.knot;
+  result.final_knot = KnotLabel(end.knot);
   result.final_gauss_code = end.knot.gauss_code;
   result.wall_s = Seconds(start);
   return result;

@@ -101,6 +101,8 @@ struct EpisodeResult {
   int configuration = 0;              // 1..10, 0 for a user's curve
   std::string configuration_name, difficulty;
   std::uint64_t seed = 0;
+  // Knot types read "3_1", or "3_1 (A) / unknot (B)" when the closures lifting either
+  // end differ (then the rope is untangled by the rigorous test).
   std::string initial_knot, initial_gauss_code;
   int initial_crossings = 0;
   int optimal_moves = -1;             // knot planner on the initial true diagram
