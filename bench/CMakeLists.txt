@@ -1,6 +1,6 @@
 tangled_bench(io DEPS tangled::io)
 target_include_directories(io_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/io)
 tangled_bench(knot DEPS tangled::knot)
-tangled_bench(infer DEPS tangled::inference)
+tangled_bench(infer DEPS tangled::inference tangled::sim)
 target_include_directories(infer_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 tangled_bench(sim DEPS tangled::sim)

@@ -1,4 +1,5 @@
-// Timing of `tangled infer` on 640x480 synthetic frames (tests/perception/synthetic_scene.h),
+// Timing of `tangled infer` on 640x480 synthetic frames (tests/perception/synthetic_scene.h)
+// and on frames of the simulator,
 // single thread: each stage alone, the whole pipeline, and how the ordering's time grows
 // with the rope's length (segment count). The target is 33 ms per frame (a 30 Hz camera).
 // Counters: segments, ordered segments, particle-filter iterations, peak resident memory.
@@ -10,6 +11,7 @@
 #include "perception/synthetic_scene.h"
 #include "tangled/inference/infer.h"
 #include "tangled/perception/perception.h"
+#include "tangled/sim/scene.h"
 
 namespace tangled {
 namespace {
@@ -96,6 +98,35 @@ void BM_InferTotal(benchmark::State& state) {
   state.counters["peak_rss_MB"] = PeakRssMb();
 }
 BENCHMARK(BM_InferTotal)->Unit(benchmark::kMillisecond);
+
+// The same on frames of the simulator (settled scenes seen by its Kinect-like camera):
+// configuration (1..10) x rope (0 nylon, 1 hose, 4 power), seed 1. The counters give each
+// stage's time of the last run and the scene's size.
+void BM_InferSimulatedFrame(benchmark::State& state) {
+  static std::map<std::pair<int, int>, sim::RenderedFrame> frames;
+  const auto key = std::make_pair(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  if (!frames.count(key)) {
+    sim::SceneSpec spec;
+    spec.configuration = key.first;
+    spec.rope = sim::AllRopeTypes()[key.second];
+    spec.seed = 1;
+    frames[key] = sim::Scene(spec).Render(0);
+  }
+  const io::PointCloud& cloud = frames[key].cloud;
+  inference::InferResult r;
+  for (auto _ : state) r = inference::InferRope(cloud, inference::DefaultModel());
+  state.counters["table_ms"] = r.perception.table_ms;
+  state.counters["rope_points_ms"] = r.perception.rope_points_ms;
+  state.counters["segmentation_ms"] = r.perception.segmentation_ms;
+  state.counters["ordering_ms"] = r.ordering_ms;
+  state.counters["crossings_ms"] = r.crossings_ms;
+  state.counters["segments"] = static_cast<double>(r.perception.segments.segments.size());
+  state.counters["crossings"] = static_cast<double>(r.knot.crossings.size());
+  state.counters["peak_rss_MB"] = PeakRssMb();
+}
+BENCHMARK(BM_InferSimulatedFrame)
+    ->Args({1, 0})->Args({4, 0})->Args({7, 0})->Args({10, 0})->Args({1, 1})->Args({10, 1})->Args({1, 4})->Args({10, 4})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace tangled
