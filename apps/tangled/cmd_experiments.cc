@@ -2,27 +2,22 @@
 // closed loop (perceive -> choose -> execute in the simulator -> repeat) of the paper's
 // §VII-B, one episode or the whole Table III.
 #include <array>
-#include <atomic>
 #include <map>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "commands.h"
 #include "grid.h"
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
-#include "tangled/core/progress.h"
 #include "tangled/experiments/action_trials.h"
 #include "tangled/experiments/closed_loop.h"
 #include "tangled/experiments/report.h"
 #include "tangled/experiments/table3.h"
 #include "tangled/inference/infer.h"
 #include "tangled/io/point_cloud.h"
-#include "tangled/knot/polyline_csv.h"
 #include "tangled/manipulation/actions.h"
 #include "tangled/perception/perception.h"
 #include "tangled/sim/knot_library.h"
@@ -46,16 +41,6 @@ std::string Point(const Vec3& p) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "(%.3f, %.3f, %.3f)", p.x(), p.y(), p.z());
   return buf;
-}
-
-std::string Describe(const manipulation::Action& a) {
-  std::ostringstream out;
-  out << manipulation::ToString(a.type);
-  if (a.end) out << " at end " << a.end;
-  out << " (crossings";
-  for (int label : a.removes) out << ' ' << label;
-  out << ")";
-  return out.str();
 }
 
 nlohmann::json ActionJson(const manipulation::Action& a) {
@@ -124,12 +109,12 @@ int RunPlan(const PlanCliOptions& o) {
         << actions.front().infeasible_reason << ")\n";
   } else {
     const manipulation::Action& a = actions.front();
-    out << "action:     " << Describe(a) << ", score " << a.score << "\n"
+    out << "action:     " << manipulation::Describe(a) << ", score " << a.score << "\n"
         << "  pick:     " << Point(a.pick_W) << " m (table frame)\n"
         << "  drop:     " << Point(Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)) << " m\n"
         << "  hold:     " << Point(a.hold_W) << " m\n";
     for (std::size_t i = 1; i < actions.size() && static_cast<int>(i) <= o.runners_up; ++i)
-      out << "runner-up:  " << Describe(actions[i]) << ", score " << actions[i].score
+      out << "runner-up:  " << manipulation::Describe(actions[i]) << ", score " << actions[i].score
           << (actions[i].feasible ? "" : " (infeasible: " + actions[i].infeasible_reason + ")") << "\n";
   }
   std::cout << out.str();
@@ -157,25 +142,15 @@ void PrintStep(const experiments::StepRecord& s) {
   }
   line << " -> " << s.decision;
   if (s.action) {
-    line << ": " << Describe(*s.action) << (s.execution_ok ? ", executed" : ", execution failed")
+    line << ": " << manipulation::Describe(*s.action) << (s.execution_ok ? ", executed" : ", execution failed")
          << ", true crossings now " << s.true_crossings_after;
   }
   std::cerr << line.str() << "\n" << std::flush;
 }
 
 sim::SceneSpec SpecOf(const UntangleCliOptions& o) {
-  if (o.knot.empty() == o.curve.empty()) throw Error("untangle needs exactly one of --knot N|NAME and --curve FILE.csv");
   if (o.max_moves < 0 || o.max_moves > 100) throw Error("--max-moves " + std::to_string(o.max_moves) + " must be in 0..100");
-  sim::SceneSpec spec;
-  spec.rope = sim::ParseRopeType(o.rope);
-  spec.seed = o.seed;
-  if (!o.knot.empty()) {
-    spec.configuration = sim::FindConfiguration(o.knot).id;
-  } else {
-    spec.configuration = 0;
-    spec.curve_W = knot::ReadPolylineCsv(o.curve);
-  }
-  return spec;
+  return SceneSpecOf(o.knot, o.curve, o.rope, o.seed, "untangle");
 }
 
 int RunUntangle(const UntangleCliOptions& o, bool demo) {
@@ -223,54 +198,21 @@ int RunExperiment(const ExperimentCliOptions& o) {
   if (o.seeds < 1 || o.seeds > 1000) throw Error("--seeds " + std::to_string(o.seeds) + " must be in 1..1000");
   if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
   if (o.max_moves < 0 || o.max_moves > 100) throw Error("--max-moves " + std::to_string(o.max_moves) + " must be in 0..100");
-  const std::vector<sim::RopeType> ropes = RopeList(o.ropes);
-  const std::vector<int> configurations = ConfigurationList(o.knots);
   const Models models = LoadModels(o.model);
   if (!o.out.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(o.out, ec);
     if (ec || !std::filesystem::is_directory(o.out)) throw Error("cannot create output folder '" + o.out + "'");
   }
-  struct Cell {
-    sim::RopeType rope;
-    int configuration, index;
-  };
-  std::vector<Cell> cells;
-  for (sim::RopeType rope : ropes)
-    for (int id : configurations)
-      for (int k = 0; k < o.seeds; ++k) cells.push_back({rope, id, k});
-
+  const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   experiments::EpisodeOptions options;
   options.max_moves = o.max_moves;
   std::vector<experiments::EpisodeResult> episodes(cells.size());
-  std::vector<std::string> errors(cells.size());
-  Progress progress("experiment", static_cast<long>(cells.size()));
-  std::mutex mutex;
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (;;) {
-      const std::size_t i = next++;
-      if (i >= cells.size()) return;
-      sim::SceneSpec spec;
-      spec.rope = cells[i].rope;
-      spec.configuration = cells[i].configuration;
-      spec.seed = sim::CellSeed(o.seed, cells[i].rope, cells[i].configuration, cells[i].index);
-      try {
-        episodes[i] = experiments::RunEpisode(spec, models.inference, models.actions, options);
-      } catch (const Error& e) {
-        errors[i] = e.what();
-      }
-      std::lock_guard<std::mutex> lock(mutex);
-      progress.Advance(1, sim::ToString(spec.rope) + " " + std::to_string(spec.configuration) +
-                              (episodes[i].untangled ? " untangled" : " not untangled"));
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < std::min<int>(o.jobs, static_cast<int>(cells.size())); ++t) threads.emplace_back(work);
-  for (auto& t : threads) t.join();
-  progress.Finish();
-  for (const std::string& e : errors)
-    if (!e.empty()) throw Error(e);
+  RunInParallel(cells.size(), o.jobs, "experiment", [&](std::size_t i) {
+    episodes[i] = experiments::RunEpisode(cells[i].Spec(o.seed), models.inference, models.actions, options);
+    return episodes[i].rope + " " + std::to_string(episodes[i].configuration) +
+           (episodes[i].untangled ? " untangled" : " not untangled");
+  });
 
   nlohmann::json table = experiments::Table3Json(episodes);
   table["seed"] = o.seed;
@@ -313,42 +255,12 @@ int RunTrials(const TrialsCliOptions& o) {
   options.candidates.pull_factor = o.pull_factor;
   options.candidates.lift_height_m = o.lift_m;
   manipulation::Validate(options.candidates);
-  struct Cell {
-    sim::RopeType rope;
-    int configuration, index;
-  };
-  std::vector<Cell> cells;
-  for (sim::RopeType rope : RopeList(o.ropes))
-    for (int id : ConfigurationList(o.knots))
-      for (int k = 0; k < o.seeds; ++k) cells.push_back({rope, id, k});
+  const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   std::vector<std::vector<experiments::ActionTrial>> trials(cells.size());
-  std::vector<std::string> errors(cells.size());
-  Progress progress("action-trials", static_cast<long>(cells.size()));
-  std::mutex mutex;
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (;;) {
-      const std::size_t i = next++;
-      if (i >= cells.size()) return;
-      sim::SceneSpec spec;
-      spec.rope = cells[i].rope;
-      spec.configuration = cells[i].configuration;
-      spec.seed = sim::CellSeed(o.seed, cells[i].rope, cells[i].configuration, cells[i].index);
-      try {
-        trials[i] = experiments::RunActionTrials(spec, options);
-      } catch (const Error& e) {
-        errors[i] = e.what();
-      }
-      std::lock_guard<std::mutex> lock(mutex);
-      progress.Advance(1);
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < std::min<int>(o.jobs, static_cast<int>(cells.size())); ++t) threads.emplace_back(work);
-  for (auto& t : threads) t.join();
-  progress.Finish();
-  for (const std::string& e : errors)
-    if (!e.empty()) throw Error(e);
+  RunInParallel(cells.size(), o.jobs, "action-trials", [&](std::size_t i) {
+    trials[i] = experiments::RunActionTrials(cells[i].Spec(o.seed), options);
+    return std::string();
+  });
   // Summary by move type: executed, removed as intended, progress toward untangled.
   std::map<std::string, std::array<int, 4>> by_type;  // trials, executed ok, removed, progress
   nlohmann::json all = nlohmann::json::array();

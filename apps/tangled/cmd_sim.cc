@@ -1,19 +1,15 @@
 // simulate and dataset: scenes of the simulator (rope on a table seen by a Kinect-like
 // camera, with ground truth), one at a time or as the paper's 5 ropes x 10 knots grid.
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <mutex>
-#include <thread>
 
 #include "commands.h"
-#include "tangled/knot/polyline_csv.h"
+#include "grid.h"
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
-#include "tangled/core/progress.h"
 #include "tangled/sim/layout_metrics.h"
 #include "tangled/sim/scene.h"
 
@@ -74,18 +70,7 @@ nlohmann::json SceneSummary(const sim::Scene& scene, const sim::SceneTruth& trut
 }
 
 int RunSimulate(const SimulateOptions& o) {
-  if (o.knot.empty() == o.curve.empty()) {
-    throw Error("simulate needs exactly one of --knot N|NAME and --curve FILE.csv");
-  }
-  sim::SceneSpec spec;
-  spec.rope = sim::ParseRopeType(o.rope);
-  spec.seed = o.seed;
-  if (!o.knot.empty()) {
-    spec.configuration = sim::FindConfiguration(o.knot).id;
-  } else {
-    spec.configuration = 0;
-    spec.curve_W = knot::ReadPolylineCsv(o.curve);
-  }
+  const sim::SceneSpec spec = SceneSpecOf(o.knot, o.curve, o.rope, o.seed, "simulate");
   const sim::Scene scene(spec);
   const sim::SceneTruth truth = scene.WriteFolder(o.out);
   nlohmann::json summary = SceneSummary(scene, truth);
@@ -111,78 +96,32 @@ int RunDataset(const DatasetOptions& o) {
   if (ec || !std::filesystem::is_directory(out)) {
     throw Error("cannot create output folder '" + o.out + "'");
   }
-  struct Cell {
-    sim::RopeType rope;
-    int configuration;
-    int index;
-  };
-  auto split = [](const std::string& list) {
-    std::vector<std::string> items;
-    std::string item;
-    for (char c : list + ",") {
-      if (c == ',') {
-        if (!item.empty()) items.push_back(item);
-        item.clear();
-      } else {
-        item += c;
-      }
-    }
-    return items;
-  };
-  std::vector<sim::RopeType> ropes;
-  for (const auto& name : split(o.ropes)) ropes.push_back(sim::ParseRopeType(name));
-  if (ropes.empty()) ropes = sim::AllRopeTypes();
-  std::vector<int> configurations;
-  for (const auto& name : split(o.knots)) configurations.push_back(sim::FindConfiguration(name).id);
-  if (configurations.empty()) {
-    for (const auto& config : sim::KnotConfigurations()) configurations.push_back(config.id);
-  }
-  std::vector<Cell> cells;
-  for (sim::RopeType rope : ropes) {
-    for (int id : configurations) {
-      for (int k = 0; k < o.per_cell; ++k) cells.push_back({rope, id, k});
-    }
-  }
+  const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.per_cell);
   std::vector<nlohmann::json> results(cells.size());
-  Progress progress("dataset", static_cast<long>(cells.size()));
-  std::mutex mutex;
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    while (true) {
-      const std::size_t i = next++;
-      if (i >= cells.size()) return;
-      const Cell& cell = cells[i];
-      const auto& config = sim::FindConfiguration(std::to_string(cell.configuration));
-      char name[64];
-      std::snprintf(name, sizeof(name), "%02d-%s", config.id, config.slug.c_str());
-      const std::string rel = sim::ToString(cell.rope) + "/" + name + "/" + std::to_string(cell.index);
-      sim::SceneSpec spec;
-      spec.rope = cell.rope;
-      spec.configuration = cell.configuration;
-      spec.seed = sim::CellSeed(o.seed, cell.rope, cell.configuration, cell.index);
-      nlohmann::json r;
-      try {
-        const sim::Scene scene(spec);
-        const sim::SceneTruth truth = scene.WriteFolder(out / rel);
-        r = SceneSummary(scene, truth);
-      } catch (const sim::SimulationError& e) {
-        // One scene's physics failure is reported in the index, not fatal for the rest.
-        r = {{"error", e.what()}, {"knot_as_intended", false}, {"ends_in_view", false},
-             {"ends_on_table", false}, {"rope", sim::ToString(cell.rope)}, {"seed", spec.seed}};
-      }
-      r["path"] = rel;
-      r["configuration"] = config.id;
-      r["configuration_name"] = config.name;
-      r["difficulty"] = config.difficulty;
-      std::lock_guard<std::mutex> lock(mutex);
-      results[i] = r;
-      progress.Advance(1, rel);
+  RunInParallel(cells.size(), o.jobs, "dataset", [&](std::size_t i) {
+    const GridCell& cell = cells[i];
+    const auto& config = sim::FindConfiguration(std::to_string(cell.configuration));
+    char name[64];
+    std::snprintf(name, sizeof(name), "%02d-%s", config.id, config.slug.c_str());
+    const std::string rel = sim::ToString(cell.rope) + "/" + name + "/" + std::to_string(cell.index);
+    const sim::SceneSpec spec = cell.Spec(o.seed);
+    nlohmann::json r;
+    try {
+      const sim::Scene scene(spec);
+      const sim::SceneTruth truth = scene.WriteFolder(out / rel);
+      r = SceneSummary(scene, truth);
+    } catch (const sim::SimulationError& e) {
+      // One scene's physics failure is reported in the index, not fatal for the rest.
+      r = {{"error", e.what()}, {"knot_as_intended", false}, {"ends_in_view", false},
+           {"ends_on_table", false}, {"rope", sim::ToString(cell.rope)}, {"seed", spec.seed}};
     }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < o.jobs; ++t) threads.emplace_back(work);
-  for (auto& t : threads) t.join();
-  progress.Finish();
+    r["path"] = rel;
+    r["configuration"] = config.id;
+    r["configuration_name"] = config.name;
+    r["difficulty"] = config.difficulty;
+    results[i] = r;
+    return rel;
+  });
 
   int as_intended = 0, in_view = 0, ok = 0;
   nlohmann::json failures = nlohmann::json::array();

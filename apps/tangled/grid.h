@@ -2,11 +2,20 @@
 // experiment): comma-separated lists of rope types and knot configurations.
 #pragma once
 
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "tangled/core/error.h"
+#include "tangled/core/progress.h"
+#include "tangled/knot/polyline_csv.h"
 #include "tangled/sim/knot_library.h"
 #include "tangled/sim/rope_type.h"
+#include "tangled/sim/scene.h"
 
 namespace tangled::cli {
 
@@ -41,6 +50,83 @@ inline std::vector<int> ConfigurationList(const std::string& list) {
   if (ids.empty())
     for (const auto& c : sim::KnotConfigurations()) ids.push_back(c.id);
   return ids;
+}
+
+// The scene of `--knot N|NAME` or `--curve FILE.csv` (exactly one), `--rope`, `--seed`.
+// Throws tangled::Error naming `command` when both or neither are given, or for an
+// unknown knot, rope or a bad curve file.
+inline sim::SceneSpec SceneSpecOf(const std::string& knot, const std::string& curve, const std::string& rope,
+                                  std::uint64_t seed, const std::string& command) {
+  if (knot.empty() == curve.empty())
+    throw Error(command + " needs exactly one of --knot N|NAME and --curve FILE.csv");
+  sim::SceneSpec spec;
+  spec.rope = sim::ParseRopeType(rope);
+  spec.seed = seed;
+  if (!knot.empty()) {
+    spec.configuration = sim::FindConfiguration(knot).id;
+  } else {
+    spec.configuration = 0;
+    spec.curve_W = knot::ReadPolylineCsv(curve);
+  }
+  return spec;
+}
+
+// One cell of the grid: a rope type, a configuration and the index of the scene in it.
+struct GridCell {
+  sim::RopeType rope;
+  int configuration = 0;
+  int index = 0;
+  // The cell's scene: its seed derived from `seed` (sim::CellSeed), so that a grid is
+  // reproducible cell by cell whatever the order or the number of jobs.
+  sim::SceneSpec Spec(std::uint64_t seed) const {
+    sim::SceneSpec spec;
+    spec.rope = rope;
+    spec.configuration = configuration;
+    spec.seed = sim::CellSeed(seed, rope, configuration, index);
+    return spec;
+  }
+};
+
+// Every cell of ropes x configurations x per_cell, in that order.
+inline std::vector<GridCell> GridCells(const std::string& ropes, const std::string& knots, int per_cell) {
+  std::vector<GridCell> cells;
+  for (sim::RopeType rope : RopeList(ropes))
+    for (int id : ConfigurationList(knots))
+      for (int k = 0; k < per_cell; ++k) cells.push_back({rope, id, k});
+  return cells;
+}
+
+// Runs work(i) for i in [0, n) on `jobs` threads, with a progress bar `label` advanced
+// by each finished i and noted with what work returns. A tangled::Error thrown by work
+// is kept (the other threads finish their items) and the first one is rethrown at the
+// end, so no exception escapes a thread.
+template <typename Work>
+void RunInParallel(std::size_t n, int jobs, const std::string& label, Work work) {
+  Progress progress(label, static_cast<long>(n));
+  std::mutex mutex;
+  std::atomic<std::size_t> next{0};
+  std::vector<std::string> errors(n);
+  auto loop = [&] {
+    for (;;) {
+      const std::size_t i = next++;
+      if (i >= n) return;
+      std::string note;
+      try {
+        note = work(i);
+      } catch (const Error& e) {
+        errors[i] = e.what();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      progress.Advance(1, note);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < std::clamp<int>(jobs, 1, static_cast<int>(std::max<std::size_t>(n, 1))); ++t)
+    threads.emplace_back(loop);
+  for (auto& t : threads) t.join();
+  progress.Finish();
+  for (const std::string& e : errors)
+    if (!e.empty()) throw Error(e);
 }
 
 }  // namespace tangled::cli

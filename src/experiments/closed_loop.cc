@@ -82,15 +82,6 @@ bool TableWorkspace(const io::PointCloud& cloud, const perception::PerceptionRes
   return ((*hi - *lo).array() > 0.05).all();
 }
 
-std::string Describe(const manipulation::Action& a) {
-  std::ostringstream out;
-  out << manipulation::ToString(a.type);
-  if (a.end) out << " at " << a.end;
-  out << " removing";
-  for (int label : a.removes) out << ' ' << label;
-  return out.str();
-}
-
 // The knot type as the closures lifting either end see it: "3_1", or "3_1 (A) / unknot
 // (B)" when they differ (the rope is then untangled: pulled out by end B it comes free).
 std::string KnotLabel(const knot::RopeKnotSummary& s) {
@@ -386,7 +377,7 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
                      {"drop_m", {a.drop_xy_m.x(), a.drop_xy_m.y()}},
                      {"hold_m", {a.hold_W.x(), a.hold_W.y(), a.hold_W.z()}},
                      {"score", a.score},
-                     {"description", Describe(a)}};
+                     {"description", manipulation::Describe(a)}};
       j["attempts"] = s.attempts;
       j["move_correct"] = s.move_correct;
       j["move_judgement"] = s.move_judgement;

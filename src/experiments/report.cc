@@ -188,11 +188,7 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
          << s.match.nodes_right << " / " << s.match.nodes_total << "</td><td>" << YesNo(s.match.int_graph)
          << "</td><td>" << Escape(s.decision) << "</td><td>";
     if (s.action) {
-      html << manipulation::ToString(s.action->type);
-      if (s.action->end) html << " at " << s.action->end;
-      html << " (crossings";
-      for (int label : s.action->removes) html << ' ' << label;
-      html << ")</td><td>" << YesNo(s.move_correct)
+      html << manipulation::Describe(*s.action) << "</td><td>" << YesNo(s.move_correct)
            << (s.move_correct ? "" : " <small>" + Escape(s.move_judgement) + "</small>") << "</td><td>"
            << YesNo(s.execution_ok) << " <small>" << s.true_crossings << " &rarr; " << s.true_crossings_after
            << " true crossings</small></td>";

@@ -282,6 +282,16 @@ std::string ToString(MoveType type) {
   return "unknown";
 }
 
+std::string Describe(const Action& a) {
+  std::ostringstream out;
+  out << ToString(a.type);
+  if (a.end) out << " at end " << a.end;
+  out << " (crossings";
+  for (int label : a.removes) out << ' ' << label;
+  out << ")";
+  return out.str();
+}
+
 void Validate(const CandidateOptions& o) {
   auto fail = [](const std::string& field, double value, const std::string& rule) {
     std::ostringstream text;

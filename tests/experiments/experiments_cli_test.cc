@@ -80,7 +80,9 @@ TEST(UntangleCli, OneEpisodeAsJsonAndAsAReport) {
   for (const auto& s : j["steps"]) {
     EXPECT_TRUE(s["perceived"].contains("gauss_code"));
     EXPECT_TRUE(s["true"].contains("gauss_code"));
-    if (s.contains("action")) EXPECT_TRUE(s["executed_ok"].is_boolean());
+    if (s.contains("action")) {
+      EXPECT_TRUE(s["executed_ok"].is_boolean());
+    }
   }
   // One progress line per step on stderr.
   EXPECT_EQ(Lines(r.err), static_cast<int>(j["steps"].size())) << r.err;

@@ -121,6 +121,9 @@ struct CandidateOptions {
 // Throws tangled::Error naming the field when an option is out of range.
 void Validate(const CandidateOptions& options);
 
+// "node_deletion at end B (crossings 3)", "reidemeister_2 (crossings 2 3)".
+std::string Describe(const Action& action);
+
 // Every candidate action for the rope: each RI loop, each RII bigon (moving either
 // strand) and a node deletion at each end that has an under-crossing, each with its
 // candidate drops and holds, featurised, scored with `model`, feasibility checked, sorted
