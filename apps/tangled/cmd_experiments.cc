@@ -354,6 +354,16 @@ int RunTrainActions(const TrainActionsCliOptions& o) {
   return 0;
 }
 
+// The options of a command that runs over the rope x knot grid.
+void AddGridOptions(CLI::App* cmd, int* seeds, std::uint64_t* seed, std::string* ropes, std::string* knots,
+                    int* jobs) {
+  cmd->add_option("--seeds", *seeds, "scenes per rope x knot cell (default 1)");
+  cmd->add_option("--seed", *seed, "base seed; a cell's scene seed is derived from it");
+  cmd->add_option("--ropes", *ropes, "comma-separated rope types (default all five)");
+  cmd->add_option("--knots", *knots, "comma-separated configurations, 1..10 or names (default all ten)");
+  cmd->add_option("--jobs", *jobs, "scenes run in parallel (default 2)");
+}
+
 }  // namespace
 
 void AddExperimentCommands(CLI::App& app, Action& action) {
@@ -390,12 +400,8 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     auto o = std::make_shared<ExperimentCliOptions>();
     CLI::App* cmd = app.add_subcommand(
         "experiment", "The paper's Table III: closed-loop episodes over 5 ropes x 10 knots x K seeds");
-    cmd->add_option("--seeds", o->seeds, "scenes per rope x knot cell (default 1)");
-    cmd->add_option("--seed", o->seed, "base seed; a cell's scene seed is derived from it");
-    cmd->add_option("--ropes", o->ropes, "comma-separated rope types (default all five)");
-    cmd->add_option("--knots", o->knots, "comma-separated configurations, 1..10 or names (default all ten)");
+    AddGridOptions(cmd, &o->seeds, &o->seed, &o->ropes, &o->knots, &o->jobs);
     cmd->add_option("--max-moves", o->max_moves, "moves allowed per episode (default 5)");
-    cmd->add_option("--jobs", o->jobs, "episodes run in parallel (default 2)");
     cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
     cmd->add_option("--out", o->out, "write table3.md, table3.json and episodes.json here");
     cmd->add_flag("--json", o->json, "print Table III as JSON");
@@ -405,14 +411,10 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     auto o = std::make_shared<TrialsCliOptions>();
     CLI::App* cmd = app.add_subcommand(
         "action-trials", "Execute each scene's best candidate actions (planned on the truth) and label the outcomes");
-    cmd->add_option("--seeds", o->seeds, "scenes per rope x knot cell (default 1)");
-    cmd->add_option("--seed", o->seed, "base seed; a cell's scene seed is derived from it");
-    cmd->add_option("--ropes", o->ropes, "comma-separated rope types (default all five)");
-    cmd->add_option("--knots", o->knots, "comma-separated configurations (default all ten)");
+    AddGridOptions(cmd, &o->seeds, &o->seed, &o->ropes, &o->knots, &o->jobs);
     cmd->add_option("--max-trials", o->max_trials, "feasible candidates executed per scene (default 8)");
     cmd->add_option("--pull-factor", o->pull_factor, "node deletion: pull this many end-piece lengths (default 1)");
     cmd->add_option("--lift", o->lift_m, "carry height of the picked point, m (default 0.05)");
-    cmd->add_option("--jobs", o->jobs, "scenes run in parallel (default 2)");
     cmd->add_option("--out", o->out, "write every trial (features, outcome, labels) to this JSON file");
     cmd->add_flag("--json", o->json, "print the summary as JSON");
     cmd->callback([o, &action] { action = [o] { return RunTrials(*o); }; });
