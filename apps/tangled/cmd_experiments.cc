@@ -12,6 +12,7 @@
 #include "grid.h"
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
+#include "tangled/core/parallel.h"
 #include "tangled/experiments/action_trials.h"
 #include "tangled/experiments/closed_loop.h"
 #include "tangled/experiments/report.h"
@@ -208,7 +209,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
   experiments::EpisodeOptions options;
   options.max_moves = o.max_moves;
   std::vector<experiments::EpisodeResult> episodes(cells.size());
-  RunInParallel(cells.size(), o.jobs, "experiment", [&](std::size_t i) {
+  ParallelFor(cells.size(), o.jobs, "experiment", true, [&](std::size_t i) {
     episodes[i] = experiments::RunEpisode(cells[i].Spec(o.seed), models.inference, models.actions, options);
     return episodes[i].rope + " " + std::to_string(episodes[i].configuration) +
            (episodes[i].untangled ? " untangled" : " not untangled");
@@ -257,7 +258,7 @@ int RunTrials(const TrialsCliOptions& o) {
   manipulation::Validate(options.candidates);
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   std::vector<std::vector<experiments::ActionTrial>> trials(cells.size());
-  RunInParallel(cells.size(), o.jobs, "action-trials", [&](std::size_t i) {
+  ParallelFor(cells.size(), o.jobs, "action-trials", true, [&](std::size_t i) {
     trials[i] = experiments::RunActionTrials(cells[i].Spec(o.seed), options);
     return std::string();
   });

@@ -10,6 +10,7 @@
 #include "grid.h"
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
+#include "tangled/core/parallel.h"
 #include "tangled/sim/layout_metrics.h"
 #include "tangled/sim/scene.h"
 
@@ -98,7 +99,7 @@ int RunDataset(const DatasetOptions& o) {
   }
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.per_cell);
   std::vector<nlohmann::json> results(cells.size());
-  RunInParallel(cells.size(), o.jobs, "dataset", [&](std::size_t i) {
+  ParallelFor(cells.size(), o.jobs, "dataset", true, [&](std::size_t i) {
     const GridCell& cell = cells[i];
     const auto& config = sim::FindConfiguration(std::to_string(cell.configuration));
     char name[64];

@@ -2,16 +2,11 @@
 // experiment): comma-separated lists of rope types and knot configurations.
 #pragma once
 
-#include <algorithm>
-#include <atomic>
 #include <cstdint>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "tangled/core/error.h"
-#include "tangled/core/progress.h"
 #include "tangled/knot/polyline_csv.h"
 #include "tangled/sim/knot_library.h"
 #include "tangled/sim/rope_type.h"
@@ -94,39 +89,6 @@ inline std::vector<GridCell> GridCells(const std::string& ropes, const std::stri
     for (int id : ConfigurationList(knots))
       for (int k = 0; k < per_cell; ++k) cells.push_back({rope, id, k});
   return cells;
-}
-
-// Runs work(i) for i in [0, n) on `jobs` threads, with a progress bar `label` advanced
-// by each finished i and noted with what work returns. A tangled::Error thrown by work
-// is kept (the other threads finish their items) and the first one is rethrown at the
-// end, so no exception escapes a thread.
-template <typename Work>
-void RunInParallel(std::size_t n, int jobs, const std::string& label, Work work) {
-  Progress progress(label, static_cast<long>(n));
-  std::mutex mutex;
-  std::atomic<std::size_t> next{0};
-  std::vector<std::string> errors(n);
-  auto loop = [&] {
-    for (;;) {
-      const std::size_t i = next++;
-      if (i >= n) return;
-      std::string note;
-      try {
-        note = work(i);
-      } catch (const Error& e) {
-        errors[i] = e.what();
-      }
-      std::lock_guard<std::mutex> lock(mutex);
-      progress.Advance(1, note);
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < std::clamp<int>(jobs, 1, static_cast<int>(std::max<std::size_t>(n, 1))); ++t)
-    threads.emplace_back(loop);
-  for (auto& t : threads) t.join();
-  progress.Finish();
-  for (const std::string& e : errors)
-    if (!e.empty()) throw Error(e);
 }
 
 }  // namespace tangled::cli

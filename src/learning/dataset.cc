@@ -1,14 +1,11 @@
 #include "tangled/learning/dataset.h"
 
-#include <atomic>
 #include <cmath>
-#include <mutex>
 #include <nlohmann/json.hpp>
-#include <thread>
 
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
-#include "tangled/core/progress.h"
+#include "tangled/core/parallel.h"
 #include "tangled/io/point_cloud.h"
 
 namespace tangled::learning {
@@ -116,47 +113,28 @@ Dataset LoadDataset(const std::filesystem::path& folder, const DatasetOptions& o
 
   std::vector<LabelledScene> scenes(entries.size());
   std::vector<std::string> problems(entries.size());
-  std::vector<std::string> errors(entries.size());
-  std::atomic<std::size_t> next{0};
-  std::mutex mutex;
-  Progress progress("perceive", static_cast<long>(entries.size()), options.progress);
-  auto work = [&] {
-    for (;;) {
-      const std::size_t i = next++;
-      if (i >= entries.size()) return;
-      try {
-        LabelledScene& scene = scenes[i];
-        scene.path = entries[i].path;
-        scene.folder = folder / entries[i].path;
-        scene.rope = entries[i].rope;
-        scene.configuration = entries[i].configuration;
-        scene.difficulty = DifficultyOf(scene.configuration);
-        const auto truth_path = scene.folder / "truth.json";
-        const nlohmann::json truth = ParseJsonFile(truth_path);
-        ReadTruth(truth, truth_path.string(), &scene);
-        const auto cloud_path = scene.folder / "cloud.pcd";
-        if (!std::filesystem::is_regular_file(cloud_path)) throw Error(cloud_path.string() + ": no such file");
-        const io::PointCloud cloud = io::ReadCloud(cloud_path);
-        scene.perception = perception::Perceive(cloud, options.perception);
-        if (scene.perception.status != perception::PerceptionStatus::kOk) {
-          problems[i] = "perception: " + perception::ToString(scene.perception.status);
-        } else {
-          scene.truth = TrueOrdering(scene.perception, ParseRopePixels(truth, truth_path.string()), options.ground_truth);
-          if (scene.truth.ordering.empty()) problems[i] = "no segment is rope";
-        }
-      } catch (const Error& e) {
-        errors[i] = e.what();
-      }
-      std::lock_guard<std::mutex> lock(mutex);
-      progress.Advance(1, entries[i].path);
+  ParallelFor(entries.size(), options.threads, "perceive", options.progress, [&](std::size_t i) {
+    LabelledScene& scene = scenes[i];
+    scene.path = entries[i].path;
+    scene.folder = folder / entries[i].path;
+    scene.rope = entries[i].rope;
+    scene.configuration = entries[i].configuration;
+    scene.difficulty = DifficultyOf(scene.configuration);
+    const auto truth_path = scene.folder / "truth.json";
+    const nlohmann::json truth = ParseJsonFile(truth_path);
+    ReadTruth(truth, truth_path.string(), &scene);
+    const auto cloud_path = scene.folder / "cloud.pcd";
+    if (!std::filesystem::is_regular_file(cloud_path)) throw Error(cloud_path.string() + ": no such file");
+    const io::PointCloud cloud = io::ReadCloud(cloud_path);
+    scene.perception = perception::Perceive(cloud, options.perception);
+    if (scene.perception.status != perception::PerceptionStatus::kOk) {
+      problems[i] = "perception: " + perception::ToString(scene.perception.status);
+    } else {
+      scene.truth = TrueOrdering(scene.perception, ParseRopePixels(truth, truth_path.string()), options.ground_truth);
+      if (scene.truth.ordering.empty()) problems[i] = "no segment is rope";
     }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < options.threads; ++t) threads.emplace_back(work);
-  for (auto& t : threads) t.join();
-  progress.Finish();
-  for (const auto& e : errors)
-    if (!e.empty()) throw Error(e);
+    return entries[i].path;
+  });
   int usable = 0;
   for (std::size_t i = 0; i < scenes.size(); ++i) {
     if (problems[i].empty()) {

@@ -1,19 +1,16 @@
 #include "tangled/learning/evaluation.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <map>
-#include <mutex>
 #include <numeric>
 #include <random>
 #include <sstream>
-#include <thread>
 
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
+#include "tangled/core/parallel.h"
 #include "tangled/core/polyline.h"
-#include "tangled/core/progress.h"
 #include "tangled/io/point_cloud.h"
 
 namespace tangled::learning {
@@ -173,29 +170,10 @@ std::vector<SceneScore> EvaluateModel(const Dataset& dataset, const inference::M
                                       const EvaluationOptions& options) {
   Validate(options);
   std::vector<SceneScore> scores(dataset.scenes.size());
-  std::atomic<std::size_t> next{0};
-  std::mutex mutex;
-  std::vector<std::string> errors(scores.size());
-  Progress progress("evaluate", static_cast<long>(scores.size()), options.progress);
-  auto work = [&] {
-    for (;;) {
-      const std::size_t i = next++;
-      if (i >= scores.size()) return;
-      try {
-        scores[i] = EvaluateScene(dataset.scenes[i], model, options);
-      } catch (const Error& e) {
-        errors[i] = e.what();
-      }
-      std::lock_guard<std::mutex> lock(mutex);
-      progress.Advance(1, dataset.scenes[i].path);
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < options.threads; ++t) threads.emplace_back(work);
-  for (auto& t : threads) t.join();
-  progress.Finish();
-  for (const auto& e : errors)
-    if (!e.empty()) throw Error(e);
+  ParallelFor(scores.size(), options.threads, "evaluate", options.progress, [&](std::size_t i) {
+    scores[i] = EvaluateScene(dataset.scenes[i], model, options);
+    return dataset.scenes[i].path;
+  });
   return scores;
 }
 
