@@ -197,13 +197,13 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
     result.configuration_name = "curve";
     result.difficulty = "curve";
   }
-  {
-    const sim::SceneTruth initial = scene.Truth();
-    result.initial_knot = KnotLabel(initial.knot);
-    result.initial_gauss_code = initial.knot.gauss_code;
-    result.initial_crossings = static_cast<int>(initial.knot.crossings.size());
-    result.optimal_moves = initial.knot.optimal_moves;
-  }
+  // The truth of the scene as it lies now: computed again only after a move changed it
+  // (each computation analyses the knot and searches the fewest-move plan).
+  sim::SceneTruth current = scene.Truth();
+  result.initial_knot = KnotLabel(current.knot);
+  result.initial_gauss_code = current.knot.gauss_code;
+  result.initial_crossings = static_cast<int>(current.knot.crossings.size());
+  result.optimal_moves = current.knot.optimal_moves;
   const double d_true = scene.rope().diameter_m;
   const double tolerance_m = options.match_tolerance_diameters * d_true;
 
@@ -219,7 +219,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       step.frame = frame;
       step.move = result.moves;
       scene.Render(frame, &renderer, &rendered);  // buffers reused frame to frame
-      const sim::SceneTruth truth = scene.Truth();
+      const sim::SceneTruth truth = current;
       inference::InferOptions infer = options.infer;
       // New search and RANSAC seeds per frame: a confirmation must be independent.
       infer.filter.seed = static_cast<std::uint32_t>(spec.seed * 7919u + 31u * frame + 1u);
@@ -324,7 +324,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       ++result.moves;
       step.execution_ok = step.outcome.status == sim::ActionStatus::kExecuted && !step.outcome.grasp_slipped &&
                           step.outcome.target_reached;
-      step.true_crossings_after = static_cast<int>(scene.Truth().knot.crossings.size());
+      current = scene.Truth();
+      step.true_crossings_after = static_cast<int>(current.knot.crossings.size());
       if (figures) {
         Vec2 px;
         if (sim::ProjectToPixel(rendered.camera, step.pick_T, &px)) figures->pick_px = px;
@@ -336,8 +337,9 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
     }
   } catch (const sim::SimulationError& e) {
     finish(std::string("simulation failed: ") + e.what());
+    current = scene.Truth();  // the move that failed may have moved the rope
   }
-  const sim::SceneTruth end = scene.Truth();
+  const sim::SceneTruth& end = current;
   result.untangled = end.knot.untangled_rigorous == knot::Verdict::kYes;
   result.untangled_paper = end.knot.untangled_paper;
   result.final_knot = KnotLabel(end.knot);
