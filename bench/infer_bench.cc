@@ -120,6 +120,10 @@ void BM_InferSimulatedFrame(benchmark::State& state) {
   state.counters["segmentation_ms"] = r.perception.segmentation_ms;
   state.counters["ordering_ms"] = r.ordering_ms;
   state.counters["crossings_ms"] = r.crossings_ms;
+  state.counters["iterations"] = r.filter.summary.iterations;
+  state.counters["initial_ms"] = r.filter.summary.initial_ms;
+  for (int m = 0; m < inference::kNumMoves; ++m)
+    state.counters["m" + std::to_string(m + 1) + "_ms"] = r.filter.summary.move_ms[m];
   state.counters["segments"] = static_cast<double>(r.perception.segments.segments.size());
   state.counters["crossings"] = static_cast<double>(r.knot.crossings.size());
   state.counters["peak_rss_MB"] = PeakRssMb();

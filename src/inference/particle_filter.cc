@@ -479,6 +479,7 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
     int move = 0;  // 0 = kept from the previous iteration
   };
   std::vector<Particle> particles;
+  const auto t_initial = Clock::now();
   for (auto& o : GreedyOrderings(scorer, segments, options.particles, options, rng)) {
     Particle p;
     p.c.sums = scorer.Sums(o);
@@ -487,6 +488,7 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
     p.c.ordering = std::move(o);
     particles.push_back(std::move(p));
   }
+  result.summary.initial_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_initial).count();
   auto by_score = [](const Particle& a, const Particle& b) { return a.c.score > b.c.score; };
   std::sort(particles.begin(), particles.end(), by_score);
   double best = particles.front().c.score;
@@ -517,12 +519,15 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
       for (int m = 1; m <= kNumMoves; ++m) {
         Particle c;
         c.move = m;
+        const auto t_move = Clock::now();
+        bool applied;
         if (m == static_cast<int>(Move::kReplace)) {
-          if (!removed || !AddExcluded(scorer, removed_ordering, removed_sums, options.tries_per_move, rng, &c.c))
-            continue;
-        } else if (!ApplyMove(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, options, rng, &c.c)) {
-          continue;
+          applied = removed && AddExcluded(scorer, removed_ordering, removed_sums, options.tries_per_move, rng, &c.c);
+        } else {
+          applied = ApplyMove(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, options, rng, &c.c);
         }
+        result.summary.move_ms[m - 1] += std::chrono::duration<double, std::milli>(Clock::now() - t_move).count();
+        if (!applied) continue;
         if (m == static_cast<int>(Move::kRemoveWorst)) {
           removed = true;
           removed_ordering = c.c.ordering;

@@ -67,6 +67,11 @@ struct ParticleFilterSummary {
   double time_ms = 0;
   // How often each move produced the best candidate of an iteration (index 0 = m1).
   std::array<int, kNumMoves> best_move_counts = {};
+  // Wall time spent in each move over all iterations and particles (ms; index 0 = m1),
+  // and the time spent building the initial particles (greedy chains): where the
+  // filter's time goes (bench/infer_bench reports them).
+  std::array<double, kNumMoves> move_ms = {};
+  double initial_ms = 0;
   std::string Describe() const;  // one line: why it stopped, iterations, scores
 };
 
