@@ -175,23 +175,36 @@ bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& 
   for (int i = 0; i < scorer.num_segments(); ++i)
     if (pos[i] < 0) excluded.push_back(i);
   if (excluded.empty()) return false;
-  Best best;
   const std::vector<double> phi4 = scorer.Phi4Cache(base);
-  std::vector<Piece> pieces;
   std::vector<int> places;
+  double best_score = -std::numeric_limits<double>::infinity();
+  FeatureSums best_sums;
+  int best_place = -1;
+  OrderedSegment best_segment;
   for (int t = 0; t < tries; ++t) {
     const int e = excluded[UniformInt(rng, 0, static_cast<int>(excluded.size()) - 1)];
     PlacesNear(scorer, e, pos, n, [](int p) { return p; }, &places);
     for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
-        pieces.clear();
-        AddRun(&pieces, 0, q);
-        pieces.push_back(Piece::Single(e, rev));
-        AddRun(&pieces, q, n);
-        Consider(scorer, base, sums, phi4, pieces, &best);
+        const OrderedSegment segment{e, rev == 1};
+        const FeatureSums after = scorer.SumsAfterInsert(base, sums, phi4, q, segment);
+        const double score = scorer.Score(after);
+        if (score > best_score) {
+          best_score = score;
+          best_sums = after;
+          best_place = q;
+          best_segment = segment;
+        }
       }
   }
-  return Finish(scorer, base, best, out);
+  if (best_place < 0) return false;
+  out->ordering.reserve(base.size() + 1);
+  out->ordering.assign(base.begin(), base.begin() + best_place);
+  out->ordering.push_back(best_segment);
+  out->ordering.insert(out->ordering.end(), base.begin() + best_place, base.end());
+  out->sums = best_sums;
+  out->score = best_score;
+  return true;
 }
 
 bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, Candidate* out) {
@@ -317,7 +330,6 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
   const int cut = UniformInt(rng, std::max(1, n - kMaxTail), n - 1);
   Ordering current(base.begin(), base.begin() + cut);
   FeatureSums current_sums = scorer.SumsAfter(base, sums, {Piece::Run(0, cut)});
-  std::vector<Piece> pieces;
   std::vector<int> places;
   // Positions and turns of `current`, updated after each insertion: one changes the turns
   // of the inserted segment and its two neighbours only.
@@ -326,26 +338,26 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
   for (int k = cut; k < n; ++k) {
     const int m = static_cast<int>(current.size());
     PlacesNear(scorer, base[k].segment, pos, m, [](int p) { return p; }, &places);
-    Best best;
+    double best_score = -std::numeric_limits<double>::infinity();
+    FeatureSums best_sums;
     int best_q = -1;
     bool best_rev = false;
     for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
-        pieces.clear();
-        AddRun(&pieces, 0, q);
         const bool reversed = rev ? !base[k].reversed : base[k].reversed;
-        pieces.push_back(Piece::Single(base[k].segment, reversed));
-        AddRun(&pieces, q, m);
-        const double before = best.score;
-        Consider(scorer, current, current_sums, phi4, pieces, &best);
-        if (best.score != before) {
+        const FeatureSums after =
+            scorer.SumsAfterInsert(current, current_sums, phi4, q, OrderedSegment{base[k].segment, reversed});
+        const double score = scorer.Score(after);
+        if (score > best_score) {
+          best_score = score;
+          best_sums = after;
           best_q = q;
           best_rev = reversed;
         }
       }
     if (best_q < 0) return false;  // no finite score (non-finite weights): no move
     current.insert(current.begin() + best_q, OrderedSegment{base[k].segment, best_rev});
-    current_sums = best.sums;
+    current_sums = best_sums;
     for (int i = best_q; i <= m; ++i) pos[current[i].segment] = i;
     phi4.insert(phi4.begin() + best_q, 0.0);
     for (int i = std::max(0, best_q - 1); i <= std::min(m, best_q + 1); ++i) phi4[i] = scorer.Phi4At(current, i);

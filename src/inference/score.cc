@@ -299,6 +299,67 @@ std::vector<double> Scorer::Phi4Cache(const Ordering& ordering) const {
   return phi4;
 }
 
+double Scorer::Turn(const OrderedSegment* prev, const OrderedSegment& s, const OrderedSegment* next) const {
+  // As Phi4 (the same cases in the same order, so both give the same value).
+  if (!prev && !next) return 1.0;
+  if (!prev) return Cosine(Direction(s), center_[next->segment] - center_[s.segment]);
+  if (!next) return Cosine(Direction(s), center_[s.segment] - center_[prev->segment]);
+  const Vec2& c = center_[s.segment];
+  return Cosine(c - center_[prev->segment], center_[next->segment] - c);
+}
+
+FeatureSums Scorer::SumsAfterInsert(const Ordering& base, const FeatureSums& base_sums,
+                                    const std::vector<double>& phi4, int place, const OrderedSegment& s) const {
+  const int m = static_cast<int>(base.size());
+  TANGLED_CHECK(place >= 0 && place <= m, "SumsAfterInsert: place out of range");
+  FeatureSums sums = base_sums;
+  auto node = [&](double turn, double sign) {
+    sums.included += sign > 0 ? 1 : -1;
+    sums.phi4 += sign * turn;
+    sums.phi5 += sign * turn * turn;
+  };
+  auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
+                  double sign) {
+    const double gap = (Entry(to) - Exit(from)).norm() * inverse_diameter_;
+    const double change = std::abs(turn_to - turn_from);
+    sums.phi2 += sign * gap;
+    sums.phi3 += sign * gap * gap;
+    sums.phi6 += sign * change;
+    sums.phi7 += sign * change * change;
+  };
+  // Old: the nodes place - 1 and place (the new segment's neighbours) and the edges that
+  // touch them, from place - 2 to place + 1.
+  const int lo = std::max(0, place - 2), hi = std::min(m - 1, place + 1);
+  for (int k = std::max(0, place - 1); k <= std::min(m - 1, place); ++k) node(phi4[k], -1);
+  for (int k = lo; k < hi; ++k) edge(base[k], base[k + 1], phi4[k], phi4[k + 1], -1);
+  // New: items lo..hi of base with s between place - 1 and place; the turns of s and its
+  // neighbours are new, the others' are the cached ones.
+  std::array<OrderedSegment, 5> items;
+  std::array<double, 5> turns;
+  int count = 0, at = -1;
+  for (int k = lo; k <= hi + 1; ++k) {
+    if (k == place) {
+      at = count;
+      items[count++] = s;
+    }
+    if (k <= hi) items[count++] = base[k];
+  }
+  const int first = lo, new_size = m + 1;  // items[i] is at position first + i of the new ordering
+  for (int i = 0; i < count; ++i) {
+    if (i < at - 1 || i > at + 1) {
+      turns[i] = phi4[first + i - (i > at ? 1 : 0)];
+      continue;
+    }
+    const int pos = first + i;
+    const OrderedSegment* prev = pos > 0 ? &items[i - 1] : nullptr;
+    const OrderedSegment* next = pos + 1 < new_size ? &items[i + 1] : nullptr;
+    turns[i] = Turn(prev, items[i], next);
+    node(turns[i], +1);
+  }
+  for (int i = 0; i + 1 < count; ++i) edge(items[i], items[i + 1], turns[i], turns[i + 1], +1);
+  return sums;
+}
+
 double Scorer::Phi4At(const Ordering& ordering, int k) const { return Phi4(VectorView{ordering}, k); }
 
 FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces,

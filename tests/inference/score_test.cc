@@ -148,6 +148,37 @@ TEST(Scorer, IncrementalSumsEqualFullRescoringForRandomPieces) {
   }
 }
 
+// Insertions of an excluded segment at every place of random orderings (the fast path of
+// m2, m3 and m8), including into an empty ordering and at both ends: the sums equal the
+// sums from scratch.
+TEST(Scorer, InsertionSumsEqualFullRescoring) {
+  std::mt19937 rng(29);
+  const auto set = RandomSegments(30, rng);
+  const Scorer scorer(set, DefaultModel());
+  int checked = 0;
+  for (int t = 0; t < 400; ++t) {
+    Ordering base = RandomOrdering(30, rng);
+    // Keep 0..29 of the segments: small orderings (0-3 items) exercise the ends.
+    base.resize(std::uniform_int_distribution<std::size_t>(0, t % 4 == 0 ? 3 : base.size())(rng));
+    std::vector<char> used(30, 0);
+    for (const auto& s : base) used[s.segment] = 1;
+    int e = 0;
+    while (used[e]) ++e;
+    const FeatureSums sums = scorer.Sums(base);
+    const std::vector<double> phi4 = scorer.Phi4Cache(base);
+    for (int q = 0; q <= static_cast<int>(base.size()); ++q)
+      for (int rev = 0; rev < 2; ++rev) {
+        const OrderedSegment s{e, rev == 1};
+        Ordering after = base;
+        after.insert(after.begin() + q, s);
+        ExpectSumsNear(scorer.SumsAfterInsert(base, sums, phi4, q, s), scorer.Sums(after),
+                       "trial " + std::to_string(t) + " place " + std::to_string(q));
+        ++checked;
+      }
+  }
+  EXPECT_GT(checked, 4000);
+}
+
 // Every move m1-m8, many times from random orderings: the sums it reports equal the sums
 // of the ordering it returns, rescored from scratch.
 TEST(Scorer, IncrementalScoreEqualsFullScoreOverManyRandomMoves) {

@@ -106,6 +106,13 @@ class Scorer {
   // base pass it to skip recomputing the turns inside runs.
   FeatureSums SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces,
                         const std::vector<double>* phi4_cache = nullptr) const;
+  // Feature sums of `base` with segment `s` inserted before position `place` (0 <= place
+  // <= size; size = after the last), in constant time: only the turns of the inserted
+  // segment and its two neighbours change, and the edges that touch them. `phi4` is
+  // Phi4Cache(base). The same result as SumsAfter with the pieces [0, place), s,
+  // [place, size) (up to rounding), for the moves that try many insertions (m2, m3, m8).
+  FeatureSums SumsAfterInsert(const Ordering& base, const FeatureSums& base_sums, const std::vector<double>& phi4,
+                              int place, const OrderedSegment& s) const;
   // phi4 at every position of `ordering`.
   std::vector<double> Phi4Cache(const Ordering& ordering) const;
   // phi4 at position k of `ordering` (0 <= k < size).
@@ -131,6 +138,9 @@ class Scorer {
   void AddNode(const View& view, int k, double sign, FeatureSums* sums) const;
   template <class View>
   void AddEdge(const View& view, int k, double sign, FeatureSums* sums) const;
+
+  // phi4 of segment `s` between `prev` and `next` (nullptr at an end of the ordering).
+  double Turn(const OrderedSegment* prev, const OrderedSegment& s, const OrderedSegment* next) const;
 
   Model model_;
   double inverse_diameter_ = 1;
