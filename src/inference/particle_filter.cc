@@ -228,41 +228,67 @@ bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums
   const int n = static_cast<int>(base.size());
   if (n < 3) return false;
   const std::vector<int> pos = Positions(base, scorer.num_segments());
-  Best best;
   const std::vector<double> phi4 = scorer.Phi4Cache(base);
-  std::vector<Piece> pieces;
   std::vector<int> places, more;
+  Ordering rest;
+  std::vector<double> rest_phi4;
+  double best_score = -std::numeric_limits<double>::infinity();
+  FeatureSums best_sums;
+  int best_i = -1, best_len = 0, best_q = 0;
+  bool best_rev = false;
   for (int t = 0; t < tries; ++t) {
     const int len = BlockLength(rng, n - 1);
     const int i = UniformInt(rng, 0, n - len);
-    // Places in the rest of the ordering (block removed), beside the neighbours of the
-    // block's two end segments.
+    // The rest of the ordering (block removed), its turns (changed only beside the cut)
+    // and sums; each candidate puts the block back into it at one place.
+    rest.assign(base.begin(), base.begin() + i);
+    rest.insert(rest.end(), base.begin() + i + len, base.end());
+    rest_phi4.assign(phi4.begin(), phi4.begin() + i);
+    rest_phi4.insert(rest_phi4.end(), phi4.begin() + i + len, phi4.end());
+    for (int k = std::max(0, i - 1); k <= std::min(n - len - 1, i); ++k) rest_phi4[k] = scorer.Phi4At(rest, k);
+    const FeatureSums rest_sums = scorer.SumsAfter(base, sums, {Piece::Run(0, i), Piece::Run(i + len, n)}, &phi4);
+    // Places in the rest beside the neighbours of the block's two end segments.
     auto shift = [&](int p) { return p < i ? p : (p >= i + len ? p - len : -1); };
     PlacesNear(scorer, base[i].segment, pos, n - len, shift, &places);
     PlacesNear(scorer, base[i + len - 1].segment, pos, n - len, shift, &more);
     places.insert(places.end(), more.begin(), more.end());
     std::sort(places.begin(), places.end());
     places.erase(std::unique(places.begin(), places.end()), places.end());
+    const Scorer::Run runs[2] = {scorer.MakeRun(base, phi4, i, i + len, false),
+                                 scorer.MakeRun(base, phi4, i, i + len, true)};
     for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
         if (q == i && !rev) continue;  // the ordering itself
-        pieces.clear();
-        const Piece block = Piece::Run(i, i + len, rev);
-        if (q <= i) {
-          AddRun(&pieces, 0, q);
-          pieces.push_back(block);
-          AddRun(&pieces, q, i);
-          AddRun(&pieces, i + len, n);
-        } else {
-          AddRun(&pieces, 0, i);
-          AddRun(&pieces, i + len, q + len);
-          pieces.push_back(block);
-          AddRun(&pieces, q + len, n);
+        const FeatureSums after = scorer.SumsAfterInsertRun(rest, rest_sums, rest_phi4, q, runs[rev]);
+        const double score = scorer.Score(after);
+        if (score > best_score) {
+          best_score = score;
+          best_sums = after;
+          best_i = i;
+          best_len = len;
+          best_q = q;
+          best_rev = rev == 1;
         }
-        Consider(scorer, base, sums, phi4, pieces, &best);
       }
   }
-  return Finish(scorer, base, best, out);
+  if (best_i < 0) return false;
+  std::vector<Piece> pieces;
+  const Piece block = Piece::Run(best_i, best_i + best_len, best_rev);
+  if (best_q <= best_i) {
+    AddRun(&pieces, 0, best_q);
+    pieces.push_back(block);
+    AddRun(&pieces, best_q, best_i);
+    AddRun(&pieces, best_i + best_len, n);
+  } else {
+    AddRun(&pieces, 0, best_i);
+    AddRun(&pieces, best_i + best_len, best_q + best_len);
+    pieces.push_back(block);
+    AddRun(&pieces, best_q + best_len, n);
+  }
+  out->ordering = Scorer::Assemble(base, pieces);
+  out->sums = best_sums;
+  out->score = best_score;
+  return true;
 }
 
 bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,

@@ -360,6 +360,99 @@ FeatureSums Scorer::SumsAfterInsert(const Ordering& base, const FeatureSums& bas
   return sums;
 }
 
+Scorer::Run Scorer::MakeRun(const Ordering& source, const std::vector<double>& source_phi4, int begin, int end,
+                            bool reversed) const {
+  TANGLED_CHECK(begin >= 0 && begin < end && end <= static_cast<int>(source.size()), "MakeRun: bad run");
+  Run run{&source, &source_phi4, begin, end, reversed, {}};
+  // Interior nodes begin + 1 .. end - 2 keep their turns (reversal flips both chords of a
+  // turn, which leaves its cosine), and the edges between two of them their gaps and
+  // turn changes.
+  for (int k = begin + 1; k <= end - 2; ++k) {
+    const double turn = source_phi4[k];
+    run.core.included += 1;
+    run.core.phi4 += turn;
+    run.core.phi5 += turn * turn;
+  }
+  for (int k = begin + 1; k + 1 <= end - 2; ++k) {
+    const double gap = (Entry(source[k + 1]) - Exit(source[k])).norm() * inverse_diameter_;
+    const double change = std::abs(source_phi4[k + 1] - source_phi4[k]);
+    run.core.phi2 += gap;
+    run.core.phi3 += gap * gap;
+    run.core.phi6 += change;
+    run.core.phi7 += change * change;
+  }
+  return run;
+}
+
+FeatureSums Scorer::SumsAfterInsertRun(const Ordering& rest, const FeatureSums& rest_sums,
+                                       const std::vector<double>& phi4, int place, const Run& run) const {
+  const int m = static_cast<int>(rest.size()), len = run.size();
+  TANGLED_CHECK(place >= 0 && place <= m, "SumsAfterInsertRun: place out of range");
+  FeatureSums sums = rest_sums;
+  sums += run.core;
+  auto node = [&](double turn, double sign) {
+    sums.included += sign > 0 ? 1 : -1;
+    sums.phi4 += sign * turn;
+    sums.phi5 += sign * turn * turn;
+  };
+  auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
+                  double sign) {
+    const double gap = (Entry(to) - Exit(from)).norm() * inverse_diameter_;
+    const double change = std::abs(turn_to - turn_from);
+    sums.phi2 += sign * gap;
+    sums.phi3 += sign * gap * gap;
+    sums.phi6 += sign * change;
+    sums.phi7 += sign * change * change;
+  };
+  // Old: the nodes place - 1 and place of `rest` and the edges that touch them.
+  const int lo = std::max(0, place - 2), hi = std::min(m - 1, place + 1);
+  for (int k = std::max(0, place - 1); k <= std::min(m - 1, place); ++k) node(phi4[k], -1);
+  for (int k = lo; k < hi; ++k) edge(rest[k], rest[k + 1], phi4[k], phi4[k + 1], -1);
+  // New: one window around each end of the run (one window for runs of 1-2 segments):
+  // items whose turn is known (cached) or recomputed, their edges recomputed.
+  auto run_item = [&](int k) {
+    if (!run.reversed) return (*run.source)[run.begin + k];
+    OrderedSegment s = (*run.source)[run.end - 1 - k];
+    s.reversed = !s.reversed;
+    return s;
+  };
+  auto run_turn = [&](int k) { return (*run.source_phi4)[run.reversed ? run.end - 1 - k : run.begin + k]; };
+  struct Item {
+    OrderedSegment s;
+    double turn;
+    bool known;
+  };
+  auto score_window = [&](const Item* items, int count) {
+    std::array<double, 8> turns;
+    for (int i = 0; i < count; ++i) {
+      if (items[i].known) {
+        turns[i] = items[i].turn;
+        continue;
+      }
+      turns[i] = Turn(i > 0 ? &items[i - 1].s : nullptr, items[i].s, i + 1 < count ? &items[i + 1].s : nullptr);
+      node(turns[i], +1);
+    }
+    for (int i = 0; i + 1 < count; ++i) edge(items[i].s, items[i + 1].s, turns[i], turns[i + 1], +1);
+  };
+  std::array<Item, 8> window;
+  int count = 0;
+  // rest[lo, place) before the run: rest[place - 1] turns anew, rest[place - 2] as before.
+  for (int k = lo; k < place; ++k) window[count++] = {rest[k], phi4[k], k < place - 1};
+  if (len <= 2) {
+    for (int k = 0; k < len; ++k) window[count++] = {run_item(k), 0, false};
+  } else {
+    window[count++] = {run_item(0), 0, false};
+    window[count++] = {run_item(1), run_turn(1), true};
+    score_window(window.data(), count);
+    count = 0;
+    window[count++] = {run_item(len - 2), run_turn(len - 2), true};
+    window[count++] = {run_item(len - 1), 0, false};
+  }
+  for (int k = place; k <= hi; ++k) window[count++] = {rest[k], phi4[k], k > place};
+  score_window(window.data(), count);
+  return sums;
+}
+
 double Scorer::Phi4At(const Ordering& ordering, int k) const { return Phi4(VectorView{ordering}, k); }
 
 FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces,

@@ -179,6 +179,38 @@ TEST(Scorer, InsertionSumsEqualFullRescoring) {
   EXPECT_GT(checked, 4000);
 }
 
+// A run cut out of a random ordering and put back at every place of the rest, forward and
+// reversed (the fast path of m5): the sums equal the sums from scratch.
+TEST(Scorer, RunInsertionSumsEqualFullRescoring) {
+  std::mt19937 rng(31);
+  const auto set = RandomSegments(30, rng);
+  const Scorer scorer(set, DefaultModel());
+  int checked = 0;
+  for (int t = 0; t < 300; ++t) {
+    const Ordering base = RandomOrdering(30, rng);
+    const int n = static_cast<int>(base.size());
+    const int len = std::uniform_int_distribution<int>(1, t % 3 == 0 ? std::min(n, 4) : n)(rng);
+    const int i = std::uniform_int_distribution<int>(0, n - len)(rng);
+    Ordering rest(base.begin(), base.begin() + i);
+    rest.insert(rest.end(), base.begin() + i + len, base.end());
+    const std::vector<double> base_phi4 = scorer.Phi4Cache(base), rest_phi4 = scorer.Phi4Cache(rest);
+    const FeatureSums rest_sums = scorer.Sums(rest);
+    for (int rev = 0; rev < 2; ++rev) {
+      const Scorer::Run run = scorer.MakeRun(base, base_phi4, i, i + len, rev == 1);
+      Ordering block(base.begin() + i, base.begin() + i + len);
+      if (rev) block = testing::Reversed(block);
+      for (int q = 0; q <= static_cast<int>(rest.size()); ++q) {
+        Ordering after = rest;
+        after.insert(after.begin() + q, block.begin(), block.end());
+        ExpectSumsNear(scorer.SumsAfterInsertRun(rest, rest_sums, rest_phi4, q, run), scorer.Sums(after),
+                       "trial " + std::to_string(t) + " len " + std::to_string(len) + " place " + std::to_string(q));
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 2000);
+}
+
 // Every move m1-m8, many times from random orderings: the sums it reports equal the sums
 // of the ordering it returns, rescored from scratch.
 TEST(Scorer, IncrementalScoreEqualsFullScoreOverManyRandomMoves) {

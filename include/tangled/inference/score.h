@@ -113,6 +113,27 @@ class Scorer {
   // [place, size) (up to rounding), for the moves that try many insertions (m2, m3, m8).
   FeatureSums SumsAfterInsert(const Ordering& base, const FeatureSums& base_sums, const std::vector<double>& phi4,
                               int place, const OrderedSegment& s) const;
+  // A run source[begin, end) of an ordering (read backward, each segment flipped, when
+  // `reversed`), to be inserted elsewhere: m5 moves runs. `core` holds the features that
+  // stay the same wherever the run goes: the turns of its interior segments and the edges
+  // between them. Made by MakeRun; `source` and `source_phi4` must outlive it.
+  struct Run {
+    const Ordering* source = nullptr;
+    const std::vector<double>* source_phi4 = nullptr;
+    int begin = 0, end = 0;
+    bool reversed = false;
+    FeatureSums core;
+    int size() const { return end - begin; }
+  };
+  // `source_phi4` is Phi4Cache(source); 0 <= begin < end <= size.
+  Run MakeRun(const Ordering& source, const std::vector<double>& source_phi4, int begin, int end,
+              bool reversed) const;
+  // Feature sums of `rest` with `run` inserted before position `place` (0 <= place <=
+  // size), in constant time (only the features near the run's two ends change). `phi4` is
+  // Phi4Cache(rest); the run's segments must not be in `rest`. Equals the sums from scratch
+  // (up to rounding).
+  FeatureSums SumsAfterInsertRun(const Ordering& rest, const FeatureSums& rest_sums, const std::vector<double>& phi4,
+                                 int place, const Run& run) const;
   // phi4 at every position of `ordering`.
   std::vector<double> Phi4Cache(const Ordering& ordering) const;
   // phi4 at position k of `ordering` (0 <= k < size).
