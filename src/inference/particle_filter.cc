@@ -115,11 +115,27 @@ std::vector<int> Worst(const std::vector<double>& badness, int count) {
 // n of them dominated the filter's time.
 constexpr int kLocalCandidates = 16;
 
-bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, Candidate* out) {
+// Position of each segment in `o`, -1 when excluded.
+std::vector<int> Positions(const Ordering& o, int num_segments) {
+  std::vector<int> pos(num_segments, -1);
+  for (int k = 0; k < static_cast<int>(o.size()); ++k) pos[o[k].segment] = k;
+  return pos;
+}
+
+// What every move of one particle needs: the turns of the ordering and the position of
+// each segment in it, computed once per particle and iteration rather than once per move.
+struct Prepared {
+  std::vector<double> phi4;  // Scorer::Phi4Cache
+  std::vector<int> pos;      // Positions
+  Prepared(const Scorer& scorer, const Ordering& o)
+      : phi4(scorer.Phi4Cache(o)), pos(Positions(o, scorer.num_segments())) {}
+};
+
+bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
   Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<double> gaps, badness(n);
   LinkGaps(scorer, base, &gaps);
   // What leaving a segment out saves: its two links and its turn, less the link that
@@ -141,13 +157,6 @@ bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& 
   return Finish(scorer, base, best, out);
 }
 
-// Position of each segment in `o`, -1 when excluded.
-std::vector<int> Positions(const Ordering& o, int num_segments) {
-  std::vector<int> pos(num_segments, -1);
-  for (int k = 0; k < static_cast<int>(o.size()); ++k) pos[o[k].segment] = k;
-  return pos;
-}
-
 // Places worth inserting `segment` at in an ordering of size n (place q = before item q):
 // beside each of its included neighbours, and at both ends. `pos` maps segments to their
 // places; `shift` maps a place to the coordinates of the ordering inserted into.
@@ -167,15 +176,15 @@ void PlacesNear(const Scorer& scorer, int segment, const std::vector<int>& pos, 
   places->erase(std::unique(places->begin(), places->end()), places->end());
 }
 
-bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
                  Candidate* out) {
   const int n = static_cast<int>(base.size());
-  const std::vector<int> pos = Positions(base, scorer.num_segments());
+  const std::vector<int>& pos = prep.pos;
   std::vector<int> excluded;
   for (int i = 0; i < scorer.num_segments(); ++i)
     if (pos[i] < 0) excluded.push_back(i);
   if (excluded.empty()) return false;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<int> places;
   double best_score = -std::numeric_limits<double>::infinity();
   FeatureSums best_sums;
@@ -207,11 +216,11 @@ bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& 
   return true;
 }
 
-bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, Candidate* out) {
+bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 3) return false;
   Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<double>& phi4 = prep.phi4;
   // Rotating to start at k cuts the link k-1 -> k and closes the cycle with the link from
   // the last segment to the first: worth it only where a long link is cut.
   std::vector<double> gaps;
@@ -223,12 +232,12 @@ bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
   return Finish(scorer, base, best, out);
 }
 
-bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
                    Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 3) return false;
-  const std::vector<int> pos = Positions(base, scorer.num_segments());
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<int>& pos = prep.pos;
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<int> places, more;
   Ordering rest;
   std::vector<double> rest_phi4;
@@ -291,12 +300,12 @@ bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums
   return true;
 }
 
-bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
                 Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
   Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<Piece> pieces;
   for (int t = 0; t < 4 * tries; ++t) {
     const int l1 = BlockLength(rng, n / 2), l2 = BlockLength(rng, n / 2);
@@ -314,13 +323,13 @@ bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& s
   return Finish(scorer, base, best, out);
 }
 
-bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
                   Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 1) return false;
-  const std::vector<int> pos = Positions(base, scorer.num_segments());
+  const std::vector<int>& pos = prep.pos;
   Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<Piece> pieces;
   std::vector<int> ends;
   for (int t = 0; t < tries; ++t) {
@@ -403,26 +412,31 @@ std::uint64_t Hash(const Ordering& o) {
   return h;
 }
 
+bool ApplyPrepared(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
+                   const Prepared& prep, const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out) {
+  const int tries = options.tries_per_move;
+  switch (move) {
+    case Move::kRemoveWorst: return RemoveWorst(scorer, ordering, sums, prep, out);
+    case Move::kAddExcluded: return AddExcluded(scorer, ordering, sums, prep, tries, rng, out);
+    case Move::kReplace: {
+      Candidate removed;
+      if (!RemoveWorst(scorer, ordering, sums, prep, &removed)) return false;
+      return AddExcluded(scorer, removed.ordering, removed.sums, Prepared(scorer, removed.ordering), tries, rng, out);
+    }
+    case Move::kRotate: return Rotate(scorer, ordering, sums, prep, out);
+    case Move::kRelocateBlock: return RelocateBlock(scorer, ordering, sums, prep, tries, rng, out);
+    case Move::kSwapBlocks: return SwapBlocks(scorer, ordering, sums, prep, tries, rng, out);
+    case Move::kReverseBlock: return ReverseBlock(scorer, ordering, sums, prep, tries, rng, out);
+    case Move::kRelocateTail: return RelocateTail(scorer, ordering, sums, rng, out);
+  }
+  return false;
+}
+
 }  // namespace
 
 bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
                const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out) {
-  const int tries = options.tries_per_move;
-  switch (move) {
-    case Move::kRemoveWorst: return RemoveWorst(scorer, ordering, sums, out);
-    case Move::kAddExcluded: return AddExcluded(scorer, ordering, sums, tries, rng, out);
-    case Move::kReplace: {
-      Candidate removed;
-      if (!RemoveWorst(scorer, ordering, sums, &removed)) return false;
-      return AddExcluded(scorer, removed.ordering, removed.sums, tries, rng, out);
-    }
-    case Move::kRotate: return Rotate(scorer, ordering, sums, out);
-    case Move::kRelocateBlock: return RelocateBlock(scorer, ordering, sums, tries, rng, out);
-    case Move::kSwapBlocks: return SwapBlocks(scorer, ordering, sums, tries, rng, out);
-    case Move::kReverseBlock: return ReverseBlock(scorer, ordering, sums, tries, rng, out);
-    case Move::kRelocateTail: return RelocateTail(scorer, ordering, sums, rng, out);
-  }
-  return false;
+  return ApplyPrepared(scorer, move, ordering, sums, Prepared(scorer, ordering), options, rng, out);
 }
 
 std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::SegmentSet& segments, int count,
@@ -551,6 +565,7 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
       pool.push_back(p);
     }
     for (const auto& p : particles) {
+      const Prepared prep(scorer, p.c.ordering);
       bool removed = false;  // m1 applied: m3 continues from its result (m1 then m2)
       Ordering removed_ordering;
       FeatureSums removed_sums;
@@ -560,9 +575,10 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
         const auto t_move = Clock::now();
         bool applied;
         if (m == static_cast<int>(Move::kReplace)) {
-          applied = removed && AddExcluded(scorer, removed_ordering, removed_sums, options.tries_per_move, rng, &c.c);
+          applied = removed && AddExcluded(scorer, removed_ordering, removed_sums, Prepared(scorer, removed_ordering),
+                                           options.tries_per_move, rng, &c.c);
         } else {
-          applied = ApplyMove(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, options, rng, &c.c);
+          applied = ApplyPrepared(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, prep, options, rng, &c.c);
         }
         result.summary.move_ms[m - 1] += std::chrono::duration<double, std::milli>(Clock::now() - t_move).count();
         if (!applied) continue;
