@@ -358,11 +358,12 @@ bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums&
 // m8 re-inserts at most this many segments: the tail holding the second end of the rope.
 constexpr int kMaxTail = 24;
 
-bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, std::mt19937& rng,
-                  Candidate* out) {
+// The cut of m8: a random place among the last kMaxTail of an ordering of n >= 2 items.
+int TailCut(std::mt19937& rng, int n) { return UniformInt(rng, std::max(1, n - kMaxTail), n - 1); }
+
+// m8 with a given cut (1 <= cut < size): deterministic.
+bool RelocateTailAt(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int cut, Candidate* out) {
   const int n = static_cast<int>(base.size());
-  if (n < 2) return false;
-  const int cut = UniformInt(rng, std::max(1, n - kMaxTail), n - 1);
   Ordering current(base.begin(), base.begin() + cut);
   FeatureSums current_sums = scorer.SumsAfter(base, sums, {Piece::Run(0, cut)});
   std::vector<int> places;
@@ -401,6 +402,13 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
   out->sums = current_sums;
   out->score = scorer.Score(current_sums);
   return true;
+}
+
+bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, std::mt19937& rng,
+                  Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 2) return false;
+  return RelocateTailAt(scorer, base, sums, TailCut(rng, n), out);
 }
 
 std::uint64_t Hash(const Ordering& o) {
@@ -529,7 +537,16 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
   struct Particle {
     Candidate c;
     int move = 0;  // 0 = kept from the previous iteration
+    // Work that need not be redone when a particle survives an iteration unchanged: m1
+    // and m4 are deterministic, and so is m8 for a given cut; their results were in the
+    // pool of an earlier iteration and lost to the particles, and since the particles
+    // only get better they would lose again. Skipping them changes nothing.
+    bool expanded = false;        // its moves ran in an earlier iteration
+    bool removed_valid = false;   // m1 applied; `removed` is its result, where m3 continues
+    Candidate removed;
+    std::uint32_t tail_cuts_tried = 0;  // bit k: m8 with the cut size - 1 - k ran
   };
+  static_assert(kMaxTail <= 32, "tail_cuts_tried has a bit per cut");
   std::vector<Particle> particles;
   const auto t_initial = Clock::now();
   for (auto& o : GreedyOrderings(scorer, segments, options.particles, options, rng)) {
@@ -564,32 +581,51 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
       p.move = 0;
       pool.push_back(p);
     }
-    for (const auto& p : particles) {
+    for (std::size_t k = 0; k < particles.size(); ++k) {
+      Particle& p = particles[k];
       const Prepared prep(scorer, p.c.ordering);
-      bool removed = false;  // m1 applied: m3 continues from its result (m1 then m2)
-      Ordering removed_ordering;
-      FeatureSums removed_sums;
+      const int n = static_cast<int>(p.c.ordering.size());
       for (int m = 1; m <= kNumMoves; ++m) {
         Particle c;
         c.move = m;
         const auto t_move = Clock::now();
-        bool applied;
-        if (m == static_cast<int>(Move::kReplace)) {
-          applied = removed && AddExcluded(scorer, removed_ordering, removed_sums, Prepared(scorer, removed_ordering),
-                                           options.tries_per_move, rng, &c.c);
+        bool applied = false;
+        const Move move = static_cast<Move>(m);
+        if (move == Move::kRemoveWorst) {
+          if (!p.expanded) {
+            applied = RemoveWorst(scorer, p.c.ordering, p.c.sums, prep, &c.c);
+            if (applied) p.removed = c.c;
+            p.removed_valid = applied;
+          }
+        } else if (move == Move::kReplace) {
+          applied = p.removed_valid && AddExcluded(scorer, p.removed.ordering, p.removed.sums,
+                                                   Prepared(scorer, p.removed.ordering), options.tries_per_move, rng,
+                                                   &c.c);
+        } else if (move == Move::kRotate) {
+          if (!p.expanded) applied = Rotate(scorer, p.c.ordering, p.c.sums, prep, &c.c);
+        } else if (move == Move::kRelocateTail) {
+          if (n >= 2) {
+            const int cut = TailCut(rng, n);
+            const std::uint32_t bit = 1u << (n - 1 - cut);
+            if (!(p.tail_cuts_tried & bit)) {
+              p.tail_cuts_tried |= bit;
+              applied = RelocateTailAt(scorer, p.c.ordering, p.c.sums, cut, &c.c);
+            }
+          }
         } else {
-          applied = ApplyPrepared(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, prep, options, rng, &c.c);
+          applied = ApplyPrepared(scorer, move, p.c.ordering, p.c.sums, prep, options, rng, &c.c);
         }
         result.summary.move_ms[m - 1] += std::chrono::duration<double, std::milli>(Clock::now() - t_move).count();
         if (!applied) continue;
-        if (m == static_cast<int>(Move::kRemoveWorst)) {
-          removed = true;
-          removed_ordering = c.c.ordering;
-          removed_sums = c.c.sums;
-        }
         if (options.score_bonus) c.c.score += options.score_bonus(c.c.ordering);
         pool.push_back(std::move(c));
       }
+      p.expanded = true;
+      Particle& kept = pool[k];  // the copy of p carried into the pool
+      kept.expanded = true;
+      kept.removed_valid = p.removed_valid;
+      kept.removed = p.removed;
+      kept.tail_cuts_tried = p.tail_cuts_tried;
     }
     std::stable_sort(pool.begin(), pool.end(), by_score);
     particles.clear();
