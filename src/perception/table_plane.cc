@@ -32,25 +32,43 @@ std::string ToString(TableStatus status) {
 
 namespace {
 
-bool Finite(const Eigen::Vector3f& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+// x - x is 0 for finite x and NaN for infinities and NaN: one branch-free test per point
+// (this runs over every pixel).
+bool Finite(const Eigen::Vector3f& p) { return (p.x() - p.x()) + (p.y() - p.y()) + (p.z() - p.z()) == 0.0f; }
 
-// Least-squares plane through the points with the given indices: the normal is the
-// eigenvector of the smallest eigenvalue of their covariance.
-bool FitLeastSquares(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& indices,
-                     Eigen::Vector3d* normal, Eigen::Vector3d* centroid) {
-  if (indices.size() < 3) return false;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (int i : indices) mean += points[i].cast<double>();
-  mean /= static_cast<double>(indices.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (int i : indices) {
-    const Eigen::Vector3d d = points[i].cast<double>() - mean;
-    cov += d * d.transpose();
+// Least-squares plane through the points within `tolerance` of the plane n . p + offset
+// = 0: the normal is the eigenvector of the smallest eigenvalue of their covariance. One
+// pass; the moments are taken about the first point, which keeps their differences exact
+// enough at table distances.
+bool FitLeastSquares(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& n, double offset,
+                     double tolerance, Eigen::Vector3d* normal, Eigen::Vector3d* centroid) {
+  if (points.empty()) return false;
+  const Eigen::Vector3d ref = points.front();
+  double count = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
+  for (const auto& p : points) {
+    if (!(std::abs(n.dot(p) + offset) < tolerance)) continue;
+    const double x = p.x() - ref.x(), y = p.y() - ref.y(), z = p.z() - ref.z();
+    count += 1;
+    sx += x;
+    sy += y;
+    sz += z;
+    sxx += x * x;
+    sxy += x * y;
+    sxz += x * z;
+    syy += y * y;
+    syz += y * z;
+    szz += z * z;
   }
+  if (count < 3) return false;
+  const Eigen::Vector3d mean(sx / count, sy / count, sz / count);
+  Eigen::Matrix3d cov;
+  cov << sxx / count, sxy / count, sxz / count, sxy / count, syy / count, syz / count, sxz / count, syz / count,
+      szz / count;
+  cov -= mean * mean.transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
   if (solver.info() != Eigen::Success) return false;
   *normal = solver.eigenvectors().col(0).normalized();
-  *centroid = mean;
+  *centroid = mean + ref;
   return normal->allFinite();
 }
 
@@ -60,39 +78,67 @@ TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& points_C, const Tab
                          const Eigen::Vector3d& sensor_C) {
   Validate(options);
   TablePlane result;
-  std::vector<int> finite;
-  finite.reserve(points_C.size());
-  for (int i = 0; i < static_cast<int>(points_C.size()); ++i)
-    if (Finite(points_C[i])) finite.push_back(i);
-  result.finite_count = static_cast<int>(finite.size());
-  if (finite.size() < 3) {
+  int finite_count = 0;
+  for (const auto& p : points_C) finite_count += Finite(p);
+  result.finite_count = finite_count;
+  if (finite_count < 3) {
     result.status = TableStatus::kEmptyCloud;
     return result;
   }
 
-  // RANSAC on an even subsample: a table fills a large part of the view, so a few
-  // thousand points decide between hypotheses as well as all of them.
-  const int stride = std::max<int>(1, static_cast<int>(finite.size()) / options.max_sample_points);
-  std::vector<Eigen::Vector3d> sample;
-  for (std::size_t k = 0; k < finite.size(); k += stride) sample.push_back(points_C[finite[k]].cast<double>());
+  // RANSAC on an even subsample of the finite points, and the least-squares refinement
+  // on another (20000 points): a table fills a large part of the view, so a few thousand
+  // points decide between hypotheses as well as all of them, and a plane from the
+  // inliers of 20000 is as good as from all. Both are copied out in one pass, contiguous,
+  // the RANSAC sample in single precision (distances are compared with millimetres, far
+  // above float's resolution at table distances) so that counting vectorises.
+  const int stride = std::max(1, finite_count / options.max_sample_points);
+  const int spread_stride = std::max(1, finite_count / 20000);
+  std::vector<float> sx, sy, sz;
+  std::vector<Eigen::Vector3d> spread;
+  sx.reserve(finite_count / stride + 1);
+  sy.reserve(finite_count / stride + 1);
+  sz.reserve(finite_count / stride + 1);
+  spread.reserve(finite_count / spread_stride + 1);
+  {
+    // Countdowns rather than rank % stride: a division per point cost more than the rest.
+    int to_sample = 0, to_spread = 0;
+    for (const auto& p : points_C) {
+      if (!Finite(p)) continue;
+      if (to_sample-- == 0) {
+        sx.push_back(p.x());
+        sy.push_back(p.y());
+        sz.push_back(p.z());
+        to_sample = stride - 1;
+      }
+      if (to_spread-- == 0) {
+        spread.push_back(p.cast<double>());
+        to_spread = spread_stride - 1;
+      }
+    }
+  }
+  const int sample_size = static_cast<int>(sx.size());
   std::mt19937 rng(options.seed);
-  std::uniform_int_distribution<int> pick(0, static_cast<int>(sample.size()) - 1);
+  std::uniform_int_distribution<int> pick(0, sample_size - 1);
+  auto sample_point = [&](int k) { return Eigen::Vector3d(sx[k], sy[k], sz[k]); };
   int best_count = 0;
   Eigen::Vector3d best_n = Eigen::Vector3d::UnitZ();
   double best_offset = 0;
+  const float tol = static_cast<float>(options.inlier_distance_m);
   for (int it = 0; it < options.ransac_iterations; ++it) {
-    const Eigen::Vector3d& p0 = sample[pick(rng)];
-    const Eigen::Vector3d& p1 = sample[pick(rng)];
-    const Eigen::Vector3d& p2 = sample[pick(rng)];
+    const Eigen::Vector3d p0 = sample_point(pick(rng));
+    const Eigen::Vector3d p1 = sample_point(pick(rng));
+    const Eigen::Vector3d p2 = sample_point(pick(rng));
     Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
     const double norm = n.norm();
     // Nearly collinear triples (closer than 1 mm^2 of spanned area) define no plane.
     if (!(norm > 1e-6)) continue;
     n /= norm;
     const double offset = -n.dot(p0);
+    const float nx = static_cast<float>(n.x()), ny = static_cast<float>(n.y()), nz = static_cast<float>(n.z());
+    const float of = static_cast<float>(offset);
     int count = 0;
-    for (const auto& p : sample)
-      if (std::abs(n.dot(p) + offset) < options.inlier_distance_m) ++count;
+    for (int k = 0; k < sample_size; ++k) count += std::abs(nx * sx[k] + ny * sy[k] + nz * sz[k] + of) < tol;
     if (count > best_count) {
       best_count = count;
       best_n = n;
@@ -106,41 +152,35 @@ TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& points_C, const Tab
 
   Eigen::Vector3d n = best_n, centroid = Eigen::Vector3d::Zero();
   double offset = best_offset;
-  std::vector<int> inliers;
-  // Refinement on 20000 evenly spread points: a plane from their inliers is as good as
-  // from all of them, and each round then costs a fifteenth of a pass over a VGA cloud.
-  std::vector<int> spread;
-  {
-    const std::size_t spread_stride = std::max<std::size_t>(1, finite.size() / 20000);
-    for (std::size_t k = 0; k < finite.size(); k += spread_stride) spread.push_back(finite[k]);
-  }
   for (int round = 0; round < options.refinement_rounds; ++round) {
-    inliers.clear();
-    for (int i : spread)
-      if (std::abs(n.dot(points_C[i].cast<double>()) + offset) < options.inlier_distance_m) inliers.push_back(i);
     Eigen::Vector3d n_ls, c_ls;
-    if (!FitLeastSquares(points_C, inliers, &n_ls, &c_ls)) break;
+    if (!FitLeastSquares(spread, n, offset, options.inlier_distance_m, &n_ls, &c_ls)) break;
     n = n_ls;
     centroid = c_ls;
     offset = -n.dot(centroid);
   }
-  // The inliers among all points, in single precision (their distances are compared with
-  // millimetres, far above float's resolution at table distances).
-  inliers.clear();
+  // The inliers among all points, their centroid and distances (non-finite points fail
+  // the comparison), in single precision like RANSAC's.
+  int inlier_count = 0;
+  double sum_sq = 0;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  const bool need_centroid = options.refinement_rounds == 0 || centroid.isZero();
   {
     const Eigen::Vector3f nf = n.cast<float>();
-    const float of = static_cast<float>(offset), tol = static_cast<float>(options.inlier_distance_m);
-    for (int i : finite)
-      if (std::abs(nf.dot(points_C[i]) + of) < tol) inliers.push_back(i);
+    const float of = static_cast<float>(offset);
+    for (const auto& p : points_C) {
+      const float d = nf.dot(p) + of;
+      if (!(std::abs(d) < tol)) continue;
+      ++inlier_count;
+      sum_sq += static_cast<double>(d) * d;
+      if (need_centroid) sum += p.cast<double>();
+    }
   }
-  if (options.refinement_rounds == 0 || centroid.isZero()) {
-    centroid = Eigen::Vector3d::Zero();
-    for (int i : inliers) centroid += points_C[i].cast<double>();
-    if (!inliers.empty()) centroid /= static_cast<double>(inliers.size());
+  if (need_centroid) {
+    centroid = inlier_count > 0 ? Eigen::Vector3d(sum / inlier_count) : Eigen::Vector3d::Zero();
   }
-  result.inlier_count = static_cast<int>(inliers.size());
-  if (inliers.size() < 3 ||
-      inliers.size() < options.min_inlier_fraction * static_cast<double>(finite.size())) {
+  result.inlier_count = inlier_count;
+  if (inlier_count < 3 || inlier_count < options.min_inlier_fraction * static_cast<double>(finite_count)) {
     result.status = TableStatus::kNoTable;
     return result;
   }
@@ -149,12 +189,7 @@ TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& points_C, const Tab
     n = -n;
     offset = -offset;
   }
-  double sum_sq = 0;
-  for (int i : inliers) {
-    const double d = n.dot(points_C[i].cast<double>()) + offset;
-    sum_sq += d * d;
-  }
-  result.rms_m = std::sqrt(sum_sq / static_cast<double>(inliers.size()));
+  result.rms_m = std::sqrt(sum_sq / inlier_count);
   result.normal_C = n;
   result.offset_m = offset;
 
