@@ -5,8 +5,11 @@
 // Counters: segments, ordered segments, particle-filter iterations, peak resident memory.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
+#include <time.h>
 
+#include <algorithm>
 #include <map>
+#include <vector>
 
 #include "perception/synthetic_scene.h"
 #include "tangled/inference/infer.h"
@@ -99,38 +102,93 @@ void BM_InferTotal(benchmark::State& state) {
 }
 BENCHMARK(BM_InferTotal)->Unit(benchmark::kMillisecond);
 
-// The same on frames of the simulator (settled scenes seen by its Kinect-like camera):
-// configuration (1..10) x rope (0 nylon, 1 hose, 4 power), seed 1. The counters give each
-// stage's time of the last run and the scene's size.
-void BM_InferSimulatedFrame(benchmark::State& state) {
+const io::PointCloud& SimulatedCloud(int configuration, int rope) {
   static std::map<std::pair<int, int>, sim::RenderedFrame> frames;
-  const auto key = std::make_pair(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const auto key = std::make_pair(configuration, rope);
   if (!frames.count(key)) {
     sim::SceneSpec spec;
-    spec.configuration = key.first;
-    spec.rope = sim::AllRopeTypes()[key.second];
+    spec.configuration = configuration;
+    spec.rope = sim::AllRopeTypes()[rope];
     spec.seed = 1;
     frames[key] = sim::Scene(spec).Render(0);
   }
-  const io::PointCloud& cloud = frames[key].cloud;
+  return frames[key].cloud;
+}
+
+// CPU time of this thread (ms): the machine is shared, and wall time there counts the
+// waits for the other jobs too.
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// `tangled infer` on frames of the simulator (settled scenes seen by its Kinect-like
+// camera, 640x480): configuration (1..10) x rope (0 nylon, 1 hose, 4 power), seed 1.
+// The benchmark's time is InferRope's; the counters are the median CPU time of each
+// stage over the runs (the stages run once more each, separately, to time them: table =
+// FitTablePlane, segmentation = SegmentRope on the rope points, rope_points = the rest of
+// Perceive; ordering = Scorer + RunParticleFilter; crossings = polyline, over/under and
+// knot analysis), the scene's size, the filter's iterations, and the time of each move
+// (m1..m8, CPU of the last run's filter, from its summary) and of the greedy start.
+void BM_InferSimulatedFrame(benchmark::State& state) {
+  const io::PointCloud& cloud = SimulatedCloud(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const inference::Model model = inference::DefaultModel();
+  std::vector<double> table, rope_points, segmentation, ordering, crossings, total;
   inference::InferResult r;
-  for (auto _ : state) r = inference::InferRope(cloud, inference::DefaultModel());
-  state.counters["table_ms"] = r.perception.table_ms;
-  state.counters["rope_points_ms"] = r.perception.rope_points_ms;
-  state.counters["segmentation_ms"] = r.perception.segmentation_ms;
-  state.counters["ordering_ms"] = r.ordering_ms;
-  state.counters["crossings_ms"] = r.crossings_ms;
+  for (auto _ : state) {
+    double t = ThreadCpuMs();
+    r = inference::InferRope(cloud, model);
+    total.push_back(ThreadCpuMs() - t);
+    state.PauseTiming();
+    t = ThreadCpuMs();
+    const auto perceived = perception::Perceive(cloud);
+    const double perceive = ThreadCpuMs() - t;
+    t = ThreadCpuMs();
+    benchmark::DoNotOptimize(perception::FitTablePlane(cloud.xyz));
+    table.push_back(ThreadCpuMs() - t);
+    perception::SegmentationOptions so;
+    so.height_noise_m = perceived.height_noise_m;
+    t = ThreadCpuMs();
+    benchmark::DoNotOptimize(perception::SegmentRope(perceived.rope_points_W, so));
+    segmentation.push_back(ThreadCpuMs() - t);
+    rope_points.push_back(perceive - table.back() - segmentation.back());
+    t = ThreadCpuMs();
+    const inference::Scorer scorer(perceived.segments, model);
+    const auto filtered = inference::RunParticleFilter(scorer, perceived.segments);
+    ordering.push_back(ThreadCpuMs() - t);
+    t = ThreadCpuMs();
+    Polyline3 rope = inference::RopePolyline(perceived.segments, filtered.best);
+    std::vector<inference::CrossingEvidence> evidence;
+    benchmark::DoNotOptimize(inference::JudgeCrossings(&rope, perceived.rope_points_W, perceived.segments.rope_diameter_m,
+                                                       {}, &evidence));
+    crossings.push_back(ThreadCpuMs() - t);
+    state.ResumeTiming();
+  }
+  state.counters["table_ms"] = Median(table);
+  state.counters["rope_points_ms"] = Median(rope_points);
+  state.counters["segmentation_ms"] = Median(segmentation);
+  state.counters["ordering_ms"] = Median(ordering);
+  state.counters["crossings_ms"] = Median(crossings);
+  state.counters["total_ms"] = Median(total);
   state.counters["iterations"] = r.filter.summary.iterations;
   state.counters["initial_ms"] = r.filter.summary.initial_ms;
   for (int m = 0; m < inference::kNumMoves; ++m)
     state.counters["m" + std::to_string(m + 1) + "_ms"] = r.filter.summary.move_ms[m];
   state.counters["segments"] = static_cast<double>(r.perception.segments.segments.size());
+  state.counters["rope_pts"] = static_cast<double>(r.perception.rope_points_W.size());
   state.counters["crossings"] = static_cast<double>(r.knot.crossings.size());
   state.counters["peak_rss_MB"] = PeakRssMb();
 }
 BENCHMARK(BM_InferSimulatedFrame)
     ->Args({1, 0})->Args({4, 0})->Args({7, 0})->Args({10, 0})->Args({1, 1})->Args({10, 1})->Args({1, 4})->Args({10, 4})
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 }  // namespace
 }  // namespace tangled

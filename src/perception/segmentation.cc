@@ -7,7 +7,7 @@
 #include <limits>
 #include <numeric>
 
-#include "kd_tree_2d.h"
+#include "grid_2d.h"
 #include "tangled/core/error.h"
 
 namespace tangled::perception {
@@ -99,13 +99,6 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
     return result;
   }
 
-  internal::XYIndex index(points);
-  {
-    std::vector<double> nearest;
-    const int step = std::max(1, n / 500);
-    for (int i = 0; i < n; i += step) nearest.push_back(index.NearestOtherDistance(i));
-    result.point_spacing_m = Quantile(nearest, 0.5);
-  }
   if (options.rope_diameter_m > 0) {
     result.rope_diameter_m = options.rope_diameter_m;
   } else {
@@ -115,6 +108,16 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
     result.rope_diameter_m = std::clamp(Quantile(heights, 0.5) / 0.93, 0.003, 0.04);
   }
   const double d = result.rope_diameter_m;
+  {
+    // The spacing of the points (the median distance to the nearest other point), on a
+    // grid of 0.3 d cells (the smallest query radius below; several points per cell).
+    const internal::XYGrid coarse(points, 0.3 * d);
+    std::vector<double> nearest;
+    const int step = std::max(1, n / 500);
+    for (int i = 0; i < n; i += step)
+      nearest.push_back(coarse.NearestOtherDistance(static_cast<std::uint32_t>(i), points[i].x(), points[i].y()));
+    result.point_spacing_m = Quantile(nearest, 0.5);
+  }
   const double length = std::max(options.segment_length_diameters * d, options.min_segment_length_m);
   result.segment_length_m = length;
   // Join points across holes of a pixel or two (missing depth), never across a strand.
@@ -128,12 +131,17 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
   // millimetres alternate between steps of q and 1.5 q (2 and 3 mm), so 1.55 q is allowed,
   // though never beyond 0.45 d, below the 0.5 d by which an over strand stands above the
   // under strand.
+  const bool shadows = options.shadow_drop_diameters > 0;
+  const double query = shadows ? std::max(radius, options.shadow_radius_diameters * d) : radius;
+  // The fixed-radius queries (one per point below) go to a grid with cells of the query
+  // radius: a few times faster than the kd-tree for them.
+  const internal::XYGrid grid(points, query);
   {
     std::vector<double> steps;
     std::vector<std::pair<std::uint32_t, double>> found;
     const int stride = std::max(1, n / 1000);
     for (int i = 0; i < n; i += stride) {
-      index.Radius(points[i].x(), points[i].y(), radius, &found);
+      grid.Radius(points[i].x(), points[i].y(), radius, &found);
       for (const auto& [j, d2] : found) {
         const double dz = std::abs(points[j].z() - points[i].z());
         if (dz > 1e-5) steps.push_back(dz);
@@ -156,22 +164,29 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
     return i;
   };
   {
-    const bool shadows = options.shadow_drop_diameters > 0;
-    const double query = shadows ? std::max(radius, options.shadow_radius_diameters * d) : radius;
     const double radius_sq = radius * radius, drop = options.shadow_drop_diameters * d;
     std::vector<std::pair<std::uint32_t, double>> found;
+    std::vector<std::pair<double, int>> near;
     for (int i = 0; i < n; ++i) {
-      index.Radius(points[i].x(), points[i].y(), query, &found);
+      grid.Radius(points[i].x(), points[i].y(), query, &found);
       double highest = points[i].z();
+      // Each close pair is met from both ends: joining from the lower index suffices, and
+      // hanging the other group under i's root keeps that root for the whole list.
+      const int ri = root(i);
       for (const auto& [j, d2] : found) {
         highest = std::max(highest, points[j].z());
-        if (d2 <= radius_sq) {
-          const int a = root(i), b = root(static_cast<int>(j));
-          if (a != b) parent[a] = b;
+        if (d2 <= radius_sq && static_cast<int>(j) > i) {
+          const int rj = root(static_cast<int>(j));
+          if (rj != ri) parent[rj] = ri;
         }
         if (d2 <= radius_sq && static_cast<int>(j) != i && std::abs(points[j].z() - points[i].z()) <= max_step)
-          neighbours.push_back(static_cast<int>(j));
+          near.emplace_back(d2, static_cast<int>(j));
       }
+      // Nearest first (ties by index): region growing then visits a point's neighbours in
+      // an order of the geometry alone, not of the search structure's internals.
+      std::sort(near.begin(), near.end());
+      for (const auto& [d2, j] : near) neighbours.push_back(j);
+      near.clear();
       shadowed[i] = shadows && highest - points[i].z() > drop;
       start[i + 1] = static_cast<int>(neighbours.size());
     }
