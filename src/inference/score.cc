@@ -29,7 +29,7 @@ struct VectorView {
 
 // A vector that keeps up to 16 elements inline: moves evaluate thousands of candidates of
 // a few pieces each, and heap allocations would dominate their cost.
-template <class T>
+template <class T, std::size_t kInline = 16>
 class SmallVector {
  public:
   void push_back(const T& v) {
@@ -45,65 +45,13 @@ class SmallVector {
   T* begin() { return size_ <= kInline ? inline_.data() : heap_.data(); }
   T* end() { return begin() + size_; }
   const T& operator[](std::size_t i) const { return size_ <= kInline ? inline_[i] : heap_[i]; }
+  T& operator[](std::size_t i) { return size_ <= kInline ? inline_[i] : heap_[i]; }
   const T& back() const { return (*this)[size_ - 1]; }
 
  private:
-  static constexpr std::size_t kInline = 16;
   std::array<T, kInline> inline_{};
   std::vector<T> heap_;
   std::size_t size_ = 0;
-};
-
-// View of the ordering made of pieces of a base ordering, without building it.
-class PieceView {
- public:
-  PieceView(const Ordering& base, const std::vector<Scorer::Piece>& pieces, const std::vector<double>* phi4)
-      : base_(base), pieces_(pieces), phi4_(phi4) {
-    int total = 0;
-    for (const auto& p : pieces) {
-      starts_.push_back(total);
-      total += p.size();
-    }
-    starts_.push_back(total);
-  }
-  int size() const { return starts_.back(); }
-  int piece_start(std::size_t i) const { return starts_[i]; }
-  // A position inside a run (not at its ends) turns as it did in the base; others were
-  // maybe computed already (each is needed by a node and two edges).
-  bool Cached(int k, double* v) const {
-    for (const auto& [pos, value] : memo_)
-      if (pos == k) {
-        *v = value;
-        return true;
-      }
-    if (!phi4_) return false;
-    std::size_t i = 0;
-    while (starts_[i + 1] <= k) ++i;
-    const auto& p = pieces_[i];
-    const int o = k - starts_[i], len = p.size();
-    if (p.segment >= 0 || o < 1 || o > len - 2) return false;
-    *v = (*phi4_)[p.reversed ? p.end - 1 - o : p.begin + o];
-    return true;
-  }
-  void Remember(int k, double v) const { memo_.push_back({k, v}); }
-  OrderedSegment at(int k) const {
-    std::size_t i = 0;
-    while (starts_[i + 1] <= k) ++i;
-    const auto& p = pieces_[i];
-    if (p.segment >= 0) return {p.segment, p.segment_reversed};
-    const int o = k - starts_[i];
-    if (!p.reversed) return base_[p.begin + o];
-    OrderedSegment s = base_[p.end - 1 - o];
-    s.reversed = !s.reversed;
-    return s;
-  }
-
- private:
-  const Ordering& base_;
-  const std::vector<Scorer::Piece>& pieces_;
-  const std::vector<double>* phi4_;
-  SmallVector<int> starts_;
-  mutable SmallVector<std::pair<int, double>> memo_;
 };
 
 double Cosine(const Vec2& u, const Vec2& v) {
@@ -483,18 +431,57 @@ FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums
   subtract_outside(kept_nodes, n_old, true);
   subtract_outside(kept_edges, n_old - 1, false);
 
-  const PieceView view(base, pieces, phi4_cache);
-  const int n_new = view.size();
-  for (std::size_t i = 0; i < pieces.size(); ++i) {
-    const int len = pieces[i].size(), start = view.piece_start(i);
-    const bool run = pieces[i].segment < 0;
-    for (int o = 0; o < len; ++o) {
-      // Skip the interior, where both nodes and edges are kept.
-      if (o == 2 && len > 4) o = len - 2;
-      const int k = start + o;
-      if (!run || o < 1 || o > len - 2) AddNode(view, k, +1, &sums);
-      if (k + 1 < n_new && (!run || o < 1 || o > len - 3)) AddEdge(view, k, +1, &sums);
+  // New: only the ends of each piece (two items at each end of a run, the single
+  // segments) are listed, in order; an item inside a run keeps its turn, so only the
+  // listed ends get new turns (from their list neighbours, which are their neighbours in
+  // the new ordering) and only the edges touching a new turn are added: the mirror of
+  // what was subtracted.
+  struct Item {
+    OrderedSegment s;
+    double turn;
+    bool known;  // inside a run: turn as in base, node kept
+    bool next_adjacent = false;  // the next listed item follows it in the new ordering
+  };
+  SmallVector<Item, 32> items;
+  const VectorView base_view{base, phi4_cache};
+  for (const auto& p : pieces) {
+    if (p.segment >= 0) {
+      items.push_back({{p.segment, p.segment_reversed}, 0.0, false, true});
+      continue;
     }
+    const int len = p.end - p.begin;
+    int listed[4], count = 0;
+    for (int o : {0, 1, len - 2, len - 1})
+      if (o >= 0 && o < len && (count == 0 || o > listed[count - 1])) listed[count++] = o;
+    for (int c = 0; c < count; ++c) {
+      const int o = listed[c];
+      const int k = p.reversed ? p.end - 1 - o : p.begin + o;
+      OrderedSegment s = base[k];
+      if (p.reversed) s.reversed = !s.reversed;
+      const bool known = o >= 1 && o <= len - 2;
+      // The last listed item of a piece is followed by the next piece's first.
+      const bool adjacent = c + 1 == count || listed[c + 1] == o + 1;
+      items.push_back({s, known ? Phi4(base_view, k) : 0.0, known, adjacent});
+    }
+  }
+  const int count = static_cast<int>(items.size());
+  for (int i = 0; i < count; ++i) {
+    Item& it = items[i];
+    if (it.known) continue;
+    it.turn = Turn(i > 0 ? &items[i - 1].s : nullptr, it.s, i + 1 < count ? &items[i + 1].s : nullptr);
+    sums.included += 1;
+    sums.phi4 += it.turn;
+    sums.phi5 += it.turn * it.turn;
+  }
+  for (int i = 0; i + 1 < count; ++i) {
+    const Item &a = items[i], &b = items[i + 1];
+    if (!a.next_adjacent || (a.known && b.known)) continue;
+    const double gap = (Entry(b.s) - Exit(a.s)).norm() * inverse_diameter_;
+    const double change = std::abs(b.turn - a.turn);
+    sums.phi2 += gap;
+    sums.phi3 += gap * gap;
+    sums.phi6 += change;
+    sums.phi7 += change * change;
   }
   return sums;
 }
