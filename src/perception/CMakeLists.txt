@@ -1,5 +1,3 @@
-find_package(nanoflann REQUIRED)
 tangled_library(perception
   SOURCES perception.cc segmentation.cc table_plane.cc
-  DEPS tangled::core tangled::io Eigen3::Eigen
-  PRIVATE_DEPS nanoflann::nanoflann)
+  DEPS tangled::core tangled::io Eigen3::Eigen)
