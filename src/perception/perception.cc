@@ -128,9 +128,13 @@ PerceptionResult Perceive(const io::PointCloud& cloud, const PerceptionOptions& 
   const std::size_t n = xyz->size();
   const Eigen::Vector3f normal = result.table.normal_C.cast<float>();
   const float offset = static_cast<float>(result.table.offset_m);
-  std::vector<float> height(n, std::numeric_limits<float>::quiet_NaN());
-  for (std::size_t i = 0; i < n; ++i)
-    if (Finite((*xyz)[i])) height[i] = normal.dot((*xyz)[i]) + offset;
+  // Non-finite points get a NaN height: x - x is 0 for finite x and NaN otherwise, so the
+  // sum adds exactly 0 or NaN, without a branch (this runs over every pixel).
+  std::vector<float> height(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f& p = (*xyz)[i];
+    height[i] = (normal.dot(p) + offset) + ((p.x() - p.x()) + (p.y() - p.y()) + (p.z() - p.z()));
+  }
 
   const Eigen::Isometry3d& X_WC = result.table.X_WC;
   const double margin = options.rope.table_margin_m;
@@ -185,27 +189,43 @@ PerceptionResult Perceive(const io::PointCloud& cloud, const PerceptionOptions& 
     result.height_noise_m = count > 0 ? std::sqrt(sum_sq / count) : 0;
   }
   // The median of a window reaches `lo` only if at most half of its values are below it:
-  // counting them rejects most table pixels without sorting their windows.
-  auto median_can_reach_lo = [&](std::size_t i) {
-    const int v = static_cast<int>(i) / w, u = static_cast<int>(i) % w;
+  // counting them rejects most table pixels without sorting their windows. One gathering
+  // serves the count and the median (the same values in the same order as `smoothed`,
+  // so the same median), without bounds checks inside the image.
+  auto window_median = [&](std::size_t i, float* median) {
+    const int v = static_cast<int>(i / w), u = static_cast<int>(i % w);
     int count = 0, below = 0;
-    for (int dv = -1; dv <= 1; ++dv)
-      for (int du = -1; du <= 1; ++du) {
-        const int vv = v + dv, uu = u + du;
-        if (vv < 0 || vv >= h || uu < 0 || uu >= w) continue;
-        const float x = height[static_cast<std::size_t>(vv) * w + uu];
-        if (!std::isfinite(x)) continue;
-        ++count;
-        below += x < lo;
-      }
-    return below <= count / 2;
+    if (v > 0 && v + 1 < h && u > 0 && u + 1 < w) {
+      const float* row = height.data() + i - w - 1;
+      for (int dv = 0; dv < 3; ++dv, row += w)
+        for (int du = 0; du < 3; ++du) {
+          const float x = row[du];
+          if (!std::isfinite(x)) continue;
+          window[count++] = x;
+          below += x < lo;
+        }
+    } else {
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du) {
+          const int vv = v + dv, uu = u + du;
+          if (vv < 0 || vv >= h || uu < 0 || uu >= w) continue;
+          const float x = height[static_cast<std::size_t>(vv) * w + uu];
+          if (!std::isfinite(x)) continue;
+          window[count++] = x;
+          below += x < lo;
+        }
+    }
+    if (below > count / 2) return false;
+    std::nth_element(window, window + count / 2, window + count);
+    *median = window[count / 2];
+    return true;
   };
   for (std::size_t i = 0; i < n; ++i) {
     const float hr = height[i];
     // Smoothing lowers a height by a few noise sigmas at most; skip what cannot pass.
     if (!(hr > 0.5f * lo && hr < 2 * hi)) continue;
-    if (organised && !median_can_reach_lo(i)) continue;
-    const float hs = smoothed(i);
+    float hs = hr;
+    if (organised && !window_median(i, &hs)) continue;
     if (!(hs >= lo && hs <= hi)) continue;
     const Eigen::Vector3d p = X_WC * (*xyz)[i].cast<double>();
     if (!footprint.Near(p.x(), p.y(), 2) || tall.Near(p.x(), p.y(), 1)) continue;
