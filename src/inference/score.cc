@@ -233,12 +233,6 @@ std::array<double, kNumFeatures> Scorer::JointFeatures(const Ordering& ordering)
   return JointFeatures(Sums(ordering));
 }
 
-double Scorer::Score(const FeatureSums& sums) const {
-  const auto phi = JointFeatures(sums);
-  double psi = 0;
-  for (int k = 0; k < kNumFeatures; ++k) psi += model_.w[k] * phi[k];
-  return psi;
-}
 
 std::vector<double> Scorer::Phi4Cache(const Ordering& ordering) const {
   const VectorView view{ordering};

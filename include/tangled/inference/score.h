@@ -82,7 +82,22 @@ class Scorer {
   // Feature sums of a whole ordering, from scratch (O(n)).
   FeatureSums Sums(const Ordering& ordering) const;
   // Psi from the sums.
-  double Score(const FeatureSums& sums) const;
+  // (Inline: the moves call it for every candidate. The same operations in the same order
+  // as w . JointFeatures(sums), so the same value.)
+  double Score(const FeatureSums& sums) const {
+    const double inv_v = 1.0 / (num_segments() > 1 ? num_segments() : 1);
+    const double inv_e = sums.included > 1 ? 1.0 / (sums.included - 1) : 0.0;
+    double psi = 0;
+    psi += model_.w[0] * (sums.included * inv_v);
+    psi += model_.w[1] * (sums.phi2 * inv_e);
+    psi += model_.w[2] * (sums.phi3 * inv_e);
+    psi += model_.w[3] * (sums.phi4 * inv_v);
+    psi += model_.w[4] * (sums.phi5 * inv_v);
+    psi += model_.w[5] * (sums.phi6 * inv_e);
+    psi += model_.w[6] * (sums.phi7 * inv_e);
+    psi += model_.w[7] * 1.0;
+    return psi;
+  }
   double Score(const Ordering& ordering) const { return Score(Sums(ordering)); }
 
   // One piece of a candidate ordering built from an existing ordering `base`: either the
