@@ -37,7 +37,8 @@ const synthetic::Scene& Frame(int kind) {
       if (synthetic::WellSeparated(curve.points, o.rope_diameter_m)) break;
     }
   }
-  return frames[kind] = synthetic::Render(synthetic::LayOnTable(curve, o.rope_diameter_m, synthetic::Stacking::kRandom), o);
+  return frames[kind] = synthetic::Render(
+             synthetic::LayOnTable(curve, o.rope_diameter_m, synthetic::Stacking::kRandom), o);
 }
 
 double PeakRssMb() {
@@ -166,8 +167,8 @@ void BM_InferSimulatedFrame(benchmark::State& state) {
     t = ThreadCpuMs();
     Polyline3 rope = inference::RopePolyline(perceived.segments, filtered.best);
     std::vector<inference::CrossingEvidence> evidence;
-    benchmark::DoNotOptimize(inference::JudgeCrossings(&rope, perceived.rope_points_W, perceived.segments.rope_diameter_m,
-                                                       {}, &evidence));
+    benchmark::DoNotOptimize(inference::JudgeCrossings(
+        &rope, perceived.rope_points_W, perceived.segments.rope_diameter_m, {}, &evidence));
     crossings.push_back(ThreadCpuMs() - t);
     state.ResumeTiming();
   }

@@ -131,7 +131,8 @@ struct Prepared {
       : phi4(scorer.Phi4Cache(o)), pos(Positions(o, scorer.num_segments())) {}
 };
 
-bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, Candidate* out) {
+bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
+                 const Prepared& prep, Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
   Best best;
@@ -176,8 +177,8 @@ void PlacesNear(const Scorer& scorer, int segment, const std::vector<int>& pos, 
   places->erase(std::unique(places->begin(), places->end()), places->end());
 }
 
-bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
-                 Candidate* out) {
+bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
+                 const Prepared& prep, int tries, std::mt19937& rng, Candidate* out) {
   const int n = static_cast<int>(base.size());
   const std::vector<int>& pos = prep.pos;
   std::vector<int> excluded;
@@ -232,8 +233,8 @@ bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
   return Finish(scorer, base, best, out);
 }
 
-bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
-                   Candidate* out) {
+bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
+                   const Prepared& prep, int tries, std::mt19937& rng, Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 3) return false;
   const std::vector<int>& pos = prep.pos;
@@ -300,8 +301,8 @@ bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums
   return true;
 }
 
-bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
-                Candidate* out) {
+bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
+                const Prepared& prep, int tries, std::mt19937& rng, Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
   Best best;
@@ -323,8 +324,8 @@ bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& s
   return Finish(scorer, base, best, out);
 }
 
-bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
-                  Candidate* out) {
+bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
+                  const Prepared& prep, int tries, std::mt19937& rng, Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 1) return false;
   const std::vector<int>& pos = prep.pos;
@@ -494,7 +495,9 @@ std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::Se
     for (int direction = 0; direction < 2; ++direction) {
       while (true) {
         // Forward from the back; backward = forward from the flipped front.
-        OrderedSegment from = direction == 0 ? chain.back() : OrderedSegment{chain.front().segment, !chain.front().reversed};
+        OrderedSegment from = direction == 0
+                                  ? chain.back()
+                                  : OrderedSegment{chain.front().segment, !chain.front().reversed};
         double best = std::numeric_limits<double>::infinity();
         OrderedSegment next{-1, false};
         for (int j : reachable[2 * from.segment + from.reversed]) {
