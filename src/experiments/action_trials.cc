@@ -39,6 +39,7 @@ std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const Trial
     move.hold_s_m = a.hold_s_m;
     move.drop_xy_m = a.drop_xy_m;
     move.lift_height_m = a.lift_height_m;
+    move.hold_lift_m = a.hold_lift_m;
     try {
       t.outcome = scene.Execute(move);
     } catch (const sim::SimulationError& e) {

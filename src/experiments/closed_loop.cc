@@ -309,6 +309,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         move.hold_s_m = step.true_hold_s_m;
         move.drop_xy_m = step.drop_T;
         move.lift_height_m = a.lift_height_m;
+        move.hold_lift_m = a.hold_lift_m;
         step.outcome = scene.Execute(move);
         if (step.outcome.status == sim::ActionStatus::kRefused) continue;
         step.action = a;

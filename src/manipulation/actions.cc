@@ -19,6 +19,7 @@ constexpr double kMinClearanceDiameters = 0.05;  // floor of χ1, so χ2 stays f
 constexpr double kMaxClearanceDiameters = 50.0;  // cap of χ1 (no other rope at all)
 constexpr double kMaxArmGapDiameters = 20.0;     // cap of χ6
 constexpr int kApexSamples = 48;                 // samples of a loop searched for its apex
+constexpr double kLiftUnitM = 0.1;               // unit of χ9
 
 Vec2 Rotate(const Vec2& v, double angle_rad) {
   const double c = std::cos(angle_rad), s = std::sin(angle_rad);
@@ -32,11 +33,17 @@ struct MoveSite {
   std::vector<int> removes_ids;  // crossing ids (label - 1)
   char end = 0;
   double pick_s = 0;
-  std::vector<double> hold_s;
+  struct Hold {
+    double s = 0;       // arc length of the held point
+    double lift_m = 0;  // how high the hold gripper lifts it (0: held down)
+  };
+  std::vector<Hold> holds;
+  std::vector<double> rotations_rad;  // of the drop offset; empty: CandidateOptions::drop_rotations_rad
   Vec2 base_xy = Vec2::Zero();    // the drop is base + R(θ) · offset · scale
   Vec2 offset_xy = Vec2::Zero();
   Vec2 after_dir = Vec2::UnitX(); // "the rope after u" for χ3
   double moved_begin = 0, moved_end = 0;
+  double carry_height_m = -1;  // carry height of the pick; < 0: CandidateOptions::lift_height_m
 };
 
 class CandidateBuilder {
@@ -60,10 +67,12 @@ class CandidateBuilder {
     std::vector<Action> actions;
     for (const MoveSite& site : sites) {
       const double on_plan = OnOptimalPlan(site.removes_ids) ? 1.0 : 0.0;
-      for (double hold_s : site.hold_s) {
+      const std::vector<double>& rotations =
+          site.rotations_rad.empty() ? options_.drop_rotations_rad : site.rotations_rad;
+      for (const MoveSite::Hold& hold : site.holds) {
         for (double scale : options_.drop_scales) {
-          for (double angle : options_.drop_rotations_rad) {
-            actions.push_back(MakeAction(site, hold_s, site.base_xy + Rotate(site.offset_xy, angle) * scale,
+          for (double angle : rotations) {
+            actions.push_back(MakeAction(site, hold, site.base_xy + Rotate(site.offset_xy, angle) * scale,
                                          on_plan));
           }
         }
@@ -95,8 +104,8 @@ class CandidateBuilder {
   }
 
   // Keeps a hold point only if it lies on the rope.
-  void AddHold(double s, MoveSite* site) const {
-    if (s >= 0 && s <= curve_.length()) site->hold_s.push_back(s);
+  void AddHold(double s, MoveSite* site, double lift_m = 0) const {
+    if (s >= 0 && s <= curve_.length()) site->holds.push_back({s, lift_m});
   }
 
   void AddReidemeisterI(std::vector<MoveSite>* sites) const {
@@ -120,35 +129,46 @@ class CandidateBuilder {
       site.moved_end = s2;
       AddHold(s1 - clear_m_, &site);
       AddHold(s2 + clear_m_, &site);
-      if (!site.hold_s.empty()) sites->push_back(site);
+      if (!site.holds.empty()) sites->push_back(site);
     }
   }
 
   void AddReidemeisterII(std::vector<MoveSite>* sites) const {
+    auto cross = [](const Vec2& u, const Vec2& v) { return u.x() * v.y() - u.y() * v.x(); };
     for (auto [x, y] : knot::FindReidemeisterII(code_)) {
       const knot::RopeCrossing &cx = Crossing(x), &cy = Crossing(y);
       const double over_lo = std::min(cx.s_over_m, cy.s_over_m), over_hi = std::max(cx.s_over_m, cy.s_over_m);
       const double under_lo = std::min(cx.s_under_m, cy.s_under_m), under_hi = std::max(cx.s_under_m, cy.s_under_m);
-      // Either strand of the bigon may be moved off the other: the picked arc's middle
-      // is carried across the held arc's middle to its far side.
+      // Either strand of the bigon may be moved off the other. Its arc between the two
+      // crossings lies on one side of the held strand and the rope just beyond the
+      // crossings on the other: the arc's middle is carried to that other side, past the
+      // held arc's middle, so the whole arc ends up beside the held strand instead of
+      // across it. (Carrying it "across the held arc" instead fails on a bigon whose two
+      // arcs bend the same way, the arcs nested like a crescent.)
       for (int moving_over = 1; moving_over >= 0; --moving_over) {
         const double lo = moving_over ? over_lo : under_lo, hi = moving_over ? over_hi : under_hi;
         const double other_lo = moving_over ? under_lo : over_lo, other_hi = moving_over ? under_hi : over_hi;
+        const knot::RopeCrossing& first = (moving_over ? cx.s_over_m : cx.s_under_m) == lo ? cx : cy;
+        const double other_at_first = moving_over ? first.s_under_m : first.s_over_m;
+        const Vec2 held_tangent = curve_.TangentAt(other_at_first);
+        const Vec2 beyond = curve_.PointAt(std::max(lo - clear_m_, 0.0)).head<2>() - first.p_xy_m;
+        const double side_out = cross(held_tangent, beyond) >= 0 ? 1.0 : -1.0;
         MoveSite site{MoveType::kReidemeisterII, {x, y}};
         site.pick_s = 0.5 * (lo + hi);
         const double hold = 0.5 * (other_lo + other_hi);
         const Vec2 held_xy = curve_.PointAt(hold).head<2>();
+        const Vec2 t = curve_.TangentAt(hold);
+        const Vec2 normal = Vec2(-t.y(), t.x()) * side_out;
+        const Vec2 pick_xy = curve_.PointAt(site.pick_s).head<2>();
         site.base_xy = held_xy;
-        site.offset_xy = held_xy - curve_.PointAt(site.pick_s).head<2>();
-        if (site.offset_xy.norm() < 2 * d_) {
-          // The arcs' middles nearly coincide: push across the held strand instead.
-          const Vec2 t = curve_.TangentAt(hold);
-          site.offset_xy = Vec2(-t.y(), t.x()) * (4 * d_);
-        }
+        site.offset_xy = normal * ((pick_xy - held_xy).norm() + 4 * d_);
         site.after_dir = curve_.TangentAt(site.pick_s);
         site.moved_begin = lo;
         site.moved_end = hi;
-        AddHold(hold, &site);
+        // The under strand can only leave from beneath: the held over strand is lifted and
+        // the picked arc carried low, under it.
+        site.carry_height_m = moving_over ? options_.lift_height_m : options_.under_pass_height_m;
+        AddHold(hold, &site, moving_over ? 0.0 : options_.under_pass_hold_lift_m);
         sites->push_back(site);
       }
     }
@@ -192,14 +212,21 @@ class CandidateBuilder {
     const knot::RopeCrossing& c = Crossing(code_.visits[k].crossing);
     AddHold(c.s_over_m - clear_m_, &site);
     AddHold(c.s_over_m + clear_m_, &site);
+    // The held strand may also be lifted off the end piece, so it slides out beneath it
+    // without being pressed against the table (χ9 tells the two apart).
+    if (options_.node_deletion_hold_lift_m > 0) {
+      AddHold(c.s_over_m - clear_m_, &site, options_.node_deletion_hold_lift_m);
+      AddHold(c.s_over_m + clear_m_, &site, options_.node_deletion_hold_lift_m);
+    }
+    site.rotations_rad = options_.node_deletion_rotations_rad;
     // Or hold the rope far enough along, away from the end, that the rope between the
     // grippers stays slack through the pull (stretch ≤ 0.45): a loop held close to its
     // crossing can be pulled shut on the strand that should slide out of it. (In the
     // action trials of seed 500, χ8 < 0.5 went with progress 38 times in 38, but those
     // were figure-eight scenes; on overhands (seed 510) slack holds failed as well.)
     const double far_s = site.pick_s + sign * site.offset_xy.norm() / 0.45;
-    if (far_s > 0 && far_s < length && !NearCrossing(far_s)) site.hold_s.push_back(far_s);
-    if (site.hold_s.empty()) return;
+    if (far_s > 0 && far_s < length && !NearCrossing(far_s)) AddHold(far_s, &site);
+    if (site.holds.empty()) return;
     sites->push_back(site);
     // The same pull straight away from the knot (the crossings' centroid): dragging along
     // the rope's own direction can sweep through the knot's loops and tighten them.
@@ -213,7 +240,8 @@ class CandidateBuilder {
     }
   }
 
-  Action MakeAction(const MoveSite& site, double hold_s, const Vec2& drop_xy, double on_plan) const {
+  Action MakeAction(const MoveSite& site, const MoveSite::Hold& hold, const Vec2& drop_xy, double on_plan) const {
+    const double hold_s = hold.s;
     Action a;
     a.type = site.type;
     for (int id : site.removes_ids) a.removes.push_back(id + 1);
@@ -223,7 +251,8 @@ class CandidateBuilder {
     a.pick_W = curve_.PointAt(site.pick_s);
     a.hold_W = curve_.PointAt(hold_s);
     a.drop_xy_m = drop_xy;
-    a.lift_height_m = options_.lift_height_m;
+    a.lift_height_m = site.carry_height_m > 0 ? site.carry_height_m : options_.lift_height_m;
+    a.hold_lift_m = hold.lift_m;
     a.moved_begin_s_m = site.moved_begin;
     a.moved_end_s_m = site.moved_end;
 
@@ -242,6 +271,7 @@ class CandidateBuilder {
     a.chi[6] = on_plan;
     const double rope_between_m = std::abs(site.pick_s - hold_s);
     a.chi[7] = rope_between_m > 0 ? (drop_xy - hold_xy).norm() / rope_between_m : 10.0;
+    a.chi[8] = hold.lift_m / kLiftUnitM;
     a.score = 0;
     for (int i = 0; i < kNumActionFeatures; ++i) a.score += model_.omega[i] * a.chi[i];
 
@@ -302,6 +332,10 @@ void Validate(const CandidateOptions& o) {
   if (o.drop_scales.empty()) throw Error("CandidateOptions::drop_scales is empty; give at least one");
   for (double s : o.drop_scales)
     if (!(s > 0)) fail("drop_scales[]", s, "> 0");
+  if (!(o.node_deletion_hold_lift_m >= 0 && o.node_deletion_hold_lift_m <= 0.25))
+    fail("node_deletion_hold_lift_m", o.node_deletion_hold_lift_m, "in [0, 0.25]");
+  if (o.node_deletion_rotations_rad.empty())
+    throw Error("CandidateOptions::node_deletion_rotations_rad is empty; give at least one");
   if (o.drop_rotations_rad.empty())
     throw Error("CandidateOptions::drop_rotations_rad is empty; give at least one");
   if (!(o.crossing_clearance_diameters > 0))
@@ -309,6 +343,10 @@ void Validate(const CandidateOptions& o) {
   if (!(o.pull_margin_m >= 0)) fail("pull_margin_m", o.pull_margin_m, ">= 0");
   if (!(o.pull_factor > 0 && o.pull_factor <= 5)) fail("pull_factor", o.pull_factor, "in (0, 5]");
   if (!(o.lift_height_m > 0 && o.lift_height_m <= 0.5)) fail("lift_height_m", o.lift_height_m, "in (0, 0.5]");
+  if (!(o.under_pass_hold_lift_m > 0 && o.under_pass_hold_lift_m <= 0.25))
+    fail("under_pass_hold_lift_m", o.under_pass_hold_lift_m, "in (0, 0.25]");
+  if (!(o.under_pass_height_m > 0 && o.under_pass_height_m < o.under_pass_hold_lift_m))
+    fail("under_pass_height_m", o.under_pass_height_m, "in (0, under_pass_hold_lift_m)");
   if (!(o.max_stretch > 0 && o.max_stretch <= 1)) fail("max_stretch", o.max_stretch, "in (0, 1]");
   if ((o.workspace_min_m.array() >= o.workspace_max_m.array()).any())
     throw Error("CandidateOptions::workspace_min_m must be below workspace_max_m");

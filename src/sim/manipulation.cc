@@ -40,7 +40,8 @@ std::string ToString(ActionStatus status) {
   return "unknown";
 }
 
-ActionOutcome Scene::Execute(const PickPlaceAction& action) {
+ActionOutcome Scene::Execute(const PickPlaceAction& action, const MoveObserver& observer,
+                             double observe_every_s) {
   const ExecutionOptions& opt = options_.execution;
   opt.Validate();
   ActionOutcome out;
@@ -72,6 +73,9 @@ ActionOutcome Scene::Execute(const PickPlaceAction& action) {
                   Fmt(opt.max_lift_m) + "] m");
   }
   if (!action.drop_xy_m.allFinite()) return refuse("drop point is not finite");
+  if (!(action.hold_lift_m >= 0 && action.hold_lift_m <= opt.max_lift_m)) {
+    return refuse("hold lift " + Fmt(action.hold_lift_m) + " m is outside [0, " + Fmt(opt.max_lift_m) + "] m");
+  }
 
   // The gripper's path: up, along the via points and to above the drop point, down.
   const Vec3 start = phys.PointAt(action.pick_s_m);
@@ -99,7 +103,8 @@ ActionOutcome Scene::Execute(const PickPlaceAction& action) {
     return ProjectToPixel(camera_, Vec3(p.x(), p.y(), 0), &px) && px.x() >= m && px.y() >= m &&
            px.x() <= K.width - 1 - m && px.y() <= K.height - 1 - m;
   };
-  const Vec3 hold_point = action.hold_s_m ? phys.PointAt(*action.hold_s_m) : Vec3::Zero();
+  const Vec3 hold_rest = action.hold_s_m ? phys.PointAt(*action.hold_s_m) : Vec3::Zero();
+  const Vec3 hold_point = hold_rest + Vec3(0, 0, action.hold_s_m ? action.hold_lift_m : 0.0);
   const double allowed = action.hold_s_m
                              ? opt.max_stretch * std::abs(*action.hold_s_m - action.pick_s_m)
                              : 1e300;
@@ -129,31 +134,46 @@ ActionOutcome Scene::Execute(const PickPlaceAction& action) {
   out.status = ActionStatus::kExecuted;
   const double t0 = phys.time_s();
   const double dt = options_.physics.timestep_s;
+  double next_observation_s = 0;
+  auto observe = [&] {
+    if (!observer || phys.time_s() - t0 < next_observation_s) return;
+    observer(phys.time_s() - t0);
+    next_observation_s += std::max(observe_every_s, dt);
+  };
   if (action.hold_s_m) phys.Attach(1, *action.hold_s_m);
   phys.Attach(0, action.pick_s_m);
-  from = phys.GripperPosition(0);
-  for (const Leg& leg : legs) {
-    if (out.grasp_slipped) break;
-    const double len = (leg.to - from).norm();
-    const int steps = std::max(1, static_cast<int>(std::ceil(len / (leg.speed * dt))));
+  // Moves `gripper` in a straight line to `to` at `speed`, stepping the physics; false
+  // once a grasp has slipped.
+  auto move = [&](int gripper, const Vec3& to, double speed) {
+    const Vec3 begin = phys.GripperPosition(gripper);
+    const int steps = std::max(1, static_cast<int>(std::ceil((to - begin).norm() / (speed * dt))));
     for (int k = 1; k <= steps; ++k) {
-      phys.SetGripperPosition(0, from + (leg.to - from) * (static_cast<double>(k) / steps));
+      phys.SetGripperPosition(gripper, begin + (to - begin) * (static_cast<double>(k) / steps));
       phys.Step(1);
+      observe();
       if (phys.GraspError(0) > opt.slip_distance_m ||
           (action.hold_s_m && phys.GraspError(1) > opt.slip_distance_m)) {
         // The rope pulled out of a gripper: it is no longer held.
         out.grasp_slipped = true;
-        break;
+        return false;
       }
     }
-    from = leg.to;
+    return true;
+  };
+  const bool lift_hold = action.hold_s_m && action.hold_lift_m > 0;
+  bool held = !lift_hold || move(1, hold_point, opt.lift_speed_mps);
+  for (const Leg& leg : legs) {
+    if (!held) break;
+    held = move(0, leg.to, leg.speed);
   }
   phys.Detach(0);
+  if (held && lift_hold) move(1, phys.GripperPosition(1) - Vec3(0, 0, action.hold_lift_m), opt.lift_speed_mps);
   phys.Detach(1);
   SettleOptions settle = options_.settle;
   settle.max_time_s = opt.settle_max_time_s;
   out.settled = phys.Settle(settle).settled;
   out.simulated_time_s = phys.time_s() - t0;
+  if (observer) observer(out.simulated_time_s);
   const Vec3 rest = phys.PointAt(action.pick_s_m);
   out.drop_error_m = (rest.head<2>() - action.drop_xy_m).norm();
   out.target_reached = !out.grasp_slipped && out.drop_error_m <= opt.target_tolerance_m;

@@ -94,6 +94,46 @@ TEST(CandidateActions, BestRIIDropOfTheOverStrandClearsTheUnderStrand) {
   EXPECT_GT(checked, 0);
 }
 
+// The under strand of a bigon can only leave from beneath: its moves lift the held over
+// strand and carry the picked arc low; the over strand's moves hold the under strand down.
+TEST(CandidateActions, UnderStrandOfABigonPassesBeneathTheLiftedOverStrand) {
+  const Polyline3 rope = BigonRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  const CandidateOptions options = Options();
+  int under = 0, over = 0;
+  for (const Action& a : CandidateActions(rope, summary, {}, options)) {
+    if (a.type != MoveType::kReidemeisterII) continue;
+    if (a.pick_W.z() < a.hold_W.z()) {
+      ++under;
+      EXPECT_EQ(a.hold_lift_m, options.under_pass_hold_lift_m);
+      EXPECT_EQ(a.lift_height_m, options.under_pass_height_m);
+      EXPECT_DOUBLE_EQ(a.chi[8], options.under_pass_hold_lift_m / 0.1);
+      // Its middle (on y = 0, inside the dip's V) goes below the bottom of the dip (y =
+      // -6 cm), where the rest of the strand lies outside the V already.
+      EXPECT_LT(a.drop_xy_m.y(), -0.06);
+    } else {
+      ++over;
+      EXPECT_EQ(a.hold_lift_m, 0.0);
+      EXPECT_EQ(a.chi[8], 0.0);
+    }
+  }
+  EXPECT_GT(under, 0);
+  EXPECT_GT(over, 0);
+}
+
+TEST(CandidateActions, NodeDeletionsAreAlsoTriedWithTheHeldStrandLifted) {
+  const Polyline3 rope = OverhandRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  CandidateOptions options = Options();
+  int lifted = 0, down = 0;
+  for (const Action& a : CandidateActions(rope, summary, {}, options))
+    if (a.type == MoveType::kNodeDeletion) (a.hold_lift_m > 0 ? lifted : down)++;
+  EXPECT_GT(lifted, 0);
+  EXPECT_GT(down, lifted);  // the slack holds far along the rope stay down
+  options.node_deletion_hold_lift_m = 0;
+  for (const Action& a : CandidateActions(rope, summary, {}, options)) EXPECT_EQ(a.hold_lift_m, 0.0);
+}
+
 TEST(CandidateActions, OverhandOffersNodeDeletionsAtBothEnds) {
   const Polyline3 rope = OverhandRope();
   const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);

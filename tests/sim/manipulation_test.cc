@@ -6,6 +6,7 @@
 // docs/SIMULATION.md is from N = 200.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -92,6 +93,58 @@ TEST(Manipulation, StrandDraggedOverAnotherEndsOnTop) {
       EXPECT_LT(c.s_under_m, 0.46) << ToString(rope);  // ... over strand 1
     }
   }
+}
+
+// The same end carried low across strand 1 while the other gripper lifts strand 1 where
+// the end passes: the end must come to rest beneath it, and the lifted strand back on the
+// table. The observer sees the whole move in order, the lift included.
+TEST(Manipulation, EndCarriedBeneathALiftedStrandEndsUnderIt) {
+  // The limpest and the stiffest rope (each takes seconds to simulate).
+  for (RopeType rope : {RopeType::kNylon, RopeType::kHose}) {
+    Scene scene = UScene(rope);
+    const double length = scene.physics().rope_length_m();
+    PickPlaceAction a;
+    a.pick_s_m = length - 0.03;
+    a.hold_s_m = 0.07;
+    a.hold_lift_m = 0.07;
+    a.lift_height_m = 0.012;
+    const Vec3 hold = scene.physics().PointAt(*a.hold_s_m);
+    a.drop_xy_m = Vec2(hold.x(), -0.13);
+    std::vector<double> times;
+    double highest_hold_z = 0;
+    const ActionOutcome out = scene.Execute(
+        a,
+        [&](double t) {
+          times.push_back(t);
+          highest_hold_z = std::max(highest_hold_z, scene.physics().PointAt(*a.hold_s_m).z());
+        },
+        0.05);
+    ASSERT_EQ(out.status, ActionStatus::kExecuted) << out.reason;
+    EXPECT_FALSE(out.grasp_slipped) << ToString(rope);
+    ASSERT_GE(times.size(), 10u);
+    EXPECT_TRUE(std::is_sorted(times.begin(), times.end()));
+    EXPECT_DOUBLE_EQ(times.back(), out.simulated_time_s);
+    EXPECT_GT(highest_hold_z, hold.z() + 0.8 * a.hold_lift_m) << ToString(rope);
+    EXPECT_LT(scene.physics().PointAt(*a.hold_s_m).z(), 2 * scene.rope().diameter_m) << ToString(rope);
+    const auto crossings = knot::FindRopeCrossings(scene.Truth().centerline_W);
+    ASSERT_GE(crossings.size(), 1u) << ToString(rope);
+    for (const auto& c : crossings) {
+      EXPECT_GT(c.s_under_m, 0.6) << ToString(rope);  // strand 2, carried ...
+      EXPECT_LT(c.s_over_m, 0.46) << ToString(rope);  // ... beneath strand 1
+    }
+  }
+}
+
+TEST(Manipulation, RefusesAHoldLiftBeyondTheLimit) {
+  Scene scene = UScene(RopeType::kNylon);
+  PickPlaceAction a;
+  a.pick_s_m = 0.5;
+  a.hold_s_m = 0.2;
+  a.hold_lift_m = 1.0;
+  a.drop_xy_m = scene.physics().PointAt(0.5).head<2>();
+  const ActionOutcome out = scene.Execute(a);
+  EXPECT_EQ(out.status, ActionStatus::kRefused);
+  EXPECT_NE(out.reason.find("hold lift"), std::string::npos) << out.reason;
 }
 
 int RandomMoveCount() {

@@ -35,17 +35,19 @@ std::string ToString(MoveType type);  // "reidemeister_1", "reidemeister_2", "no
 //  χ7 1 if the move is a first step of a fewest-move untangling plan, else 0
 //  χ8 stretch: distance from the drop to the hold point over the rope between pick and
 //     hold (near 1 the move drags the held rope taut: a loop held closes on its strand)
-inline constexpr int kNumActionFeatures = 8;
+//  χ9 how high the hold gripper lifts its strand during the move (decimetres; 0 = held
+//     down on the table)
+inline constexpr int kNumActionFeatures = 9;
 using ActionFeatures = std::array<double, kNumActionFeatures>;
 
 // ω, the weights of Γ = ωᵀχ.
 struct ActionModel {
-  ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0, -1.0};
+  ActionFeatures omega = {0.0, -2.0, 0.5, 0.0, -1.0, 0.02, 3.0, -1.0, 0.0};
   std::string description = "hand-set";
 };
 
 // ω from a model file's "actions" object ({"description": .., "weights": {"chi1": ..,
-// ..., "chi7": ..}}, docs/MANIPULATION.md); the hand-set ω when the file has none.
+// ..., "chi9": ..}}, docs/EXPERIMENTS.md); the hand-set ω when the file has none.
 // `model_file` is the whole model file (data/models/default.json's format); `name` is used
 // in messages. Throws tangled::Error naming the file and the key for a malformed object,
 // a missing, unknown or non-finite weight.
@@ -80,7 +82,8 @@ struct Action {
   Vec3 pick_W = Vec3::Zero();
   Vec3 hold_W = Vec3::Zero();
   Vec2 drop_xy_m = Vec2::Zero();  // where the picked point is put down (table plane)
-  double lift_height_m = 0.05;    // height the picked point is carried at
+  double lift_height_m = 0.05;    // height the picked point is carried at, above where it lay
+  double hold_lift_m = 0;         // how high the hold point is lifted during the move; 0 = held down
   // The arc-length interval [begin, end] of the rope the move displaces.
   double moved_begin_s_m = 0, moved_end_s_m = 0;
   ActionFeatures chi = {};
@@ -107,6 +110,17 @@ struct CandidateOptions {
   double pull_margin_m = 0.04;
   // Height the picked point is carried at (m).
   double lift_height_m = 0.05;
+  // A move that passes a strand beneath another (the under strand of a bigon carried off
+  // its over strand) lifts the held over strand this high (m) and carries the picked
+  // point this low (m, above where it lay) under it.
+  double under_pass_hold_lift_m = 0.07;
+  double under_pass_height_m = 0.012;
+  // A node deletion is also tried with the held strand lifted this high (m; 0 = never).
+  double node_deletion_hold_lift_m = 0.06;
+  // Rotations of a node deletion's pull direction tried (radians): wider than for the
+  // Reidemeister moves, since a pull along the rope often drags through the knot's loops
+  // and a pull to the side that keeps clear of the rope (χ5) slides the end out as well.
+  std::vector<double> node_deletion_rotations_rad = {-1.1, -0.55, 0.0, 0.55, 1.1};
   // Feasibility: the drop must lie in this table rectangle (m, table frame).
   Vec2 workspace_min_m = Vec2(-0.45, -0.35);
   Vec2 workspace_max_m = Vec2(0.45, 0.35);

@@ -22,8 +22,12 @@ struct PickPlaceAction {
   std::vector<Vec2> via_xy_m;
   // Arc length of the rope point gripper 1 holds in place during the move; none = no hold.
   std::optional<double> hold_s_m;
-  // Height the picked point is carried at, above the table (m).
+  // Height the picked point is carried at, above where it was picked (m).
   double lift_height_m = 0.05;
+  // How high gripper 1 lifts the held point before gripper 0 moves, and keeps it until
+  // gripper 0 has put its point down (m); 0 = it holds the point in place on the table.
+  // A lifted strand leaves room under it: an end can be carried through beneath it.
+  double hold_lift_m = 0;
 };
 
 struct ExecutionOptions {

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -82,9 +83,13 @@ class Scene {
   // `folder` (created if missing), each file atomically. Returns the truth written.
   SceneTruth WriteFolder(const std::filesystem::path& folder, int frame = 0) const;
 
+  // Called during a move with the simulated time since the move began (s), every
+  // `observe_every_s` of it and once at rest; may read physics() (e.g. to record the move).
+  using MoveObserver = std::function<void(double move_time_s)>;
   // Executes a pick-and-place (see manipulation.h). Refusals and outcomes are in the
   // result; a physics failure throws SimulationError and leaves the scene unusable.
-  ActionOutcome Execute(const PickPlaceAction& action);
+  ActionOutcome Execute(const PickPlaceAction& action, const MoveObserver& observer = {},
+                        double observe_every_s = 0.1);
   // Whether every link projects into the image with `margin_px` to spare.
   bool RopeInView(double margin_px) const;
 
