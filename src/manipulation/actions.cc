@@ -129,6 +129,9 @@ class CandidateBuilder {
       site.moved_end = s2;
       AddHold(s1 - clear_m_, &site);
       AddHold(s2 + clear_m_, &site);
+      // Held that close, the loop's apex can hardly be lifted: also hold farther out.
+      for (double far : {s1 - clear_m_ - options_.lift_height_m, s2 + clear_m_ + options_.lift_height_m})
+        if (!NearCrossing(far)) AddHold(far, &site);
       if (!site.holds.empty()) sites->push_back(site);
     }
   }
@@ -277,11 +280,16 @@ class CandidateBuilder {
 
     // Feasibility, judged before anything moves.
     const double rope_between = std::abs(site.pick_s - hold_s);
+    // The grippers are farthest apart at an end of the carry, at its height: the picked
+    // point lifted above where it lay or above the drop, the held one at its own lift.
+    const Vec3 hold_3 = a.hold_W + Vec3(0, 0, a.hold_lift_m);
+    const double apart = std::max((a.pick_W + Vec3(0, 0, a.lift_height_m) - hold_3).norm(),
+                                  (Vec3(drop_xy.x(), drop_xy.y(), a.pick_W.z() + a.lift_height_m) - hold_3).norm());
     if ((drop_xy.array() < options_.workspace_min_m.array()).any() ||
         (drop_xy.array() > options_.workspace_max_m.array()).any()) {
       a.feasible = false;
       a.infeasible_reason = "drop point outside the workspace";
-    } else if ((drop_xy - hold_xy).norm() > options_.max_stretch * rope_between) {
+    } else if (apart > options_.max_stretch * rope_between) {
       a.feasible = false;
       a.infeasible_reason = "would stretch the rope between the grippers";
     } else if (rope_between < 2 * clear_m_) {
@@ -319,6 +327,7 @@ std::string Describe(const Action& a) {
   out << " (crossings";
   for (int label : a.removes) out << ' ' << label;
   out << ")";
+  if (a.hold_lift_m > 0) out << ", held strand lifted " << std::lround(a.hold_lift_m * 100) << " cm";
   return out.str();
 }
 

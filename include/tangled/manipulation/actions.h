@@ -135,7 +135,8 @@ struct CandidateOptions {
 // Throws tangled::Error naming the field when an option is out of range.
 void Validate(const CandidateOptions& options);
 
-// "node_deletion at end B (crossings 3)", "reidemeister_2 (crossings 2 3)".
+// "node_deletion at end B (crossings 3)", "reidemeister_2 (crossings 2 3), held strand
+// lifted 7 cm".
 std::string Describe(const Action& action);
 
 // Every candidate action for the rope: each RI loop, each RII bigon (moving either
