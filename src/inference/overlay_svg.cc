@@ -34,11 +34,18 @@ std::string OverlaySvg(const InferResult& result, const OverlaySvgOptions& optio
         << perception::ToString(result.perception.status) << "</text></svg>\n";
     return svg.str();
   }
+  // Framed on the segments (the rope), not on every rope point: a few stray points far
+  // from the rope would otherwise shrink it to a corner of the figure.
   Vec2 lo = points.front().head<2>(), hi = lo;
-  for (const auto& p : points) {
+  const auto& segments = result.perception.segments.segments;
+  if (!segments.empty()) lo = hi = segments.front().a_W.head<2>();
+  auto grow = [&](const Vec3& p) {
     lo = lo.cwiseMin(p.head<2>());
     hi = hi.cwiseMax(p.head<2>());
-  }
+  };
+  for (const auto& seg : segments) grow(seg.a_W), grow(seg.b_W);
+  if (segments.empty())
+    for (const auto& p : points) grow(p);
   lo -= Vec2::Constant(options.margin_m);
   hi += Vec2::Constant(options.margin_m);
   const double scale = options.width_px / std::max(hi.x() - lo.x(), 1e-6);
