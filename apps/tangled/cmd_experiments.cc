@@ -44,23 +44,6 @@ std::string Point(const Vec3& p) {
   return buf;
 }
 
-nlohmann::json ActionJson(const manipulation::Action& a) {
-  nlohmann::json chi = nlohmann::json::array();
-  for (double c : a.chi) chi.push_back(c);
-  nlohmann::json j = {{"type", manipulation::ToString(a.type)},
-                      {"removes", a.removes},
-                      {"pick_m", {a.pick_W.x(), a.pick_W.y(), a.pick_W.z()}},
-                      {"drop_m", {a.drop_xy_m.x(), a.drop_xy_m.y()}},
-                      {"hold_m", {a.hold_W.x(), a.hold_W.y(), a.hold_W.z()}},
-                      {"pick_s_m", a.pick_s_m},
-                      {"hold_s_m", a.hold_s_m},
-                      {"score", a.score},
-                      {"chi", chi},
-                      {"feasible", a.feasible}};
-  if (a.end) j["end"] = std::string(1, a.end);
-  if (!a.feasible) j["infeasible_reason"] = a.infeasible_reason;
-  return j;
-}
 
 // ---- plan ---------------------------------------------------------------------------
 
@@ -86,14 +69,14 @@ int RunPlan(const PlanCliOptions& o) {
   if (o.json) {
     nlohmann::json runners = nlohmann::json::array();
     for (std::size_t i = 1; i < actions.size() && static_cast<int>(i) <= o.runners_up; ++i)
-      runners.push_back(ActionJson(actions[i]));
+      runners.push_back(manipulation::ActionJson(actions[i]));
     nlohmann::json j = {{"cloud", o.cloud},
                         {"gauss_code", r.knot.gauss_code},
                         {"knot", r.knot.knot},
                         {"untangled", {{"paper", r.knot.untangled_paper},
                                        {"rigorous", knot::ToString(r.knot.untangled_rigorous)}}},
                         {"candidates", actions.size()},
-                        {"action", has_action ? ActionJson(actions.front()) : nlohmann::json()},
+                        {"action", has_action ? manipulation::ActionJson(actions.front()) : nlohmann::json()},
                         {"runners_up", runners},
                         {"action_model", models.actions.description}};
     PrintJson(j);

@@ -373,14 +373,7 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
               {"candidates", s.candidates}};
     if (s.action) {
       const manipulation::Action& a = *s.action;
-      j["action"] = {{"type", manipulation::ToString(a.type)},
-                     {"removes", a.removes},
-                     {"end", a.end ? std::string(1, a.end) : std::string()},
-                     {"pick_m", {a.pick_W.x(), a.pick_W.y(), a.pick_W.z()}},
-                     {"drop_m", {a.drop_xy_m.x(), a.drop_xy_m.y()}},
-                     {"hold_m", {a.hold_W.x(), a.hold_W.y(), a.hold_W.z()}},
-                     {"score", a.score},
-                     {"description", manipulation::Describe(a)}};
+      j["action"] = manipulation::ActionJson(a);
       j["attempts"] = s.attempts;
       j["move_correct"] = s.move_correct;
       j["move_judgement"] = s.move_judgement;

@@ -331,6 +331,27 @@ std::string Describe(const Action& a) {
   return out.str();
 }
 
+nlohmann::json ActionJson(const Action& a) {
+  nlohmann::json chi = nlohmann::json::array();
+  for (double c : a.chi) chi.push_back(c);
+  nlohmann::json j = {{"type", ToString(a.type)},
+                      {"removes", a.removes},
+                      {"pick_m", {a.pick_W.x(), a.pick_W.y(), a.pick_W.z()}},
+                      {"drop_m", {a.drop_xy_m.x(), a.drop_xy_m.y()}},
+                      {"hold_m", {a.hold_W.x(), a.hold_W.y(), a.hold_W.z()}},
+                      {"pick_s_m", a.pick_s_m},
+                      {"hold_s_m", a.hold_s_m},
+                      {"lift_m", a.lift_height_m},
+                      {"hold_lift_m", a.hold_lift_m},
+                      {"score", a.score},
+                      {"chi", chi},
+                      {"feasible", a.feasible},
+                      {"description", Describe(a)}};
+  if (a.end) j["end"] = std::string(1, a.end);
+  if (!a.feasible) j["infeasible_reason"] = a.infeasible_reason;
+  return j;
+}
+
 void Validate(const CandidateOptions& o) {
   auto fail = [](const std::string& field, double value, const std::string& rule) {
     std::ostringstream text;

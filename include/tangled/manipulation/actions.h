@@ -135,6 +135,11 @@ struct CandidateOptions {
 // Throws tangled::Error naming the field when an option is out of range.
 void Validate(const CandidateOptions& options);
 
+// The action as JSON: type, removes, end (node deletions), pick_m / hold_m (x, y, z) and
+// drop_m (x, y) in the rope's frame, pick_s_m / hold_s_m, lift_m, hold_lift_m, score,
+// chi, feasible (+ infeasible_reason) and description (Describe).
+nlohmann::json ActionJson(const Action& action);
+
 // "node_deletion at end B (crossings 3)", "reidemeister_2 (crossings 2 3), held strand
 // lifted 7 cm".
 std::string Describe(const Action& action);
