@@ -249,6 +249,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         figures->depth = rendered.depth;
         figures->inferred_svg = inference::OverlaySvg(r);
         figures->truth_svg = scene.TopViewSvg(truth);
+        figures->rope_diameter_m = scene.rope().diameter_m;
         Eigen::Vector2i lo(rendered.depth.width, rendered.depth.height), hi(-1, -1);
         for (const auto& [pixel, s] : rendered.rope_pixels) {
           const Eigen::Vector2i uv(pixel % rendered.depth.width, pixel / rendered.depth.width);
@@ -310,7 +311,15 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         move.drop_xy_m = step.drop_T;
         move.lift_height_m = a.lift_height_m;
         move.hold_lift_m = a.hold_lift_m;
-        step.outcome = scene.Execute(move);
+        sim::Scene::MoveObserver record;
+        if (figures) {
+          figures->move.clear();
+          record = [&](double t) {
+            figures->move.push_back({t, scene.physics().JointPoints(), scene.physics().GripperPosition(0),
+                                     scene.physics().GripperPosition(1)});
+          };
+        }
+        step.outcome = scene.Execute(move, record, StepFigures::kMoveFrameInterval_s);
         if (step.outcome.status == sim::ActionStatus::kRefused) continue;
         step.action = a;
         step.move_judgement = JudgeMove(a, r.knot, X_TW, truth, tolerance_m);

@@ -101,6 +101,60 @@ th { background: #f0f0f0; }
 code { font-size: 12px; }
 )";
 
+// The executed move as a strip of small top views (simulator's table frame, x right, y
+// up, all at one scale): the rope coloured from end A (blue) to end B (red), higher
+// links drawn over lower ones, the pick gripper as a yellow dot and the hold gripper as
+// a cyan square.
+std::string MoveStrip(const StepFigures& f, double diameter_m) {
+  if (f.move.empty()) return "";
+  Vec2 lo = f.move.front().rope_W.front().head<2>(), hi = lo;
+  for (const auto& frame : f.move)
+    for (const Vec3& p : frame.rope_W) {
+      lo = lo.cwiseMin(p.head<2>());
+      hi = hi.cwiseMax(p.head<2>());
+    }
+  lo -= Vec2::Constant(0.02);
+  hi += Vec2::Constant(0.02);
+  const double cell = 220;  // px per frame, the longer side
+  const double scale = cell / std::max({hi.x() - lo.x(), hi.y() - lo.y(), 1e-3});
+  const double w = (hi.x() - lo.x()) * scale, h = (hi.y() - lo.y()) * scale + 16;
+  const int n = static_cast<int>(f.move.size()), columns = std::min(n, 8);
+  const int rows = (n + columns - 1) / columns;
+  std::ostringstream svg;
+  svg << "<svg class=\"view\" viewBox=\"0 0 " << Num(columns * w) << ' ' << Num(rows * h)
+      << "\" xmlns=\"http://www.w3.org/2000/svg\" font-family=\"sans-serif\" font-size=\"11\">";
+  const double stroke = std::max(1.5, diameter_m * scale);
+  for (int k = 0; k < n; ++k) {
+    const StepFigures::MoveFrame& frame = f.move[k];
+    const double ox = (k % columns) * w, oy = (k / columns) * h + 16;
+    auto X = [&](double x) { return Num(ox + (x - lo.x()) * scale); };
+    auto Y = [&](double y) { return Num(oy + (hi.y() - y) * scale); };
+    svg << "<text x=\"" << Num(ox + 4) << "\" y=\"" << Num(oy - 3) << "\">t = " << Num(frame.time_s) << " s</text>";
+    const Polyline3& r = frame.rope_W;
+    std::vector<int> order(r.size() > 1 ? r.size() - 1 : 0);
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::sort(order.begin(), order.end(),
+              [&](int a, int b) { return r[a].z() + r[a + 1].z() < r[b].z() + r[b + 1].z(); });
+    for (int i : order) {
+      const double t = static_cast<double>(i) / std::max<std::size_t>(order.size(), 1);
+      const std::string line = "<line x1=\"" + X(r[i].x()) + "\" y1=\"" + Y(r[i].y()) + "\" x2=\"" +
+                               X(r[i + 1].x()) + "\" y2=\"" + Y(r[i + 1].y()) + "\" stroke-linecap=\"round\" ";
+      svg << line << "stroke=\"#333\" stroke-width=\"" << Num(stroke + 1.2) << "\"/>" << line << "stroke=\"rgb("
+          << static_cast<int>(40 + 200 * t) << ",70," << static_cast<int>(240 - 200 * t) << ")\" stroke-width=\""
+          << Num(stroke) << "\"/>";
+    }
+    if (k + 1 < n) {
+      svg << "<circle cx=\"" << X(frame.pick_W.x()) << "\" cy=\"" << Y(frame.pick_W.y())
+          << "\" r=\"4\" fill=\"#ffd000\" stroke=\"black\"/>";
+      svg << "<rect x=\"" << Num(ox + (frame.hold_W.x() - lo.x()) * scale - 4) << "\" y=\""
+          << Num(oy + (hi.y() - frame.hold_W.y()) * scale - 4)
+          << "\" width=\"8\" height=\"8\" fill=\"none\" stroke=\"#00c8e0\" stroke-width=\"2\"/>";
+    }
+  }
+  svg << "</svg>";
+  return svg.str();
+}
+
 std::string YesNo(bool v) { return v ? "<span class=\"ok\">yes</span>" : "<span class=\"bad\">no</span>"; }
 
 }  // namespace
@@ -254,6 +308,12 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
          << "<figure><img src=\"" << stem
          << "_truth.svg\" alt=\"ground truth\"><figcaption>ground truth (top view, gaps at under-crossings)"
             "</figcaption></figure></div>\n";
+    if (!f.move.empty()) {
+      html << "<figure style=\"margin: 10px 0 0 0\">" << MoveStrip(f, f.rope_diameter_m)
+           << "<figcaption style=\"font-size: 12px; color: #555\">the move as simulated, every "
+           << Num(StepFigures::kMoveFrameInterval_s) << " s and at rest (truth, top view of the simulator's table; "
+              "pick gripper: yellow dot, hold gripper: cyan square)</figcaption></figure>\n";
+    }
   }
   html << "<p><small>Written by tangled. Perception never sees the ground truth; the truth is shown only to "
           "judge it.</small></p></body></html>\n";

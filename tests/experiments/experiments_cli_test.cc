@@ -91,6 +91,14 @@ TEST(UntangleCli, OneEpisodeAsJsonAndAsAReport) {
   EXPECT_NE(html.find("step0_rgb.png"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "report" / "step0_truth.svg"));
   EXPECT_TRUE(std::filesystem::exists(dir / "report" / "episode.json"));
+  // An executed move is shown as it happened, frame by frame, from t = 0 to rest.
+  const bool moved = !j["steps"].empty() && j["steps"][0].contains("action") &&
+                     j["steps"][0]["outcome"]["status"] == "executed";
+  if (moved) {
+    EXPECT_NE(html.find("the move as simulated"), std::string::npos);
+    EXPECT_NE(html.find(">t = 0.0 s<"), std::string::npos);
+    EXPECT_NE(html.find(">t = 1.0 s<"), std::string::npos);
+  }
 }
 
 TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {

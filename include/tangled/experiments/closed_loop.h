@@ -55,6 +55,16 @@ struct StepFigures {
   std::optional<Vec2> pick_px, drop_px, hold_px;
   // The image box the rope covers (pixels, inclusive), for cropping the views.
   Eigen::Vector2i rope_min_px = Eigen::Vector2i::Zero(), rope_max_px = Eigen::Vector2i::Zero();
+  // The executed move as it happened: the true rope and the grippers (simulator's table
+  // frame) every `kMoveFrameInterval_s` of simulated time and at rest.
+  struct MoveFrame {
+    double time_s = 0;
+    Polyline3 rope_W;
+    Vec3 pick_W = Vec3::Zero(), hold_W = Vec3::Zero();
+  };
+  static constexpr double kMoveFrameInterval_s = 0.5;
+  std::vector<MoveFrame> move;
+  double rope_diameter_m = 0.008;  // the simulated rope's, for drawing it
 };
 
 // One perception of the scene and what the loop did with it.
