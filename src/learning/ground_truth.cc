@@ -34,6 +34,11 @@ void Validate(const GroundTruthOptions& options) {
     m << "GroundTruthOptions::min_rope_fraction = " << options.min_rope_fraction << "; must be in (0, 1]";
     throw Error(m.str());
   }
+  if (!(options.arclength_window_lengths > 0) || !std::isfinite(options.arclength_window_lengths)) {
+    std::ostringstream m;
+    m << "GroundTruthOptions::arclength_window_lengths = " << options.arclength_window_lengths << "; must be > 0";
+    throw Error(m.str());
+  }
 }
 
 std::vector<int> GroundTruthOrdering::Ids() const {
@@ -53,9 +58,12 @@ GroundTruthOrdering TrueOrdering(const perception::PerceptionResult& perception,
   };
   std::vector<Item> items;
   const auto& segments = perception.segments.segments;
+  const double d = perception.segments.rope_diameter_m;
+  std::vector<double> s, t, inlier_s, inlier_t;
   for (int i = 0; i < static_cast<int>(segments.size()); ++i) {
     const auto& seg = segments[i];
-    std::vector<double> s, t;
+    s.clear();
+    t.clear();
     for (int k : seg.point_indices) {
       TANGLED_CHECK(k >= 0 && k < static_cast<int>(perception.rope_cloud_index.size()),
                     "segment point index outside the rope points");
@@ -68,13 +76,27 @@ GroundTruthOrdering TrueOrdering(const perception::PerceptionResult& perception,
       out.not_rope.push_back(i);
       continue;
     }
-    const double mean_s = std::accumulate(s.begin(), s.end(), 0.0) / s.size();
-    const double mean_t = std::accumulate(t.begin(), t.end(), 0.0) / t.size();
-    double cov = 0;
-    for (std::size_t k = 0; k < s.size(); ++k) cov += (s[k] - mean_s) * (t[k] - mean_t);
     std::vector<double> sorted = s;
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    items.push_back({sorted[sorted.size() / 2], {i, cov < 0}});
+    const double median_s = sorted[sorted.size() / 2];
+    // Direction from the points of this stretch of rope only: a segment at a crossing can
+    // hold a few pixels of the other strand, whose arc lengths differ by tens of
+    // centimetres and so dominated a plain covariance of position and arc length (2-3
+    // flipped segments per scene). The stretch a segment covers spans about its length.
+    const double window_m = options.arclength_window_lengths * std::max(seg.length_m, d);
+    inlier_s.clear();
+    inlier_t.clear();
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      if (std::abs(s[k] - median_s) > window_m) continue;
+      inlier_s.push_back(s[k]);
+      inlier_t.push_back(t[k]);
+    }
+    const double n = static_cast<double>(inlier_s.size());
+    const double mean_s = std::accumulate(inlier_s.begin(), inlier_s.end(), 0.0) / n;
+    const double mean_t = std::accumulate(inlier_t.begin(), inlier_t.end(), 0.0) / n;
+    double cov = 0;
+    for (std::size_t k = 0; k < inlier_s.size(); ++k) cov += (inlier_s[k] - mean_s) * (inlier_t[k] - mean_t);
+    items.push_back({median_s, {i, cov < 0}});
   }
   // Ties (two pieces of one cross-section) keep segment order, so y is deterministic.
   std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.s < b.s; });

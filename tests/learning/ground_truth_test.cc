@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "tangled/core/error.h"
@@ -57,6 +59,25 @@ TEST(GroundTruth, HandBuiltSegmentsAreSortedAndDirectedByArcLength) {
   EXPECT_LT(y.arclength_m[1], y.arclength_m[2]);
 }
 
+// A segment at a crossing holding a few pixels of the other strand (arc lengths far from
+// its own) is still directed by its own stretch of rope.
+TEST(GroundTruth, PixelsOfAnotherStrandDoNotDecideTheDirection) {
+  perception::PerceptionResult p;
+  p.segments.rope_diameter_m = 0.01;
+  AddSegment(&p, 0.0, 0.03, 0.0, 12, 100);
+  PixelArcLengths pixels;
+  for (int k = 2; k < 12; ++k) pixels[100 + k] = 0.40 + 0.0025 * (k + 0.5);  // a -> b, rising
+  pixels[100] = 1.30;  // two pixels of the strand crossing under, near end a
+  pixels[101] = 1.31;
+  const GroundTruthOrdering y = TrueOrdering(p, pixels);
+  ASSERT_EQ(y.ordering.size(), 1u);
+  EXPECT_FALSE(y.ordering[0].reversed);
+  // And laid the other way, reversed.
+  PixelArcLengths flipped;
+  for (const auto& [index, s] : pixels) flipped[index] = s > 1 ? s : 0.80 - s;
+  EXPECT_TRUE(TrueOrdering(p, flipped).ordering[0].reversed);
+}
+
 TEST(GroundTruth, RejectsMalformedRopePixels) {
   EXPECT_THROW(ParseRopePixels(nlohmann::json::object(), "t.json"), Error);
   EXPECT_THROW(ParseRopePixels({{"rope_pixels", {{1}}}}, "t.json"), Error);
@@ -68,6 +89,9 @@ TEST(GroundTruth, RejectsMalformedRopePixels) {
   GroundTruthOptions bad;
   bad.min_rope_fraction = 0;
   EXPECT_THROW(Validate(bad), Error);
+  GroundTruthOptions bad_window;
+  bad_window.arclength_window_lengths = 0;
+  EXPECT_THROW(Validate(bad_window), Error);
 }
 
 TEST(OrderingLoss, IsZeroForTheTruthWalkedEitherWayAndPositiveOtherwise) {
@@ -128,6 +152,66 @@ TEST(GroundTruth, SimulatedScenesGiveOrderingsThatWalkTheRope) {
   ASSERT_GT(links, 30);
   // Segments at a crossing may hold a few points of the other strand; allow 5 %.
   EXPECT_GE(forward_links, 0.95 * links) << forward_links << " of " << links;
+}
+
+// The nearest point of `line` (table plane) to `p` among those whose arc length is within
+// `window_m` of `s0`; returns its arc length. The window keeps the other strand at a
+// crossing out.
+double NearestArcLengthNear(const Polyline3& line, const Vec2& p, double s0, double window_m) {
+  double best_s = s0, best_d = std::numeric_limits<double>::infinity(), s = 0;
+  for (std::size_t k = 0; k + 1 < line.size(); ++k) {
+    const Vec2 a = line[k].head<2>(), b = line[k + 1].head<2>();
+    const double len = (b - a).norm();
+    const double u = len > 0 ? std::clamp((p - a).dot(b - a) / (len * len), 0.0, 1.0) : 0.0;
+    const double s_here = s + u * len;
+    const double dist = (a + u * (b - a) - p).norm();
+    if (std::abs(s_here - s0) <= window_m && dist < best_d) {
+      best_d = dist;
+      best_s = s_here;
+    }
+    s += len;
+  }
+  return best_s;
+}
+
+// Every rope segment's direction in y, checked against the simulator's centreline (not its
+// pixels): its end a maps to a smaller arc length than its end b exactly when y walks it
+// a -> b. Over 20 seeded scenes (every rope, easy to hard).
+TEST(GroundTruth, SegmentDirectionsAgreeWithTheCentrelineOverManyScenes) {
+  int checked = 0, flipped = 0, scenes = 0;
+  const sim::RopeType ropes[] = {sim::RopeType::kNylon, sim::RopeType::kHose, sim::RopeType::kManila,
+                                 sim::RopeType::kPoly, sim::RopeType::kPower};
+  for (int k = 0; k < 20; ++k) {
+    sim::SceneSpec spec;
+    spec.rope = ropes[k % 5];
+    spec.configuration = 1 + (k * 3) % 10;
+    spec.seed = 7100 + k;
+    const sim::Scene scene(spec);
+    const sim::RenderedFrame frame = scene.Render();
+    const sim::SceneTruth truth = scene.Truth();
+    const auto p = perception::Perceive(frame.cloud);
+    if (p.status != perception::PerceptionStatus::kOk) continue;
+    ++scenes;
+    const GroundTruthOrdering y = TrueOrdering(p, ParseRopePixels(scene.TruthJson(truth, frame), "truth"));
+    const Eigen::Isometry3d X_TC(scene.camera().X_WC);  // the simulator's table frame T
+    const Eigen::Isometry3d X_TW = X_TC * p.table.X_WC.inverse();
+    const double d = p.segments.rope_diameter_m;
+    for (std::size_t i = 0; i < y.ordering.size(); ++i) {
+      const auto& seg = p.segments.segments[y.ordering[i].segment];
+      if (seg.length_m < 1.5 * d) continue;  // too short for a direction to mean much
+      const double window_m = seg.length_m + 2 * d;
+      const double s_a = NearestArcLengthNear(truth.centerline_W, (X_TW * seg.a_W).head<2>(), y.arclength_m[i], window_m);
+      const double s_b = NearestArcLengthNear(truth.centerline_W, (X_TW * seg.b_W).head<2>(), y.arclength_m[i], window_m);
+      if (std::abs(s_b - s_a) < 0.5 * seg.length_m) continue;  // the centreline does not tell either
+      ++checked;
+      const bool reversed_truth = s_a > s_b;
+      if (reversed_truth != y.ordering[i].reversed) ++flipped;
+    }
+  }
+  EXPECT_GE(scenes, 18);
+  ASSERT_GT(checked, 20 * scenes);
+  // The plain covariance flipped 14 of 1734 checked segments here; the windowed one none.
+  EXPECT_LE(flipped, checked / 1000) << flipped << " of " << checked << " segments flipped";
 }
 
 }  // namespace

@@ -25,6 +25,10 @@ struct GroundTruthOptions {
   // A segment is rope when at least this share of its points are rope pixels; the rest
   // (table noise, shadows, speckle) are left out of y.
   double min_rope_fraction = 0.5;
+  // A segment's direction comes from its points whose arc length lies within this many
+  // segment lengths (at least one rope diameter) of the segment's median arc length; the
+  // others are pixels of another strand (at a crossing) and would decide the direction.
+  double arclength_window_lengths = 1.0;
 };
 
 // Throws tangled::Error naming the field and value when an option is out of range.
@@ -43,7 +47,9 @@ struct GroundTruthOrdering {
 // The true ordering of `perception`'s segments. rope_cloud_index must index the
 // organised cloud whose pixels `pixels` describes (the simulator's cloud.pcd). A segment's
 // direction is the sign of the covariance between its points' positions along a -> b and
-// their arc lengths. Throws tangled::Error for invalid options.
+// their arc lengths, over the points of its own stretch of rope (within
+// arclength_window_lengths of its median arc length). Throws tangled::Error for invalid
+// options.
 GroundTruthOrdering TrueOrdering(const perception::PerceptionResult& perception, const PixelArcLengths& pixels,
                                  const GroundTruthOptions& options = {});
 
