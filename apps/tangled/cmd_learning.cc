@@ -29,6 +29,7 @@ struct LearningCliOptions {
   int iterations = 60;
   int threads = 2;
   std::uint32_t seed = 1;
+  bool oracle_inference = false;
   bool json = false;
 };
 
@@ -53,6 +54,7 @@ learning::TrainOptions TrainOptionsFrom(const LearningCliOptions& o) {
   t.svm.threads = o.threads;
   t.svm.progress = Terminal();
   t.seed = o.seed;
+  t.oracle_adds_inference = o.oracle_inference;
   return t;
 }
 
@@ -155,6 +157,8 @@ void AddLearningCommands(CLI::App& app, Action& action) {
       ->capture_default_str();
   train->add_option("--seed", train_options->seed, "Seed of the separation oracle's search")->capture_default_str();
   train->add_option("--threads", train_options->threads, "Threads")->capture_default_str();
+  train->add_flag("--oracle-inference", train_options->oracle_inference,
+                  "Also offer the separation oracle inference's own answer under w");
   train->add_flag("--json", train_options->json, "Print the summary as JSON");
   train->callback([train_options, &action] { action = [train_options] { return RunTrain(*train_options); }; });
 
@@ -175,6 +179,8 @@ void AddLearningCommands(CLI::App& app, Action& action) {
   eval->add_option("--seed", eval_options->seed, "Seed of the fold assignment and of training")
       ->capture_default_str();
   eval->add_option("--threads", eval_options->threads, "Threads")->capture_default_str();
+  eval->add_flag("--oracle-inference", eval_options->oracle_inference,
+                 "For --folds training: also offer the separation oracle inference's own answer under w");
   eval->add_flag("--json", eval_options->json, "Print the results as JSON");
   eval->callback([eval_options, &action] {
     action = [eval_options] {

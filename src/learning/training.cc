@@ -56,8 +56,33 @@ class OrderingProblem : public StructuredProblem {
     const std::vector<int>& truth = truth_ids_[sample];
     filter.score_bonus = [&truth](const inference::Ordering& o) { return OrderingLoss(truth, o); };
     const auto result = inference::RunParticleFilter(scorer, scene.perception.segments, filter);
-    *features = ToEigen(scorer.JointFeatures(result.best));
-    return OrderingLoss(truth, result.best);
+    inference::Ordering best = result.best;
+    double best_loss = OrderingLoss(truth, best);
+    double best_value = scorer.Score(best) + best_loss;
+    if (options_.oracle_adds_inference) {
+      // The answer inference itself gives under w (its full search, no loss term): the
+      // mistakes that count at test time. The shorter loss-augmented search can miss them
+      // (long jumps a weight made cheap), and then no constraint rules them out.
+      inference::ParticleFilterOptions plain = options_.inference_filter;
+      plain.seed = filter.seed ^ 0x9e3779b9u;
+      plain.score_bonus = nullptr;
+      const auto p = inference::RunParticleFilter(scorer, scene.perception.segments, plain);
+      const double loss = OrderingLoss(truth, p.best);
+      const double value = scorer.Score(p.best) + loss;
+      if (value > best_value) {
+        best = p.best;
+        best_loss = loss;
+        best_value = value;
+      }
+    }
+    // An approximate search may return a label less violated than y itself (loss 0): then
+    // y is the most violated label found, and the constraint is not given a wrong slope.
+    if (best_value < w.dot(truth_features_[sample])) {
+      *features = truth_features_[sample];
+      return 0.0;
+    }
+    *features = ToEigen(scorer.JointFeatures(best));
+    return best_loss;
   }
 
  private:
@@ -79,6 +104,7 @@ double OrderingLoss(const std::vector<int>& truth_ids, const inference::Ordering
 void Validate(const TrainOptions& options) {
   Validate(options.svm);
   inference::Validate(options.filter);
+  inference::Validate(options.inference_filter);
 }
 
 TrainResult TrainModel(const std::vector<const LabelledScene*>& scenes, const TrainOptions& options) {

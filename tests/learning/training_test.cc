@@ -41,12 +41,13 @@ TEST(LossAugmentedSearch, AScoreBonusOfTheLossDrivesTheFilterAwayFromTheTruth) {
   EXPECT_GE(far, 9);
 }
 
-TEST(TrainModel, WeightsLearnedFromZeroRecoverHeldOutOrderings) {
+void ExpectWeightsRecoverHeldOutOrderings(bool oracle_adds_inference) {
   std::vector<LabelledScene> training = {LineScene(10, 2), LineScene(14, 3), LineScene(8, 1), LineScene(12, 4)};
   std::vector<const LabelledScene*> pointers;
   for (const auto& s : training) pointers.push_back(&s);
   TrainOptions options;
   options.svm.c = 10;
+  options.oracle_adds_inference = oracle_adds_inference;
   const TrainResult r = TrainModel(pointers, options);
   EXPECT_GT(r.model.w[0], 0.0);  // including rope pieces pays ...
   EXPECT_LT(r.model.w[1] + r.model.w[2], 0.0);  // ... long links cost
@@ -60,6 +61,13 @@ TEST(TrainModel, WeightsLearnedFromZeroRecoverHeldOutOrderings) {
   EXPECT_EQ(exact, 4);
 }
 
+TEST(TrainModel, WeightsLearnedFromZeroRecoverHeldOutOrderings) { ExpectWeightsRecoverHeldOutOrderings(false); }
+
+// The oracle that also offers inference's own answer under w trains as well.
+TEST(TrainModel, WeightsLearnedWithInferenceInTheOracleRecoverHeldOutOrderings) {
+  ExpectWeightsRecoverHeldOutOrderings(true);
+}
+
 TEST(TrainModel, RefusesNoLabelledSceneAndBadOptions) {
   LabelledScene empty;
   EXPECT_THROW(TrainModel({&empty}, {}), Error);
@@ -67,6 +75,9 @@ TEST(TrainModel, RefusesNoLabelledSceneAndBadOptions) {
   bad.svm.c = -1;
   const LabelledScene scene = LineScene(5, 0);
   EXPECT_THROW(TrainModel({&scene}, bad), Error);
+  TrainOptions bad_inference;
+  bad_inference.inference_filter.particles = 0;
+  EXPECT_THROW(TrainModel({&scene}, bad_inference), Error);
 }
 
 }  // namespace

@@ -34,6 +34,11 @@ struct TrainOptions {
     f.patience = 6;
     return f;
   }();
+  // Also offer the oracle inference's own answer under w (the filter of `inference_filter`,
+  // without the loss term) and keep whichever of the two is more violated: the
+  // loss-augmented search alone can miss the orderings inference then finds.
+  bool oracle_adds_inference = false;
+  inference::ParticleFilterOptions inference_filter;  // inference's (tangled infer's) search
   // Seed of the oracle's random choices (same seed and scenes, same weights).
   std::uint32_t seed = 1;
 };
