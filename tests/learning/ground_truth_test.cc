@@ -176,12 +176,18 @@ double NearestArcLengthNear(const Polyline3& line, const Vec2& p, double s0, dou
 
 // Every rope segment's direction in y, checked against the simulator's centreline (not its
 // pixels): its end a maps to a smaller arc length than its end b exactly when y walks it
-// a -> b. Over 20 seeded scenes (every rope, easy to hard).
+// a -> b. Over 20 seeded scenes (every rope, easy to hard; 10 under AddressSanitizer).
 TEST(GroundTruth, SegmentDirectionsAgreeWithTheCentrelineOverManyScenes) {
+  // Fewer scenes under AddressSanitizer (5x slower), still two per rope.
+#ifdef __SANITIZE_ADDRESS__
+  constexpr int kScenes = 10;
+#else
+  constexpr int kScenes = 20;
+#endif
   int checked = 0, flipped = 0, scenes = 0;
   const sim::RopeType ropes[] = {sim::RopeType::kNylon, sim::RopeType::kHose, sim::RopeType::kManila,
                                  sim::RopeType::kPoly, sim::RopeType::kPower};
-  for (int k = 0; k < 20; ++k) {
+  for (int k = 0; k < kScenes; ++k) {
     sim::SceneSpec spec;
     spec.rope = ropes[k % 5];
     spec.configuration = 1 + (k * 3) % 10;
@@ -208,7 +214,7 @@ TEST(GroundTruth, SegmentDirectionsAgreeWithTheCentrelineOverManyScenes) {
       if (reversed_truth != y.ordering[i].reversed) ++flipped;
     }
   }
-  EXPECT_GE(scenes, 18);
+  EXPECT_GE(scenes, kScenes - 2);
   ASSERT_GT(checked, 20 * scenes);
   // The plain covariance flipped 14 of 1734 checked segments here; the windowed one none.
   EXPECT_LE(flipped, checked / 1000) << flipped << " of " << checked << " segments flipped";
