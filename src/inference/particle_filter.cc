@@ -115,11 +115,27 @@ std::vector<int> Worst(const std::vector<double>& badness, int count) {
 // n of them dominated the filter's time.
 constexpr int kLocalCandidates = 16;
 
-bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, Candidate* out) {
+// Position of each segment in `o`, -1 when excluded.
+std::vector<int> Positions(const Ordering& o, int num_segments) {
+  std::vector<int> pos(num_segments, -1);
+  for (int k = 0; k < static_cast<int>(o.size()); ++k) pos[o[k].segment] = k;
+  return pos;
+}
+
+// What every move of one particle needs: the turns of the ordering and the position of
+// each segment in it, computed once per particle and iteration rather than once per move.
+struct Prepared {
+  std::vector<double> phi4;  // Scorer::Phi4Cache
+  std::vector<int> pos;      // Positions
+  Prepared(const Scorer& scorer, const Ordering& o)
+      : phi4(scorer.Phi4Cache(o)), pos(Positions(o, scorer.num_segments())) {}
+};
+
+bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
   Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<double> gaps, badness(n);
   LinkGaps(scorer, base, &gaps);
   // What leaving a segment out saves: its two links and its turn, less the link that
@@ -141,13 +157,6 @@ bool RemoveWorst(const Scorer& scorer, const Ordering& base, const FeatureSums& 
   return Finish(scorer, base, best, out);
 }
 
-// Position of each segment in `o`, -1 when excluded.
-std::vector<int> Positions(const Ordering& o, int num_segments) {
-  std::vector<int> pos(num_segments, -1);
-  for (int k = 0; k < static_cast<int>(o.size()); ++k) pos[o[k].segment] = k;
-  return pos;
-}
-
 // Places worth inserting `segment` at in an ordering of size n (place q = before item q):
 // beside each of its included neighbours, and at both ends. `pos` maps segments to their
 // places; `shift` maps a place to the coordinates of the ordering inserted into.
@@ -167,38 +176,51 @@ void PlacesNear(const Scorer& scorer, int segment, const std::vector<int>& pos, 
   places->erase(std::unique(places->begin(), places->end()), places->end());
 }
 
-bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+bool AddExcluded(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
                  Candidate* out) {
   const int n = static_cast<int>(base.size());
-  const std::vector<int> pos = Positions(base, scorer.num_segments());
+  const std::vector<int>& pos = prep.pos;
   std::vector<int> excluded;
   for (int i = 0; i < scorer.num_segments(); ++i)
     if (pos[i] < 0) excluded.push_back(i);
   if (excluded.empty()) return false;
-  Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
-  std::vector<Piece> pieces;
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<int> places;
+  double best_score = -std::numeric_limits<double>::infinity();
+  FeatureSums best_sums;
+  int best_place = -1;
+  OrderedSegment best_segment;
   for (int t = 0; t < tries; ++t) {
     const int e = excluded[UniformInt(rng, 0, static_cast<int>(excluded.size()) - 1)];
     PlacesNear(scorer, e, pos, n, [](int p) { return p; }, &places);
     for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
-        pieces.clear();
-        AddRun(&pieces, 0, q);
-        pieces.push_back(Piece::Single(e, rev));
-        AddRun(&pieces, q, n);
-        Consider(scorer, base, sums, phi4, pieces, &best);
+        const OrderedSegment segment{e, rev == 1};
+        const FeatureSums after = scorer.SumsAfterInsert(base, sums, phi4, q, segment);
+        const double score = scorer.Score(after);
+        if (score > best_score) {
+          best_score = score;
+          best_sums = after;
+          best_place = q;
+          best_segment = segment;
+        }
       }
   }
-  return Finish(scorer, base, best, out);
+  if (best_place < 0) return false;
+  out->ordering.reserve(base.size() + 1);
+  out->ordering.assign(base.begin(), base.begin() + best_place);
+  out->ordering.push_back(best_segment);
+  out->ordering.insert(out->ordering.end(), base.begin() + best_place, base.end());
+  out->sums = best_sums;
+  out->score = best_score;
+  return true;
 }
 
-bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, Candidate* out) {
+bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 3) return false;
   Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<double>& phi4 = prep.phi4;
   // Rotating to start at k cuts the link k-1 -> k and closes the cycle with the link from
   // the last segment to the first: worth it only where a long link is cut.
   std::vector<double> gaps;
@@ -210,54 +232,80 @@ bool Rotate(const Scorer& scorer, const Ordering& base, const FeatureSums& sums,
   return Finish(scorer, base, best, out);
 }
 
-bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+bool RelocateBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
                    Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 3) return false;
-  const std::vector<int> pos = Positions(base, scorer.num_segments());
-  Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
-  std::vector<Piece> pieces;
+  const std::vector<int>& pos = prep.pos;
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<int> places, more;
+  Ordering rest;
+  std::vector<double> rest_phi4;
+  double best_score = -std::numeric_limits<double>::infinity();
+  FeatureSums best_sums;
+  int best_i = -1, best_len = 0, best_q = 0;
+  bool best_rev = false;
   for (int t = 0; t < tries; ++t) {
     const int len = BlockLength(rng, n - 1);
     const int i = UniformInt(rng, 0, n - len);
-    // Places in the rest of the ordering (block removed), beside the neighbours of the
-    // block's two end segments.
+    // The rest of the ordering (block removed), its turns (changed only beside the cut)
+    // and sums; each candidate puts the block back into it at one place.
+    rest.assign(base.begin(), base.begin() + i);
+    rest.insert(rest.end(), base.begin() + i + len, base.end());
+    rest_phi4.assign(phi4.begin(), phi4.begin() + i);
+    rest_phi4.insert(rest_phi4.end(), phi4.begin() + i + len, phi4.end());
+    for (int k = std::max(0, i - 1); k <= std::min(n - len - 1, i); ++k) rest_phi4[k] = scorer.Phi4At(rest, k);
+    const FeatureSums rest_sums = scorer.SumsAfter(base, sums, {Piece::Run(0, i), Piece::Run(i + len, n)}, &phi4);
+    // Places in the rest beside the neighbours of the block's two end segments.
     auto shift = [&](int p) { return p < i ? p : (p >= i + len ? p - len : -1); };
     PlacesNear(scorer, base[i].segment, pos, n - len, shift, &places);
     PlacesNear(scorer, base[i + len - 1].segment, pos, n - len, shift, &more);
     places.insert(places.end(), more.begin(), more.end());
     std::sort(places.begin(), places.end());
     places.erase(std::unique(places.begin(), places.end()), places.end());
+    const Scorer::Run runs[2] = {scorer.MakeRun(base, phi4, i, i + len, false),
+                                 scorer.MakeRun(base, phi4, i, i + len, true)};
     for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
         if (q == i && !rev) continue;  // the ordering itself
-        pieces.clear();
-        const Piece block = Piece::Run(i, i + len, rev);
-        if (q <= i) {
-          AddRun(&pieces, 0, q);
-          pieces.push_back(block);
-          AddRun(&pieces, q, i);
-          AddRun(&pieces, i + len, n);
-        } else {
-          AddRun(&pieces, 0, i);
-          AddRun(&pieces, i + len, q + len);
-          pieces.push_back(block);
-          AddRun(&pieces, q + len, n);
+        const FeatureSums after = scorer.SumsAfterInsertRun(rest, rest_sums, rest_phi4, q, runs[rev]);
+        const double score = scorer.Score(after);
+        if (score > best_score) {
+          best_score = score;
+          best_sums = after;
+          best_i = i;
+          best_len = len;
+          best_q = q;
+          best_rev = rev == 1;
         }
-        Consider(scorer, base, sums, phi4, pieces, &best);
       }
   }
-  return Finish(scorer, base, best, out);
+  if (best_i < 0) return false;
+  std::vector<Piece> pieces;
+  const Piece block = Piece::Run(best_i, best_i + best_len, best_rev);
+  if (best_q <= best_i) {
+    AddRun(&pieces, 0, best_q);
+    pieces.push_back(block);
+    AddRun(&pieces, best_q, best_i);
+    AddRun(&pieces, best_i + best_len, n);
+  } else {
+    AddRun(&pieces, 0, best_i);
+    AddRun(&pieces, best_i + best_len, best_q + best_len);
+    pieces.push_back(block);
+    AddRun(&pieces, best_q + best_len, n);
+  }
+  out->ordering = Scorer::Assemble(base, pieces);
+  out->sums = best_sums;
+  out->score = best_score;
+  return true;
 }
 
-bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
                 Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 2) return false;
   Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<Piece> pieces;
   for (int t = 0; t < 4 * tries; ++t) {
     const int l1 = BlockLength(rng, n / 2), l2 = BlockLength(rng, n / 2);
@@ -275,13 +323,13 @@ bool SwapBlocks(const Scorer& scorer, const Ordering& base, const FeatureSums& s
   return Finish(scorer, base, best, out);
 }
 
-bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int tries, std::mt19937& rng,
+bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep, int tries, std::mt19937& rng,
                   Candidate* out) {
   const int n = static_cast<int>(base.size());
   if (n < 1) return false;
-  const std::vector<int> pos = Positions(base, scorer.num_segments());
+  const std::vector<int>& pos = prep.pos;
   Best best;
-  const std::vector<double> phi4 = scorer.Phi4Cache(base);
+  const std::vector<double>& phi4 = prep.phi4;
   std::vector<Piece> pieces;
   std::vector<int> ends;
   for (int t = 0; t < tries; ++t) {
@@ -310,14 +358,14 @@ bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums&
 // m8 re-inserts at most this many segments: the tail holding the second end of the rope.
 constexpr int kMaxTail = 24;
 
-bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, std::mt19937& rng,
-                  Candidate* out) {
+// The cut of m8: a random place among the last kMaxTail of an ordering of n >= 2 items.
+int TailCut(std::mt19937& rng, int n) { return UniformInt(rng, std::max(1, n - kMaxTail), n - 1); }
+
+// m8 with a given cut (1 <= cut < size): deterministic.
+bool RelocateTailAt(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, int cut, Candidate* out) {
   const int n = static_cast<int>(base.size());
-  if (n < 2) return false;
-  const int cut = UniformInt(rng, std::max(1, n - kMaxTail), n - 1);
   Ordering current(base.begin(), base.begin() + cut);
   FeatureSums current_sums = scorer.SumsAfter(base, sums, {Piece::Run(0, cut)});
-  std::vector<Piece> pieces;
   std::vector<int> places;
   // Positions and turns of `current`, updated after each insertion: one changes the turns
   // of the inserted segment and its two neighbours only.
@@ -326,26 +374,26 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
   for (int k = cut; k < n; ++k) {
     const int m = static_cast<int>(current.size());
     PlacesNear(scorer, base[k].segment, pos, m, [](int p) { return p; }, &places);
-    Best best;
+    double best_score = -std::numeric_limits<double>::infinity();
+    FeatureSums best_sums;
     int best_q = -1;
     bool best_rev = false;
     for (int q : places)
       for (int rev = 0; rev < 2; ++rev) {
-        pieces.clear();
-        AddRun(&pieces, 0, q);
         const bool reversed = rev ? !base[k].reversed : base[k].reversed;
-        pieces.push_back(Piece::Single(base[k].segment, reversed));
-        AddRun(&pieces, q, m);
-        const double before = best.score;
-        Consider(scorer, current, current_sums, phi4, pieces, &best);
-        if (best.score != before) {
+        const FeatureSums after =
+            scorer.SumsAfterInsert(current, current_sums, phi4, q, OrderedSegment{base[k].segment, reversed});
+        const double score = scorer.Score(after);
+        if (score > best_score) {
+          best_score = score;
+          best_sums = after;
           best_q = q;
           best_rev = reversed;
         }
       }
     if (best_q < 0) return false;  // no finite score (non-finite weights): no move
     current.insert(current.begin() + best_q, OrderedSegment{base[k].segment, best_rev});
-    current_sums = best.sums;
+    current_sums = best_sums;
     for (int i = best_q; i <= m; ++i) pos[current[i].segment] = i;
     phi4.insert(phi4.begin() + best_q, 0.0);
     for (int i = std::max(0, best_q - 1); i <= std::min(m, best_q + 1); ++i) phi4[i] = scorer.Phi4At(current, i);
@@ -354,6 +402,13 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
   out->sums = current_sums;
   out->score = scorer.Score(current_sums);
   return true;
+}
+
+bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, std::mt19937& rng,
+                  Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 2) return false;
+  return RelocateTailAt(scorer, base, sums, TailCut(rng, n), out);
 }
 
 std::uint64_t Hash(const Ordering& o) {
@@ -365,26 +420,31 @@ std::uint64_t Hash(const Ordering& o) {
   return h;
 }
 
+bool ApplyPrepared(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
+                   const Prepared& prep, const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out) {
+  const int tries = options.tries_per_move;
+  switch (move) {
+    case Move::kRemoveWorst: return RemoveWorst(scorer, ordering, sums, prep, out);
+    case Move::kAddExcluded: return AddExcluded(scorer, ordering, sums, prep, tries, rng, out);
+    case Move::kReplace: {
+      Candidate removed;
+      if (!RemoveWorst(scorer, ordering, sums, prep, &removed)) return false;
+      return AddExcluded(scorer, removed.ordering, removed.sums, Prepared(scorer, removed.ordering), tries, rng, out);
+    }
+    case Move::kRotate: return Rotate(scorer, ordering, sums, prep, out);
+    case Move::kRelocateBlock: return RelocateBlock(scorer, ordering, sums, prep, tries, rng, out);
+    case Move::kSwapBlocks: return SwapBlocks(scorer, ordering, sums, prep, tries, rng, out);
+    case Move::kReverseBlock: return ReverseBlock(scorer, ordering, sums, prep, tries, rng, out);
+    case Move::kRelocateTail: return RelocateTail(scorer, ordering, sums, rng, out);
+  }
+  return false;
+}
+
 }  // namespace
 
 bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
                const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out) {
-  const int tries = options.tries_per_move;
-  switch (move) {
-    case Move::kRemoveWorst: return RemoveWorst(scorer, ordering, sums, out);
-    case Move::kAddExcluded: return AddExcluded(scorer, ordering, sums, tries, rng, out);
-    case Move::kReplace: {
-      Candidate removed;
-      if (!RemoveWorst(scorer, ordering, sums, &removed)) return false;
-      return AddExcluded(scorer, removed.ordering, removed.sums, tries, rng, out);
-    }
-    case Move::kRotate: return Rotate(scorer, ordering, sums, out);
-    case Move::kRelocateBlock: return RelocateBlock(scorer, ordering, sums, tries, rng, out);
-    case Move::kSwapBlocks: return SwapBlocks(scorer, ordering, sums, tries, rng, out);
-    case Move::kReverseBlock: return ReverseBlock(scorer, ordering, sums, tries, rng, out);
-    case Move::kRelocateTail: return RelocateTail(scorer, ordering, sums, rng, out);
-  }
-  return false;
+  return ApplyPrepared(scorer, move, ordering, sums, Prepared(scorer, ordering), options, rng, out);
 }
 
 std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::SegmentSet& segments, int count,
@@ -477,8 +537,18 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
   struct Particle {
     Candidate c;
     int move = 0;  // 0 = kept from the previous iteration
+    // Work that need not be redone when a particle survives an iteration unchanged: m1
+    // and m4 are deterministic, and so is m8 for a given cut; their results were in the
+    // pool of an earlier iteration and lost to the particles, and since the particles
+    // only get better they would lose again. Skipping them changes nothing.
+    bool expanded = false;        // its moves ran in an earlier iteration
+    bool removed_valid = false;   // m1 applied; `removed` is its result, where m3 continues
+    Candidate removed;
+    std::uint32_t tail_cuts_tried = 0;  // bit k: m8 with the cut size - 1 - k ran
   };
+  static_assert(kMaxTail <= 32, "tail_cuts_tried has a bit per cut");
   std::vector<Particle> particles;
+  const auto t_initial = Clock::now();
   for (auto& o : GreedyOrderings(scorer, segments, options.particles, options, rng)) {
     Particle p;
     p.c.sums = scorer.Sums(o);
@@ -487,6 +557,7 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
     p.c.ordering = std::move(o);
     particles.push_back(std::move(p));
   }
+  result.summary.initial_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_initial).count();
   auto by_score = [](const Particle& a, const Particle& b) { return a.c.score > b.c.score; };
   std::sort(particles.begin(), particles.end(), by_score);
   double best = particles.front().c.score;
@@ -510,27 +581,51 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
       p.move = 0;
       pool.push_back(p);
     }
-    for (const auto& p : particles) {
-      bool removed = false;  // m1 applied: m3 continues from its result (m1 then m2)
-      Ordering removed_ordering;
-      FeatureSums removed_sums;
+    for (std::size_t k = 0; k < particles.size(); ++k) {
+      Particle& p = particles[k];
+      const Prepared prep(scorer, p.c.ordering);
+      const int n = static_cast<int>(p.c.ordering.size());
       for (int m = 1; m <= kNumMoves; ++m) {
         Particle c;
         c.move = m;
-        if (m == static_cast<int>(Move::kReplace)) {
-          if (!removed || !AddExcluded(scorer, removed_ordering, removed_sums, options.tries_per_move, rng, &c.c))
-            continue;
-        } else if (!ApplyMove(scorer, static_cast<Move>(m), p.c.ordering, p.c.sums, options, rng, &c.c)) {
-          continue;
+        const auto t_move = Clock::now();
+        bool applied = false;
+        const Move move = static_cast<Move>(m);
+        if (move == Move::kRemoveWorst) {
+          if (!p.expanded) {
+            applied = RemoveWorst(scorer, p.c.ordering, p.c.sums, prep, &c.c);
+            if (applied) p.removed = c.c;
+            p.removed_valid = applied;
+          }
+        } else if (move == Move::kReplace) {
+          applied = p.removed_valid && AddExcluded(scorer, p.removed.ordering, p.removed.sums,
+                                                   Prepared(scorer, p.removed.ordering), options.tries_per_move, rng,
+                                                   &c.c);
+        } else if (move == Move::kRotate) {
+          if (!p.expanded) applied = Rotate(scorer, p.c.ordering, p.c.sums, prep, &c.c);
+        } else if (move == Move::kRelocateTail) {
+          if (n >= 2) {
+            const int cut = TailCut(rng, n);
+            const std::uint32_t bit = 1u << (n - 1 - cut);
+            if (!(p.tail_cuts_tried & bit)) {
+              p.tail_cuts_tried |= bit;
+              applied = RelocateTailAt(scorer, p.c.ordering, p.c.sums, cut, &c.c);
+            }
+          }
+        } else {
+          applied = ApplyPrepared(scorer, move, p.c.ordering, p.c.sums, prep, options, rng, &c.c);
         }
-        if (m == static_cast<int>(Move::kRemoveWorst)) {
-          removed = true;
-          removed_ordering = c.c.ordering;
-          removed_sums = c.c.sums;
-        }
+        result.summary.move_ms[m - 1] += std::chrono::duration<double, std::milli>(Clock::now() - t_move).count();
+        if (!applied) continue;
         if (options.score_bonus) c.c.score += options.score_bonus(c.c.ordering);
         pool.push_back(std::move(c));
       }
+      p.expanded = true;
+      Particle& kept = pool[k];  // the copy of p carried into the pool
+      kept.expanded = true;
+      kept.removed_valid = p.removed_valid;
+      kept.removed = p.removed;
+      kept.tail_cuts_tried = p.tail_cuts_tried;
     }
     std::stable_sort(pool.begin(), pool.end(), by_score);
     particles.clear();

@@ -29,7 +29,7 @@ struct VectorView {
 
 // A vector that keeps up to 16 elements inline: moves evaluate thousands of candidates of
 // a few pieces each, and heap allocations would dominate their cost.
-template <class T>
+template <class T, std::size_t kInline = 16>
 class SmallVector {
  public:
   void push_back(const T& v) {
@@ -45,65 +45,13 @@ class SmallVector {
   T* begin() { return size_ <= kInline ? inline_.data() : heap_.data(); }
   T* end() { return begin() + size_; }
   const T& operator[](std::size_t i) const { return size_ <= kInline ? inline_[i] : heap_[i]; }
+  T& operator[](std::size_t i) { return size_ <= kInline ? inline_[i] : heap_[i]; }
   const T& back() const { return (*this)[size_ - 1]; }
 
  private:
-  static constexpr std::size_t kInline = 16;
   std::array<T, kInline> inline_{};
   std::vector<T> heap_;
   std::size_t size_ = 0;
-};
-
-// View of the ordering made of pieces of a base ordering, without building it.
-class PieceView {
- public:
-  PieceView(const Ordering& base, const std::vector<Scorer::Piece>& pieces, const std::vector<double>* phi4)
-      : base_(base), pieces_(pieces), phi4_(phi4) {
-    int total = 0;
-    for (const auto& p : pieces) {
-      starts_.push_back(total);
-      total += p.size();
-    }
-    starts_.push_back(total);
-  }
-  int size() const { return starts_.back(); }
-  int piece_start(std::size_t i) const { return starts_[i]; }
-  // A position inside a run (not at its ends) turns as it did in the base; others were
-  // maybe computed already (each is needed by a node and two edges).
-  bool Cached(int k, double* v) const {
-    for (const auto& [pos, value] : memo_)
-      if (pos == k) {
-        *v = value;
-        return true;
-      }
-    if (!phi4_) return false;
-    std::size_t i = 0;
-    while (starts_[i + 1] <= k) ++i;
-    const auto& p = pieces_[i];
-    const int o = k - starts_[i], len = p.size();
-    if (p.segment >= 0 || o < 1 || o > len - 2) return false;
-    *v = (*phi4_)[p.reversed ? p.end - 1 - o : p.begin + o];
-    return true;
-  }
-  void Remember(int k, double v) const { memo_.push_back({k, v}); }
-  OrderedSegment at(int k) const {
-    std::size_t i = 0;
-    while (starts_[i + 1] <= k) ++i;
-    const auto& p = pieces_[i];
-    if (p.segment >= 0) return {p.segment, p.segment_reversed};
-    const int o = k - starts_[i];
-    if (!p.reversed) return base_[p.begin + o];
-    OrderedSegment s = base_[p.end - 1 - o];
-    s.reversed = !s.reversed;
-    return s;
-  }
-
- private:
-  const Ordering& base_;
-  const std::vector<Scorer::Piece>& pieces_;
-  const std::vector<double>* phi4_;
-  SmallVector<int> starts_;
-  mutable SmallVector<std::pair<int, double>> memo_;
 };
 
 double Cosine(const Vec2& u, const Vec2& v) {
@@ -285,18 +233,166 @@ std::array<double, kNumFeatures> Scorer::JointFeatures(const Ordering& ordering)
   return JointFeatures(Sums(ordering));
 }
 
-double Scorer::Score(const FeatureSums& sums) const {
-  const auto phi = JointFeatures(sums);
-  double psi = 0;
-  for (int k = 0; k < kNumFeatures; ++k) psi += model_.w[k] * phi[k];
-  return psi;
-}
 
 std::vector<double> Scorer::Phi4Cache(const Ordering& ordering) const {
   const VectorView view{ordering};
   std::vector<double> phi4(ordering.size());
   for (int k = 0; k < view.size(); ++k) phi4[k] = Phi4(view, k);
   return phi4;
+}
+
+double Scorer::Turn(const OrderedSegment* prev, const OrderedSegment& s, const OrderedSegment* next) const {
+  // As Phi4 (the same cases in the same order, so both give the same value).
+  if (!prev && !next) return 1.0;
+  if (!prev) return Cosine(Direction(s), center_[next->segment] - center_[s.segment]);
+  if (!next) return Cosine(Direction(s), center_[s.segment] - center_[prev->segment]);
+  const Vec2& c = center_[s.segment];
+  return Cosine(c - center_[prev->segment], center_[next->segment] - c);
+}
+
+FeatureSums Scorer::SumsAfterInsert(const Ordering& base, const FeatureSums& base_sums,
+                                    const std::vector<double>& phi4, int place, const OrderedSegment& s) const {
+  const int m = static_cast<int>(base.size());
+  TANGLED_CHECK(place >= 0 && place <= m, "SumsAfterInsert: place out of range");
+  FeatureSums sums = base_sums;
+  auto node = [&](double turn, double sign) {
+    sums.included += sign > 0 ? 1 : -1;
+    sums.phi4 += sign * turn;
+    sums.phi5 += sign * turn * turn;
+  };
+  auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
+                  double sign) {
+    const double gap = (Entry(to) - Exit(from)).norm() * inverse_diameter_;
+    const double change = std::abs(turn_to - turn_from);
+    sums.phi2 += sign * gap;
+    sums.phi3 += sign * gap * gap;
+    sums.phi6 += sign * change;
+    sums.phi7 += sign * change * change;
+  };
+  // Old: the nodes place - 1 and place (the new segment's neighbours) and the edges that
+  // touch them, from place - 2 to place + 1.
+  const int lo = std::max(0, place - 2), hi = std::min(m - 1, place + 1);
+  for (int k = std::max(0, place - 1); k <= std::min(m - 1, place); ++k) node(phi4[k], -1);
+  for (int k = lo; k < hi; ++k) edge(base[k], base[k + 1], phi4[k], phi4[k + 1], -1);
+  // New: items lo..hi of base with s between place - 1 and place; the turns of s and its
+  // neighbours are new, the others' are the cached ones.
+  std::array<OrderedSegment, 5> items;
+  std::array<double, 5> turns;
+  int count = 0, at = -1;
+  for (int k = lo; k <= hi + 1; ++k) {
+    if (k == place) {
+      at = count;
+      items[count++] = s;
+    }
+    if (k <= hi) items[count++] = base[k];
+  }
+  const int first = lo, new_size = m + 1;  // items[i] is at position first + i of the new ordering
+  for (int i = 0; i < count; ++i) {
+    if (i < at - 1 || i > at + 1) {
+      turns[i] = phi4[first + i - (i > at ? 1 : 0)];
+      continue;
+    }
+    const int pos = first + i;
+    const OrderedSegment* prev = pos > 0 ? &items[i - 1] : nullptr;
+    const OrderedSegment* next = pos + 1 < new_size ? &items[i + 1] : nullptr;
+    turns[i] = Turn(prev, items[i], next);
+    node(turns[i], +1);
+  }
+  for (int i = 0; i + 1 < count; ++i) edge(items[i], items[i + 1], turns[i], turns[i + 1], +1);
+  return sums;
+}
+
+Scorer::Run Scorer::MakeRun(const Ordering& source, const std::vector<double>& source_phi4, int begin, int end,
+                            bool reversed) const {
+  TANGLED_CHECK(begin >= 0 && begin < end && end <= static_cast<int>(source.size()), "MakeRun: bad run");
+  Run run{&source, &source_phi4, begin, end, reversed, {}};
+  // Interior nodes begin + 1 .. end - 2 keep their turns (reversal flips both chords of a
+  // turn, which leaves its cosine), and the edges between two of them their gaps and
+  // turn changes.
+  for (int k = begin + 1; k <= end - 2; ++k) {
+    const double turn = source_phi4[k];
+    run.core.included += 1;
+    run.core.phi4 += turn;
+    run.core.phi5 += turn * turn;
+  }
+  for (int k = begin + 1; k + 1 <= end - 2; ++k) {
+    const double gap = (Entry(source[k + 1]) - Exit(source[k])).norm() * inverse_diameter_;
+    const double change = std::abs(source_phi4[k + 1] - source_phi4[k]);
+    run.core.phi2 += gap;
+    run.core.phi3 += gap * gap;
+    run.core.phi6 += change;
+    run.core.phi7 += change * change;
+  }
+  return run;
+}
+
+FeatureSums Scorer::SumsAfterInsertRun(const Ordering& rest, const FeatureSums& rest_sums,
+                                       const std::vector<double>& phi4, int place, const Run& run) const {
+  const int m = static_cast<int>(rest.size()), len = run.size();
+  TANGLED_CHECK(place >= 0 && place <= m, "SumsAfterInsertRun: place out of range");
+  FeatureSums sums = rest_sums;
+  sums += run.core;
+  auto node = [&](double turn, double sign) {
+    sums.included += sign > 0 ? 1 : -1;
+    sums.phi4 += sign * turn;
+    sums.phi5 += sign * turn * turn;
+  };
+  auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
+                  double sign) {
+    const double gap = (Entry(to) - Exit(from)).norm() * inverse_diameter_;
+    const double change = std::abs(turn_to - turn_from);
+    sums.phi2 += sign * gap;
+    sums.phi3 += sign * gap * gap;
+    sums.phi6 += sign * change;
+    sums.phi7 += sign * change * change;
+  };
+  // Old: the nodes place - 1 and place of `rest` and the edges that touch them.
+  const int lo = std::max(0, place - 2), hi = std::min(m - 1, place + 1);
+  for (int k = std::max(0, place - 1); k <= std::min(m - 1, place); ++k) node(phi4[k], -1);
+  for (int k = lo; k < hi; ++k) edge(rest[k], rest[k + 1], phi4[k], phi4[k + 1], -1);
+  // New: one window around each end of the run (one window for runs of 1-2 segments):
+  // items whose turn is known (cached) or recomputed, their edges recomputed.
+  auto run_item = [&](int k) {
+    if (!run.reversed) return (*run.source)[run.begin + k];
+    OrderedSegment s = (*run.source)[run.end - 1 - k];
+    s.reversed = !s.reversed;
+    return s;
+  };
+  auto run_turn = [&](int k) { return (*run.source_phi4)[run.reversed ? run.end - 1 - k : run.begin + k]; };
+  struct Item {
+    OrderedSegment s;
+    double turn;
+    bool known;
+  };
+  auto score_window = [&](const Item* items, int count) {
+    std::array<double, 8> turns;
+    for (int i = 0; i < count; ++i) {
+      if (items[i].known) {
+        turns[i] = items[i].turn;
+        continue;
+      }
+      turns[i] = Turn(i > 0 ? &items[i - 1].s : nullptr, items[i].s, i + 1 < count ? &items[i + 1].s : nullptr);
+      node(turns[i], +1);
+    }
+    for (int i = 0; i + 1 < count; ++i) edge(items[i].s, items[i + 1].s, turns[i], turns[i + 1], +1);
+  };
+  std::array<Item, 8> window;
+  int count = 0;
+  // rest[lo, place) before the run: rest[place - 1] turns anew, rest[place - 2] as before.
+  for (int k = lo; k < place; ++k) window[count++] = {rest[k], phi4[k], k < place - 1};
+  if (len <= 2) {
+    for (int k = 0; k < len; ++k) window[count++] = {run_item(k), 0, false};
+  } else {
+    window[count++] = {run_item(0), 0, false};
+    window[count++] = {run_item(1), run_turn(1), true};
+    score_window(window.data(), count);
+    count = 0;
+    window[count++] = {run_item(len - 2), run_turn(len - 2), true};
+    window[count++] = {run_item(len - 1), 0, false};
+  }
+  for (int k = place; k <= hi; ++k) window[count++] = {rest[k], phi4[k], k > place};
+  score_window(window.data(), count);
+  return sums;
 }
 
 double Scorer::Phi4At(const Ordering& ordering, int k) const { return Phi4(VectorView{ordering}, k); }
@@ -329,18 +425,57 @@ FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums
   subtract_outside(kept_nodes, n_old, true);
   subtract_outside(kept_edges, n_old - 1, false);
 
-  const PieceView view(base, pieces, phi4_cache);
-  const int n_new = view.size();
-  for (std::size_t i = 0; i < pieces.size(); ++i) {
-    const int len = pieces[i].size(), start = view.piece_start(i);
-    const bool run = pieces[i].segment < 0;
-    for (int o = 0; o < len; ++o) {
-      // Skip the interior, where both nodes and edges are kept.
-      if (o == 2 && len > 4) o = len - 2;
-      const int k = start + o;
-      if (!run || o < 1 || o > len - 2) AddNode(view, k, +1, &sums);
-      if (k + 1 < n_new && (!run || o < 1 || o > len - 3)) AddEdge(view, k, +1, &sums);
+  // New: only the ends of each piece (two items at each end of a run, the single
+  // segments) are listed, in order; an item inside a run keeps its turn, so only the
+  // listed ends get new turns (from their list neighbours, which are their neighbours in
+  // the new ordering) and only the edges touching a new turn are added: the mirror of
+  // what was subtracted.
+  struct Item {
+    OrderedSegment s;
+    double turn;
+    bool known;  // inside a run: turn as in base, node kept
+    bool next_adjacent = false;  // the next listed item follows it in the new ordering
+  };
+  SmallVector<Item, 32> items;
+  const VectorView base_view{base, phi4_cache};
+  for (const auto& p : pieces) {
+    if (p.segment >= 0) {
+      items.push_back({{p.segment, p.segment_reversed}, 0.0, false, true});
+      continue;
     }
+    const int len = p.end - p.begin;
+    int listed[4], count = 0;
+    for (int o : {0, 1, len - 2, len - 1})
+      if (o >= 0 && o < len && (count == 0 || o > listed[count - 1])) listed[count++] = o;
+    for (int c = 0; c < count; ++c) {
+      const int o = listed[c];
+      const int k = p.reversed ? p.end - 1 - o : p.begin + o;
+      OrderedSegment s = base[k];
+      if (p.reversed) s.reversed = !s.reversed;
+      const bool known = o >= 1 && o <= len - 2;
+      // The last listed item of a piece is followed by the next piece's first.
+      const bool adjacent = c + 1 == count || listed[c + 1] == o + 1;
+      items.push_back({s, known ? Phi4(base_view, k) : 0.0, known, adjacent});
+    }
+  }
+  const int count = static_cast<int>(items.size());
+  for (int i = 0; i < count; ++i) {
+    Item& it = items[i];
+    if (it.known) continue;
+    it.turn = Turn(i > 0 ? &items[i - 1].s : nullptr, it.s, i + 1 < count ? &items[i + 1].s : nullptr);
+    sums.included += 1;
+    sums.phi4 += it.turn;
+    sums.phi5 += it.turn * it.turn;
+  }
+  for (int i = 0; i + 1 < count; ++i) {
+    const Item &a = items[i], &b = items[i + 1];
+    if (!a.next_adjacent || (a.known && b.known)) continue;
+    const double gap = (Entry(b.s) - Exit(a.s)).norm() * inverse_diameter_;
+    const double change = std::abs(b.turn - a.turn);
+    sums.phi2 += gap;
+    sums.phi3 += gap * gap;
+    sums.phi6 += change;
+    sums.phi7 += change * change;
   }
   return sums;
 }

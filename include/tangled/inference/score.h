@@ -82,7 +82,22 @@ class Scorer {
   // Feature sums of a whole ordering, from scratch (O(n)).
   FeatureSums Sums(const Ordering& ordering) const;
   // Psi from the sums.
-  double Score(const FeatureSums& sums) const;
+  // (Inline: the moves call it for every candidate. The same operations in the same order
+  // as w . JointFeatures(sums), so the same value.)
+  double Score(const FeatureSums& sums) const {
+    const double inv_v = 1.0 / (num_segments() > 1 ? num_segments() : 1);
+    const double inv_e = sums.included > 1 ? 1.0 / (sums.included - 1) : 0.0;
+    double psi = 0;
+    psi += model_.w[0] * (sums.included * inv_v);
+    psi += model_.w[1] * (sums.phi2 * inv_e);
+    psi += model_.w[2] * (sums.phi3 * inv_e);
+    psi += model_.w[3] * (sums.phi4 * inv_v);
+    psi += model_.w[4] * (sums.phi5 * inv_v);
+    psi += model_.w[5] * (sums.phi6 * inv_e);
+    psi += model_.w[6] * (sums.phi7 * inv_e);
+    psi += model_.w[7] * 1.0;
+    return psi;
+  }
   double Score(const Ordering& ordering) const { return Score(Sums(ordering)); }
 
   // One piece of a candidate ordering built from an existing ordering `base`: either the
@@ -106,6 +121,34 @@ class Scorer {
   // base pass it to skip recomputing the turns inside runs.
   FeatureSums SumsAfter(const Ordering& base, const FeatureSums& base_sums, const std::vector<Piece>& pieces,
                         const std::vector<double>* phi4_cache = nullptr) const;
+  // Feature sums of `base` with segment `s` inserted before position `place` (0 <= place
+  // <= size; size = after the last), in constant time: only the turns of the inserted
+  // segment and its two neighbours change, and the edges that touch them. `phi4` is
+  // Phi4Cache(base). The same result as SumsAfter with the pieces [0, place), s,
+  // [place, size) (up to rounding), for the moves that try many insertions (m2, m3, m8).
+  FeatureSums SumsAfterInsert(const Ordering& base, const FeatureSums& base_sums, const std::vector<double>& phi4,
+                              int place, const OrderedSegment& s) const;
+  // A run source[begin, end) of an ordering (read backward, each segment flipped, when
+  // `reversed`), to be inserted elsewhere: m5 moves runs. `core` holds the features that
+  // stay the same wherever the run goes: the turns of its interior segments and the edges
+  // between them. Made by MakeRun; `source` and `source_phi4` must outlive it.
+  struct Run {
+    const Ordering* source = nullptr;
+    const std::vector<double>* source_phi4 = nullptr;
+    int begin = 0, end = 0;
+    bool reversed = false;
+    FeatureSums core;
+    int size() const { return end - begin; }
+  };
+  // `source_phi4` is Phi4Cache(source); 0 <= begin < end <= size.
+  Run MakeRun(const Ordering& source, const std::vector<double>& source_phi4, int begin, int end,
+              bool reversed) const;
+  // Feature sums of `rest` with `run` inserted before position `place` (0 <= place <=
+  // size), in constant time (only the features near the run's two ends change). `phi4` is
+  // Phi4Cache(rest); the run's segments must not be in `rest`. Equals the sums from scratch
+  // (up to rounding).
+  FeatureSums SumsAfterInsertRun(const Ordering& rest, const FeatureSums& rest_sums, const std::vector<double>& phi4,
+                                 int place, const Run& run) const;
   // phi4 at every position of `ordering`.
   std::vector<double> Phi4Cache(const Ordering& ordering) const;
   // phi4 at position k of `ordering` (0 <= k < size).
@@ -131,6 +174,9 @@ class Scorer {
   void AddNode(const View& view, int k, double sign, FeatureSums* sums) const;
   template <class View>
   void AddEdge(const View& view, int k, double sign, FeatureSums* sums) const;
+
+  // phi4 of segment `s` between `prev` and `next` (nullptr at an end of the ordering).
+  double Turn(const OrderedSegment* prev, const OrderedSegment& s, const OrderedSegment* next) const;
 
   Model model_;
   double inverse_diameter_ = 1;
