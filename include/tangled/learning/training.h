@@ -24,10 +24,9 @@ struct TrainOptions {
   SvmOptions svm;
   // The oracle's search; its seed is replaced per sample and call (from `seed`). A shorter
   // budget than inference's (the loss term keeps the search improving much longer than Psi
-  // alone). Known weakness (docs/LEARNING.md): the oracle can miss orderings that the longer
-  // inference search then finds (long jumps made cheap by a positive phi3 weight), and one
-  // fold's model of 5 collapsed on held-out scenes; inference's full budget makes training
-  // several times slower.
+  // alone). It can miss orderings that the longer inference search then finds (on the
+  // earlier simulator one fold's model collapsed that way); oracle_adds_inference guards
+  // against it. On dev seeds 200-201 neither changed the weights (docs/LEARNING.md).
   inference::ParticleFilterOptions filter = [] {
     inference::ParticleFilterOptions f;
     f.max_iterations = 40;
