@@ -26,7 +26,7 @@ struct TrainOptions {
   // budget than inference's (the loss term keeps the search improving much longer than Psi
   // alone). It can miss orderings that the longer inference search then finds (on the
   // earlier simulator one fold's model collapsed that way); oracle_adds_inference guards
-  // against it. On dev seeds 200-201 neither changed the weights (docs/LEARNING.md).
+  // against it (on dev seed 200 it did not change the weights; docs/LEARNING.md).
   inference::ParticleFilterOptions filter = [] {
     inference::ParticleFilterOptions f;
     f.max_iterations = 40;
