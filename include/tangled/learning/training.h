@@ -24,16 +24,20 @@ struct TrainOptions {
   SvmOptions svm;
   // The oracle's search; its seed is replaced per sample and call (from `seed`). A shorter
   // budget than inference's (the loss term keeps the search improving much longer than Psi
-  // alone). Known weakness (docs/LEARNING.md): the oracle can miss orderings that the longer
-  // inference search then finds (long jumps made cheap by a positive phi3 weight), and one
-  // fold's model of 5 collapsed on held-out scenes; inference's full budget makes training
-  // several times slower.
+  // alone). It can miss orderings that the longer inference search then finds (on the
+  // earlier simulator one fold's model collapsed that way); oracle_adds_inference guards
+  // against it (on dev seed 200 it did not change the weights; docs/LEARNING.md).
   inference::ParticleFilterOptions filter = [] {
     inference::ParticleFilterOptions f;
     f.max_iterations = 40;
     f.patience = 6;
     return f;
   }();
+  // Also offer the oracle inference's own answer under w (the filter of `inference_filter`,
+  // without the loss term) and keep whichever of the two is more violated: the
+  // loss-augmented search alone can miss the orderings inference then finds.
+  bool oracle_adds_inference = false;
+  inference::ParticleFilterOptions inference_filter;  // inference's (tangled infer's) search
   // Seed of the oracle's random choices (same seed and scenes, same weights).
   std::uint32_t seed = 1;
 };
