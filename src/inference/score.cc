@@ -13,6 +13,21 @@ namespace {
 
 const char* const kFeatureNames[kNumFeatures] = {"phi1", "phi2", "phi3", "phi4", "phi5", "phi6", "phi7", "phi8"};
 
+// A node's part of the sums (its turn, phi4), added (sign +1) or taken away (-1).
+inline void AccumulateNode(double turn, double sign, FeatureSums* sums) {
+  sums->included += sign > 0 ? 1 : -1;
+  sums->phi4 += sign * turn;
+  sums->phi5 += sign * turn * turn;
+}
+
+// An edge's part: its gap (rope diameters) and the change of turn along it.
+inline void AccumulateEdge(double gap, double change, double sign, FeatureSums* sums) {
+  sums->phi2 += sign * gap;
+  sums->phi3 += sign * gap * gap;
+  sums->phi6 += sign * change;
+  sums->phi7 += sign * change * change;
+}
+
 // Plain view of an ordering, with its phi4 values when known.
 struct VectorView {
   const Ordering& items;
@@ -197,20 +212,13 @@ double Scorer::Phi4(const View& view, int k) const {
 
 template <class View>
 void Scorer::AddNode(const View& view, int k, double sign, FeatureSums* sums) const {
-  const double phi4 = Phi4(view, k);
-  sums->included += sign > 0 ? 1 : -1;
-  sums->phi4 += sign * phi4;
-  sums->phi5 += sign * phi4 * phi4;
+  AccumulateNode(Phi4(view, k), sign, sums);
 }
 
 template <class View>
 void Scorer::AddEdge(const View& view, int k, double sign, FeatureSums* sums) const {
   const double gap = (Entry(view.at(k + 1)) - Exit(view.at(k))).norm() * inverse_diameter_;
-  const double change = std::abs(Phi4(view, k + 1) - Phi4(view, k));
-  sums->phi2 += sign * gap;
-  sums->phi3 += sign * gap * gap;
-  sums->phi6 += sign * change;
-  sums->phi7 += sign * change * change;
+  AccumulateEdge(gap, std::abs(Phi4(view, k + 1) - Phi4(view, k)), sign, sums);
 }
 
 FeatureSums Scorer::Sums(const Ordering& ordering) const {
@@ -255,19 +263,10 @@ FeatureSums Scorer::SumsAfterInsert(const Ordering& base, const FeatureSums& bas
   const int m = static_cast<int>(base.size());
   TANGLED_CHECK(place >= 0 && place <= m, "SumsAfterInsert: place out of range");
   FeatureSums sums = base_sums;
-  auto node = [&](double turn, double sign) {
-    sums.included += sign > 0 ? 1 : -1;
-    sums.phi4 += sign * turn;
-    sums.phi5 += sign * turn * turn;
-  };
+  auto node = [&](double turn, double sign) { AccumulateNode(turn, sign, &sums); };
   auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
                   double sign) {
-    const double gap = (Entry(to) - Exit(from)).norm() * inverse_diameter_;
-    const double change = std::abs(turn_to - turn_from);
-    sums.phi2 += sign * gap;
-    sums.phi3 += sign * gap * gap;
-    sums.phi6 += sign * change;
-    sums.phi7 += sign * change * change;
+    AccumulateEdge((Entry(to) - Exit(from)).norm() * inverse_diameter_, std::abs(turn_to - turn_from), sign, &sums);
   };
   // Old: the nodes place - 1 and place (the new segment's neighbours) and the edges that
   // touch them, from place - 2 to place + 1.
@@ -309,19 +308,10 @@ Scorer::Run Scorer::MakeRun(const Ordering& source, const std::vector<double>& s
   // Interior nodes begin + 1 .. end - 2 keep their turns (reversal flips both chords of a
   // turn, which leaves its cosine), and the edges between two of them their gaps and
   // turn changes.
-  for (int k = begin + 1; k <= end - 2; ++k) {
-    const double turn = source_phi4[k];
-    run.core.included += 1;
-    run.core.phi4 += turn;
-    run.core.phi5 += turn * turn;
-  }
+  for (int k = begin + 1; k <= end - 2; ++k) AccumulateNode(source_phi4[k], +1, &run.core);
   for (int k = begin + 1; k + 1 <= end - 2; ++k) {
     const double gap = (Entry(source[k + 1]) - Exit(source[k])).norm() * inverse_diameter_;
-    const double change = std::abs(source_phi4[k + 1] - source_phi4[k]);
-    run.core.phi2 += gap;
-    run.core.phi3 += gap * gap;
-    run.core.phi6 += change;
-    run.core.phi7 += change * change;
+    AccumulateEdge(gap, std::abs(source_phi4[k + 1] - source_phi4[k]), +1, &run.core);
   }
   return run;
 }
@@ -332,19 +322,10 @@ FeatureSums Scorer::SumsAfterInsertRun(const Ordering& rest, const FeatureSums& 
   TANGLED_CHECK(place >= 0 && place <= m, "SumsAfterInsertRun: place out of range");
   FeatureSums sums = rest_sums;
   sums += run.core;
-  auto node = [&](double turn, double sign) {
-    sums.included += sign > 0 ? 1 : -1;
-    sums.phi4 += sign * turn;
-    sums.phi5 += sign * turn * turn;
-  };
+  auto node = [&](double turn, double sign) { AccumulateNode(turn, sign, &sums); };
   auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
                   double sign) {
-    const double gap = (Entry(to) - Exit(from)).norm() * inverse_diameter_;
-    const double change = std::abs(turn_to - turn_from);
-    sums.phi2 += sign * gap;
-    sums.phi3 += sign * gap * gap;
-    sums.phi6 += sign * change;
-    sums.phi7 += sign * change * change;
+    AccumulateEdge((Entry(to) - Exit(from)).norm() * inverse_diameter_, std::abs(turn_to - turn_from), sign, &sums);
   };
   // Old: the nodes place - 1 and place of `rest` and the edges that touch them.
   const int lo = std::max(0, place - 2), hi = std::min(m - 1, place + 1);
@@ -463,19 +444,12 @@ FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums
     Item& it = items[i];
     if (it.known) continue;
     it.turn = Turn(i > 0 ? &items[i - 1].s : nullptr, it.s, i + 1 < count ? &items[i + 1].s : nullptr);
-    sums.included += 1;
-    sums.phi4 += it.turn;
-    sums.phi5 += it.turn * it.turn;
+    AccumulateNode(it.turn, +1, &sums);
   }
   for (int i = 0; i + 1 < count; ++i) {
     const Item &a = items[i], &b = items[i + 1];
     if (!a.next_adjacent || (a.known && b.known)) continue;
-    const double gap = (Entry(b.s) - Exit(a.s)).norm() * inverse_diameter_;
-    const double change = std::abs(b.turn - a.turn);
-    sums.phi2 += gap;
-    sums.phi3 += gap * gap;
-    sums.phi6 += change;
-    sums.phi7 += change * change;
+    AccumulateEdge((Entry(b.s) - Exit(a.s)).norm() * inverse_diameter_, std::abs(b.turn - a.turn), +1, &sums);
   }
   return sums;
 }
