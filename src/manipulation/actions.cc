@@ -279,7 +279,6 @@ class CandidateBuilder {
     for (int i = 0; i < kNumActionFeatures; ++i) a.score += model_.omega[i] * a.chi[i];
 
     // Feasibility, judged before anything moves.
-    const double rope_between = std::abs(site.pick_s - hold_s);
     // The grippers are farthest apart at an end of the carry, at its height: the picked
     // point lifted above where it lay or above the drop, the held one at its own lift.
     const Vec3 hold_3 = a.hold_W + Vec3(0, 0, a.hold_lift_m);
@@ -289,10 +288,10 @@ class CandidateBuilder {
         (drop_xy.array() > options_.workspace_max_m.array()).any()) {
       a.feasible = false;
       a.infeasible_reason = "drop point outside the workspace";
-    } else if (apart > options_.max_stretch * rope_between) {
+    } else if (apart > options_.max_stretch * rope_between_m) {
       a.feasible = false;
       a.infeasible_reason = "would stretch the rope between the grippers";
-    } else if (rope_between < 2 * clear_m_) {
+    } else if (rope_between_m < 2 * clear_m_) {
       a.feasible = false;
       a.infeasible_reason = "pick and hold points too close along the rope";
     }
