@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "tangled/core/error.h"
+#include "tangled/experiments/closed_loop.h"
 #include "tangled/sim/rope_physics.h"
 
 namespace tangled::experiments {
@@ -34,14 +35,8 @@ std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const Trial
     t.optimal_before = before.knot.optimal_moves;
     t.knot_before = before.knot.knot;
     sim::Scene scene(spec, options.scene);
-    sim::PickPlaceAction move;
-    move.pick_s_m = a.pick_s_m;
-    move.hold_s_m = a.hold_s_m;
-    move.drop_xy_m = a.drop_xy_m;
-    move.lift_height_m = a.lift_height_m;
-    move.hold_lift_m = a.hold_lift_m;
     try {
-      t.outcome = scene.Execute(move);
+      t.outcome = scene.Execute(SimAction(a));
     } catch (const sim::SimulationError& e) {
       t.outcome.reason = e.what();
       trials.push_back(t);

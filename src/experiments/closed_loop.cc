@@ -110,6 +110,16 @@ void EpisodeOptions::Validate() const {
   scene.camera.Validate();
 }
 
+sim::PickPlaceAction SimAction(const manipulation::Action& a) {
+  sim::PickPlaceAction move;
+  move.pick_s_m = a.pick_s_m;
+  move.hold_s_m = a.hold_s_m;
+  move.drop_xy_m = a.drop_xy_m;
+  move.lift_height_m = a.lift_height_m;
+  move.hold_lift_m = a.hold_lift_m;
+  return move;
+}
+
 std::vector<manipulation::Action> PlanActions(const inference::InferResult& inference, const io::PointCloud& cloud,
                                               const manipulation::ActionModel& model,
                                               manipulation::CandidateOptions options, double margin_m) {
@@ -300,7 +310,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       for (const manipulation::Action& a : candidates) {
         if (!a.feasible || step.attempts >= options.max_attempts_per_move) break;
         ++step.attempts;
-        sim::PickPlaceAction move;
+        sim::PickPlaceAction move = SimAction(a);
         step.pick_T = X_TW * a.pick_W;
         step.hold_T = X_TW * a.hold_W;
         step.drop_T = (X_TW * Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)).head<2>();
@@ -309,8 +319,6 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         move.pick_s_m = step.true_pick_s_m;
         move.hold_s_m = step.true_hold_s_m;
         move.drop_xy_m = step.drop_T;
-        move.lift_height_m = a.lift_height_m;
-        move.hold_lift_m = a.hold_lift_m;
         sim::Scene::MoveObserver record;
         if (figures) {
           figures->move.clear();

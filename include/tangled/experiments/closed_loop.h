@@ -136,6 +136,11 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
                          const manipulation::ActionModel& actions, const EpisodeOptions& options = {},
                          const StepCallback& on_step = {});
 
+// The simulator's pick-and-place for `action` as planned, in the rope's own arc lengths
+// and frame: pick and hold arc lengths, drop, carry height and hold lift. (The loop maps
+// the pick, hold and drop of a perceived action onto the true rope afterwards.)
+sim::PickPlaceAction SimAction(const manipulation::Action& action);
+
 // The candidate actions for one inference, best first: the rope diameter is the
 // perceived one and the workspace is the part of the table the cloud sees (its table
 // points in the table frame, less `margin_m`). Empty when the rope has no crossing or the
