@@ -172,7 +172,7 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
 struct ExperimentCliOptions {
   int seeds = 1;
   std::uint64_t seed = 1;
-  std::string out, ropes, knots, model;
+  std::string out, ropes, knots, model, frames;
   int jobs = 2;
   int max_moves = 5;
   bool json = false;
@@ -188,12 +188,20 @@ int RunExperiment(const ExperimentCliOptions& o) {
     std::filesystem::create_directories(o.out, ec);
     if (ec || !std::filesystem::is_directory(o.out)) throw Error("cannot create output folder '" + o.out + "'");
   }
+  if (!o.frames.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.frames, ec);
+    if (ec || !std::filesystem::is_directory(o.frames)) throw Error("cannot create frames folder '" + o.frames + "'");
+  }
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   experiments::EpisodeOptions options;
   options.max_moves = o.max_moves;
+  options.frames_dir = o.frames;
   std::vector<experiments::EpisodeResult> episodes(cells.size());
   ParallelFor(cells.size(), o.jobs, "experiment", true, [&](std::size_t i) {
-    episodes[i] = experiments::RunEpisode(cells[i].Spec(o.seed), models.inference, models.actions, options);
+    experiments::EpisodeOptions episode = options;
+    episode.frames_prefix = cells[i].Folder();
+    episodes[i] = experiments::RunEpisode(cells[i].Spec(o.seed), models.inference, models.actions, episode);
     return episodes[i].rope + " " + std::to_string(episodes[i].configuration) +
            (episodes[i].untangled ? " untangled" : " not untangled");
   });
@@ -210,6 +218,11 @@ int RunExperiment(const ExperimentCliOptions& o) {
     WriteFileAtomically(out / "episodes.json", all.dump(1) + "\n");
     WriteFileAtomically(out / "table3.json", table.dump(2) + "\n");
     WriteFileAtomically(out / "table3.md", markdown);
+  }
+  if (!o.frames.empty()) {
+    nlohmann::json index = experiments::FramesIndexJson(episodes);
+    index["seed"] = o.seed;
+    WriteFileAtomically(std::filesystem::path(o.frames) / "index.json", index.dump(1) + "\n");
   }
   if (o.json) {
     PrintJson(table);
@@ -388,6 +401,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--max-moves", o->max_moves, "moves allowed per episode (default 5)");
     cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
     cmd->add_option("--out", o->out, "write table3.md, table3.json and episodes.json here");
+    cmd->add_option("--frames", o->frames,
+                    "also write every perceived frame with its truth here, as a `tangled dataset` folder "
+                    "(~6 MB per frame) for `tangled eval`");
     cmd->add_flag("--json", o->json, "print Table III as JSON");
     cmd->callback([o, &action] { action = [o] { return RunExperiment(*o); }; });
   }

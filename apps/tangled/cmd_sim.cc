@@ -102,9 +102,7 @@ int RunDataset(const DatasetOptions& o) {
   ParallelFor(cells.size(), o.jobs, "dataset", true, [&](std::size_t i) {
     const GridCell& cell = cells[i];
     const auto& config = sim::FindConfiguration(std::to_string(cell.configuration));
-    char name[64];
-    std::snprintf(name, sizeof(name), "%02d-%s", config.id, config.slug.c_str());
-    const std::string rel = sim::ToString(cell.rope) + "/" + name + "/" + std::to_string(cell.index);
+    const std::string rel = cell.Folder();
     const sim::SceneSpec spec = cell.Spec(o.seed);
     nlohmann::json r;
     try {

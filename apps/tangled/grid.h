@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,13 @@ struct GridCell {
     spec.configuration = configuration;
     spec.seed = sim::CellSeed(seed, rope, configuration, index);
     return spec;
+  }
+  // The cell's folder in a dataset: <rope>/<NN-knot>/<index>, e.g. "nylon/01-loose-overhand/0".
+  std::string Folder() const {
+    const auto& config = sim::FindConfiguration(std::to_string(configuration));
+    char name[64];
+    std::snprintf(name, sizeof(name), "%02d-%s", config.id, config.slug.c_str());
+    return sim::ToString(rope) + "/" + name + "/" + std::to_string(index);
   }
 };
 

@@ -101,6 +101,11 @@ void EpisodeOptions::Validate() const {
   if (max_moves < 0 || max_moves > 100) throw Error(FieldError("max_moves", max_moves, "in 0..100"));
   if (max_attempts_per_move < 1) throw Error(FieldError("max_attempts_per_move", max_attempts_per_move, ">= 1"));
   if (perception_retries < 0) throw Error(FieldError("perception_retries", perception_retries, ">= 0"));
+  if (!(pile_height_diameters > 2) || !std::isfinite(pile_height_diameters))
+    throw Error(FieldError("pile_height_diameters", pile_height_diameters, "> 2 (two strands crossing reach 2)"));
+  if (pile_min_points < 0) throw Error(FieldError("pile_min_points", pile_min_points, ">= 0"));
+  if (!frames_dir.empty() && (frames_prefix.empty() || std::filesystem::path(frames_prefix).is_absolute()))
+    throw Error("EpisodeOptions::frames_prefix = '" + frames_prefix + "'; must be a relative folder name");
   if (!(match_tolerance_diameters > 0) || !std::isfinite(match_tolerance_diameters))
     throw Error(FieldError("match_tolerance_diameters", match_tolerance_diameters, "> 0"));
   inference::Validate(infer.filter);
@@ -118,6 +123,13 @@ sim::PickPlaceAction SimAction(const manipulation::Action& a) {
   move.lift_height_m = a.lift_height_m;
   move.hold_lift_m = a.hold_lift_m;
   return move;
+}
+
+int PiledPoints(const perception::PerceptionResult& perceived, double height_diameters) {
+  const double above_m = height_diameters * perceived.segments.rope_diameter_m;
+  int count = 0;
+  for (const Vec3& p : perceived.rope_points_W) count += p.z() > above_m;
+  return count;
 }
 
 std::vector<manipulation::Action> PlanActions(const inference::InferResult& inference, const io::PointCloud& cloud,
@@ -229,6 +241,11 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       step.frame = frame;
       step.move = result.moves;
       scene.Render(frame, &renderer, &rendered);  // buffers reused frame to frame
+      if (!options.frames_dir.empty()) {
+        step.frame_folder =
+            (std::filesystem::path(options.frames_prefix) / ("step" + std::to_string(step.index))).generic_string();
+        scene.WriteFolder(options.frames_dir / step.frame_folder, frame);  // the same frame, rendered again
+      }
       const sim::SceneTruth truth = current;
       inference::InferOptions infer = options.infer;
       // New search and RANSAC seeds per frame: a confirmation must be independent.
@@ -287,7 +304,9 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         continue;
       }
       failures = 0;
-      if (r.knot.untangled_rigorous == knot::Verdict::kYes) {
+      step.piled_points = PiledPoints(r.perception, options.pile_height_diameters);
+      const bool piled = options.pile_min_points > 0 && step.piled_points >= options.pile_min_points;
+      if (r.knot.untangled_rigorous == knot::Verdict::kYes && !piled) {
         if (options.confirm_untangled && !confirming) {
           confirming = true;
           push("confirm untangled");
@@ -335,6 +354,12 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         break;
       }
       if (!step.action) {
+        if (piled && r.knot.untangled_rigorous == knot::Verdict::kYes) {
+          // Seen untangled, but piled up: neither claim success nor pretend to know better.
+          push("tight knot");
+          finish("tight knot");
+          break;
+        }
         push("no feasible action");
         finish(candidates.empty() ? "no candidate action" : "no feasible action");
         break;
@@ -366,6 +391,25 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   return result;
 }
 
+nlohmann::json FramesIndexJson(const std::vector<EpisodeResult>& episodes) {
+  nlohmann::json scenes = nlohmann::json::array();
+  for (const EpisodeResult& e : episodes) {
+    for (const StepRecord& s : e.steps) {
+      if (s.frame_folder.empty()) continue;
+      scenes.push_back({{"path", s.frame_folder},
+                        {"rope", e.rope},
+                        {"configuration", e.configuration},
+                        {"configuration_name", e.configuration_name},
+                        {"episode_seed", e.seed},
+                        {"step", s.index},
+                        {"moves_before", s.move},
+                        {"crossings", s.true_crossings},
+                        {"knot", s.true_knot}});
+    }
+  }
+  return {{"source", "tangled experiment --frames"}, {"scenes", scenes}};
+}
+
 nlohmann::json EpisodeJson(const EpisodeResult& e) {
   using nlohmann::json;
   json steps = json::array();
@@ -386,6 +430,8 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
               {"nodes_total", s.match.nodes_total},
               {"int_graph", s.match.int_graph},
               {"infer_ms", s.infer_ms},
+              {"piled_points", s.piled_points},
+              {"frame_folder", s.frame_folder},
               {"decision", s.decision},
               {"candidates", s.candidates}};
     if (s.action) {

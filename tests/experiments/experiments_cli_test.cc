@@ -103,7 +103,9 @@ TEST(UntangleCli, OneEpisodeAsJsonAndAsAReport) {
 
 TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   const auto dir = FreshDir("experiment_cli");
-  const auto r = RunCli("experiment --ropes power --knots 4 --max-moves 1 --json --out " + dir.string());
+  const auto frames = FreshDir("experiment_cli_frames");
+  const auto r = RunCli("experiment --ropes power --knots 4 --max-moves 1 --json --out " + dir.string() +
+                        " --frames " + frames.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["episodes"], 1);
@@ -111,6 +113,17 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   for (const char* key : {"node_inference", "rope_inference", "move_inference", "move_execution", "untangled"})
     EXPECT_TRUE(j["average"].contains(key)) << key;
   EXPECT_EQ(CountFiles(dir), 3);  // table3.md, table3.json, episodes.json; no temporaries
+
+  // Every perceived frame was written as a dataset scene that `tangled eval` reads.
+  const nlohmann::json episodes = nlohmann::json::parse(ReadFile(dir / "episodes.json"));
+  const std::size_t steps = episodes.at(0).at("steps").size();
+  const nlohmann::json index = nlohmann::json::parse(ReadFile(frames / "index.json"));
+  ASSERT_EQ(index["scenes"].size(), steps);
+  EXPECT_EQ(index["scenes"][0]["path"], "power/04-figure-eight/0/step0");
+  EXPECT_EQ(index["scenes"][0]["moves_before"], 0);
+  const auto eval = RunCli("eval " + frames.string() + " --json");
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  EXPECT_EQ(nlohmann::json::parse(eval.out)["scenes"], steps);
 }
 
 TEST(TrainActionsCli, LearnsWeightsFromTrialsAndRefusesBadFiles) {

@@ -149,6 +149,37 @@ TEST(EpisodeOptions, InvalidOptionsNameTheField) {
   o = {};
   o.match_tolerance_diameters = 0;
   EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.pile_height_diameters = 2.0;  // any crossing's over strand would count as a pile
+  EXPECT_THROW(o.Validate(), Error);
+}
+
+TEST(PiledPoints, CountsRopePointsAboveTheHeightInRopeDiameters) {
+  perception::PerceptionResult p;
+  p.segments.rope_diameter_m = 0.01;
+  for (double z : {0.005, 0.018, 0.02, 0.026, 0.031, 0.04}) p.rope_points_W.push_back(Vec3(0.1, -0.2, z));
+  EXPECT_EQ(PiledPoints(p, 2.5), 3);
+  EXPECT_EQ(PiledPoints(p, 3.5), 1);
+  p.segments.rope_diameter_m = 0.02;  // the same heights are half as many diameters
+  EXPECT_EQ(PiledPoints(p, 2.5), 0);
+}
+
+// The check must not fire on knots lying loose as laid, or the loop could never stop on a
+// rope seen untangled with crossings left: on settled scenes of every rope, the tops of
+// crossing strands stay below 2.5 d.
+TEST(PiledPoints, LooseSettledKnotsHaveNoPile) {
+  const EpisodeOptions defaults;
+  for (int i = 0; i < 5; ++i) {
+    sim::SceneSpec spec;
+    spec.rope = static_cast<sim::RopeType>(i);
+    spec.configuration = 1 + (3 * i + 2) % 10;
+    spec.seed = sim::CellSeed(4243, spec.rope, spec.configuration, 0);
+    const sim::Scene scene(spec);
+    const inference::InferResult r = inference::InferRope(scene.Render(0).cloud, inference::DefaultModel());
+    ASSERT_TRUE(r.ok()) << spec.configuration;
+    EXPECT_LT(PiledPoints(r.perception, defaults.pile_height_diameters), defaults.pile_min_points)
+        << sim::ToString(spec.rope) << " configuration " << spec.configuration;
+  }
 }
 
 // The loop on the simulator. A few seeded scenes per property: each costs a settle and
@@ -173,7 +204,7 @@ TEST(ClosedLoop, ARopeWithoutCrossingsIsSeenUntangledAndNotTouched) {
 }
 
 TEST(ClosedLoop, EpisodesOnKnotsEndWithAReasonAndTheirStepsAreJudgedOnTheTruth) {
-  const std::set<std::string> reasons = {"untangled", "move limit", "no feasible action", "no candidate action"};
+  const std::set<std::string> reasons = {"untangled", "move limit", "no feasible action", "no candidate action", "tight knot"};
   for (int configuration : {1, 4}) {
     sim::SceneSpec spec;
     spec.configuration = configuration;

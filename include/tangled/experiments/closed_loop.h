@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -30,6 +31,15 @@ struct EpisodeOptions {
   // A perceived "untangled" is confirmed on a second frame (new sensor noise, new
   // search seed) before the loop stops: one missed crossing must not end an episode.
   bool confirm_untangled = true;
+  // A perceived "untangled" is not believed when at least `pile_min_points` rope points
+  // lie higher than `pile_height_diameters` rope diameters above the table: strands piled
+  // three high are a knot pulled tight, whose crossings a depth camera cannot resolve
+  // (on dev seed 777, 45 of 67 such verdicts after a move were wrong). The loop then goes
+  // on acting on the crossings it does see, and stops with "tight knot" when it sees
+  // none. No point of the 200 settled scenes of dev seeds 100 and 101 lies above 2.5 d.
+  // pile_min_points = 0 turns the check off.
+  double pile_height_diameters = 2.5;
+  int pile_min_points = 15;
   // Frames re-taken after a perception failure (no table, no rope) before giving up.
   int perception_retries = 1;
   inference::InferOptions infer;
@@ -40,6 +50,12 @@ struct EpisodeOptions {
   double match_tolerance_diameters = 3.0;
   // Keep every step's images, overlays and truth figure (the HTML report needs them).
   bool keep_figures = false;
+  // When set, every frame the loop perceives is also written as a scene of a `tangled
+  // dataset` folder (cloud.pcd, depth.png, rgb.png, camera.json, truth.json, scene.svg)
+  // into frames_dir / frames_prefix / step<k>; FramesIndexJson lists them, so that
+  // `tangled eval` measures perception on ropes as the moves left them.
+  std::filesystem::path frames_dir;
+  std::string frames_prefix = "episode";
 
   // Throws tangled::Error naming the field when an option is out of range.
   void Validate() const;
@@ -83,9 +99,13 @@ struct StepRecord {
   knot::Verdict true_untangled = knot::Verdict::kUndecided;
   learning::GraphMatch match;  // nodes right / total, intersection graph right
   double infer_ms = 0;
+  // The step's scene folder, relative to EpisodeOptions::frames_dir (empty: not written).
+  std::string frame_folder;
+  // Rope points above EpisodeOptions::pile_height_diameters (strands piled three high).
+  int piled_points = 0;
 
   // What the loop decided: "move", "confirm untangled", "untangled", "move limit",
-  // "no feasible action", "perception failed", "retry perception".
+  // "no feasible action", "tight knot", "perception failed", "retry perception".
   std::string decision;
   int candidates = 0;  // candidate actions generated (feasible or not)
   std::optional<manipulation::Action> action;  // the action executed (perceived frame W)
@@ -122,7 +142,7 @@ struct EpisodeResult {
   bool untangled_paper = false;       // truth at the end: the paper's test
   bool perceived_untangled = false;   // the loop stopped because it saw an untangled rope
   std::string final_knot, final_gauss_code;
-  std::string stop_reason;            // "untangled", "move limit", "no feasible action", ...
+  std::string stop_reason;            // "untangled", "move limit", "no feasible action", "tight knot", ...
   double wall_s = 0;
 };
 
@@ -141,6 +161,10 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
 // the pick, hold and drop of a perceived action onto the true rope afterwards.)
 sim::PickPlaceAction SimAction(const manipulation::Action& action);
 
+// Rope points of `perceived` higher above the table than `height_diameters` times the
+// perceived rope diameter.
+int PiledPoints(const perception::PerceptionResult& perceived, double height_diameters);
+
 // The candidate actions for one inference, best first: the rope diameter is the
 // perceived one and the workspace is the part of the table the cloud sees (its table
 // points in the table frame, less `margin_m`). Empty when the rope has no crossing or the
@@ -156,6 +180,11 @@ std::vector<manipulation::Action> PlanActions(const inference::InferResult& infe
 // the stretch of true rope that move displaces. Returns "correct" or the reason.
 std::string JudgeMove(const manipulation::Action& action, const knot::RopeKnotSummary& perceived,
                       const Eigen::Isometry3d& X_TW, const sim::SceneTruth& truth, double tolerance_m);
+
+// The index.json of the frames the episodes wrote (EpisodeOptions::frames_dir), in the
+// format of `tangled dataset`'s: one scene per written step, with its rope, configuration,
+// episode seed, step and the moves executed before it.
+nlohmann::json FramesIndexJson(const std::vector<EpisodeResult>& episodes);
 
 // One episode as JSON (docs/EXPERIMENTS.md): untangled, moves, optimal_moves, steps, ...
 nlohmann::json EpisodeJson(const EpisodeResult& episode);
