@@ -176,6 +176,7 @@ struct ExperimentCliOptions {
   int jobs = 2;
   int max_moves = 5;
   bool json = false;
+  bool oracle = false;
 };
 
 int RunExperiment(const ExperimentCliOptions& o) {
@@ -197,6 +198,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
   experiments::EpisodeOptions options;
   options.max_moves = o.max_moves;
   options.frames_dir = o.frames;
+  options.oracle_perception = o.oracle;
   std::vector<experiments::EpisodeResult> episodes(cells.size());
   ParallelFor(cells.size(), o.jobs, "experiment", true, [&](std::size_t i) {
     experiments::EpisodeOptions episode = options;
@@ -210,7 +212,10 @@ int RunExperiment(const ExperimentCliOptions& o) {
   table["seed"] = o.seed;
   table["seeds_per_cell"] = o.seeds;
   table["max_moves"] = o.max_moves;
-  const std::string markdown = experiments::Table3Markdown(episodes);
+  table["oracle_perception"] = o.oracle;
+  const std::string markdown =
+      std::string(o.oracle ? "Moves decided and planned on the true rope (--oracle-perception).\n\n" : "") +
+      experiments::Table3Markdown(episodes);
   if (!o.out.empty()) {
     const std::filesystem::path out = o.out;
     nlohmann::json all = nlohmann::json::array();
@@ -404,6 +409,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--frames", o->frames,
                     "also write every perceived frame with its truth here, as a `tangled dataset` folder "
                     "(~6 MB per frame) for `tangled eval`");
+    cmd->add_flag("--oracle-perception", o->oracle,
+                  "ablation: decide and plan on the simulator's true rope instead of the perceived one "
+                  "(perception is still run and judged)");
     cmd->add_flag("--json", o->json, "print Table III as JSON");
     cmd->callback([o, &action] { action = [o] { return RunExperiment(*o); }; });
   }

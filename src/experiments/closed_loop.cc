@@ -82,6 +82,29 @@ bool TableWorkspace(const io::PointCloud& cloud, const perception::PerceptionRes
   return ((*hi - *lo).array() > 0.05).all();
 }
 
+// The candidates planned on the true rope (EpisodeOptions::oracle_perception), in the
+// simulator's table frame, within the part of the table the camera sees.
+std::vector<manipulation::Action> PlanOnTruth(const sim::SceneTruth& truth, const sim::RenderedFrame& frame,
+                                              double diameter_m, const manipulation::ActionModel& model,
+                                              manipulation::CandidateOptions options, double margin_m = 0.03) {
+  if (truth.knot.crossings.empty()) return {};
+  options.rope_diameter_m = diameter_m;
+  Vec2 lo(1e9, 1e9), hi(-1e9, -1e9);
+  const Eigen::Isometry3d X_WC(frame.camera.X_WC);
+  for (const Eigen::Vector3f& p : frame.cloud.xyz) {
+    if (!p.allFinite()) continue;
+    const Vec3 q = X_WC * p.cast<double>();
+    if (std::abs(q.z()) > 0.01) continue;
+    lo = lo.cwiseMin(q.head<2>());
+    hi = hi.cwiseMax(q.head<2>());
+  }
+  if (((hi - lo).array() > 2 * margin_m + 0.05).all()) {
+    options.workspace_min_m = lo.array() + margin_m;
+    options.workspace_max_m = hi.array() - margin_m;
+  }
+  return manipulation::CandidateActions(truth.centerline_W, truth.knot, model, options);
+}
+
 // The knot type as the closures lifting either end see it: "3_1", or "3_1 (A) / unknot
 // (B)" when they differ (the rope is then untangled: pulled out by end B it comes free).
 std::string KnotLabel(const knot::RopeKnotSummary& s) {
@@ -294,7 +317,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         if (on_step) on_step(result, result.steps.back());
       };
 
-      if (!r.ok() || r.rope_W.size() < 2) {
+      if (!options.oracle_perception && (!r.ok() || r.rope_W.size() < 2)) {
         if (++failures > options.perception_retries) {
           push("perception failed");
           finish("perception failed: " + step.perception_status);
@@ -304,10 +327,15 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         continue;
       }
       failures = 0;
-      step.piled_points = PiledPoints(r.perception, options.pile_height_diameters);
+      step.piled_points = r.ok() ? PiledPoints(r.perception, options.pile_height_diameters) : 0;
       const bool piled = options.pile_min_points > 0 && step.piled_points >= options.pile_min_points;
-      if (r.knot.untangled_rigorous == knot::Verdict::kYes && !piled) {
-        if (options.confirm_untangled && !confirming) {
+      // The rope and its knot the loop decides on: the perceived ones, or the truth.
+      const knot::RopeKnotSummary& seen = options.oracle_perception ? truth.knot : r.knot;
+      const Eigen::Isometry3d X_plan = options.oracle_perception ? Eigen::Isometry3d::Identity() : X_TW;
+      const bool seen_untangled =
+          seen.untangled_rigorous == knot::Verdict::kYes && (options.oracle_perception || !piled);
+      if (seen_untangled) {
+        if (options.confirm_untangled && !confirming && !options.oracle_perception) {
           confirming = true;
           push("confirm untangled");
           continue;
@@ -324,15 +352,16 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         break;
       }
       const std::vector<manipulation::Action> candidates =
-          PlanActions(r, rendered.cloud, actions, options.candidates);
+          options.oracle_perception ? PlanOnTruth(truth, rendered, d_true, actions, options.candidates)
+                                    : PlanActions(r, rendered.cloud, actions, options.candidates);
       step.candidates = static_cast<int>(candidates.size());
       for (const manipulation::Action& a : candidates) {
         if (!a.feasible || step.attempts >= options.max_attempts_per_move) break;
         ++step.attempts;
         sim::PickPlaceAction move = SimAction(a);
-        step.pick_T = X_TW * a.pick_W;
-        step.hold_T = X_TW * a.hold_W;
-        step.drop_T = (X_TW * Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)).head<2>();
+        step.pick_T = X_plan * a.pick_W;
+        step.hold_T = X_plan * a.hold_W;
+        step.drop_T = (X_plan * Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)).head<2>();
         step.true_pick_s_m = NearestArcLength(truth.centerline_W, step.pick_T);
         step.true_hold_s_m = NearestArcLength(truth.centerline_W, step.hold_T);
         move.pick_s_m = step.true_pick_s_m;
@@ -349,12 +378,12 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         step.outcome = scene.Execute(move, record, StepFigures::kMoveFrameInterval_s);
         if (step.outcome.status == sim::ActionStatus::kRefused) continue;
         step.action = a;
-        step.move_judgement = JudgeMove(a, r.knot, X_TW, truth, tolerance_m);
+        step.move_judgement = JudgeMove(a, seen, X_plan, truth, tolerance_m);
         step.move_correct = step.move_judgement == "correct";
         break;
       }
       if (!step.action) {
-        if (piled && r.knot.untangled_rigorous == knot::Verdict::kYes) {
+        if (piled && !options.oracle_perception && r.knot.untangled_rigorous == knot::Verdict::kYes) {
           // Seen untangled, but piled up: neither claim success nor pretend to know better.
           push("tight knot");
           finish("tight knot");

@@ -154,6 +154,32 @@ TEST(EpisodeOptions, InvalidOptionsNameTheField) {
   EXPECT_THROW(o.Validate(), Error);
 }
 
+// With the truth in place of the perception, every move is planned on the true diagram
+// (so judged correct) and the loop stops as untangled only when the true rope is.
+TEST(ClosedLoop, OraclePerceptionPlansOnTheTruthAndNeverStopsWrongly) {
+  EpisodeOptions options;
+  options.oracle_perception = true;
+  options.max_moves = 2;
+  for (int configuration : {1, 4}) {
+    sim::SceneSpec spec;
+    spec.rope = sim::RopeType::kPoly;
+    spec.configuration = configuration;
+    spec.seed = 300 + configuration;
+    const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {}, options);
+    int executed = 0;
+    for (const StepRecord& s : e.steps) {
+      if (!s.action) continue;
+      ++executed;
+      EXPECT_TRUE(s.move_correct) << s.move_judgement;
+    }
+    EXPECT_GE(executed, 1);
+    if (e.stop_reason == "untangled") {
+      EXPECT_TRUE(e.untangled);
+    }
+    EXPECT_EQ(e.perceived_untangled, e.stop_reason == "untangled");
+  }
+}
+
 TEST(PiledPoints, CountsRopePointsAboveTheHeightInRopeDiameters) {
   perception::PerceptionResult p;
   p.segments.rope_diameter_m = 0.01;

@@ -40,6 +40,11 @@ struct EpisodeOptions {
   // pile_min_points = 0 turns the check off.
   double pile_height_diameters = 2.5;
   int pile_min_points = 15;
+  // An ablation: decide on the simulator's truth instead of the perception (whether the
+  // rope is untangled, and the candidate moves, planned on the true rope), so that the
+  // moves are measured without perception's errors. Every frame is still perceived and
+  // judged for Table III's perception columns.
+  bool oracle_perception = false;
   // Frames re-taken after a perception failure (no table, no rope) before giving up.
   int perception_retries = 1;
   inference::InferOptions infer;
