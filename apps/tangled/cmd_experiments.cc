@@ -108,7 +108,7 @@ int RunPlan(const PlanCliOptions& o) {
 // ---- untangle / demo ------------------------------------------------------------------
 
 struct UntangleCliOptions {
-  std::string knot, curve, rope = "nylon", model, out;
+  std::string knot, curve, rope = "nylon", model, out, frames;
   std::uint64_t seed = 0;
   int max_moves = 5;
   bool json = false;
@@ -143,6 +143,12 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
   experiments::EpisodeOptions options;
   options.max_moves = o.max_moves;
   options.keep_figures = !o.out.empty();
+  if (!o.frames.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.frames, ec);
+    if (ec || !std::filesystem::is_directory(o.frames)) throw Error("cannot create frames folder '" + o.frames + "'");
+    options.frames_dir = o.frames;
+  }
   if (demo) {
     std::cerr << "tangled demo: " << sim::FindConfiguration(o.knot).name << " in " << o.rope << " rope, seed "
               << o.seed << "; perceive -> choose -> execute, at most " << o.max_moves << " moves\n";
@@ -150,6 +156,10 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
   const experiments::EpisodeResult e = experiments::RunEpisode(
       spec, models.inference, models.actions, options,
       [](const experiments::EpisodeResult&, const experiments::StepRecord& s) { PrintStep(s); });
+  if (!o.frames.empty()) {
+    WriteFileAtomically(std::filesystem::path(o.frames) / "index.json",
+                        experiments::FramesIndexJson({e}).dump(1) + "\n");
+  }
   if (!o.out.empty()) {
     experiments::WriteEpisodeReport(o.out, e);
     WriteFileAtomically(std::filesystem::path(o.out) / "episode.json", experiments::EpisodeJson(e).dump(2) + "\n");
@@ -385,6 +395,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--seed", o->seed, "seed of the scene (and of everything random in the episode)");
     cmd->add_option("--max-moves", o->max_moves, "moves allowed (default 5, as in the paper)");
     cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
+    cmd->add_option("--frames", o->frames,
+                    "also write every perceived frame with its truth here (episode/step<i>/, a `tangled dataset` "
+                    "folder for `tangled eval`, `infer` and `plan`)");
   };
   {
     auto o = std::make_shared<UntangleCliOptions>();
