@@ -125,6 +125,7 @@ void PrintStep(const experiments::StepRecord& s) {
          << s.perceived_knot << "), truth " << s.true_crossings << " (" << s.true_knot << ")";
   }
   line << " -> " << s.decision;
+  if (!s.action && s.refusals > 0) line << " (" << s.refusals << " refused; first: " << s.first_refusal << ")";
   if (s.action) {
     line << ": " << manipulation::Describe(*s.action) << (s.execution_ok ? ", executed" : ", execution failed")
          << ", true crossings now " << s.true_crossings_after;

@@ -376,7 +376,10 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           };
         }
         step.outcome = scene.Execute(move, record, StepFigures::kMoveFrameInterval_s);
-        if (step.outcome.status == sim::ActionStatus::kRefused) continue;
+        if (step.outcome.status == sim::ActionStatus::kRefused) {
+          if (step.refusals++ == 0) step.first_refusal = step.outcome.reason;
+          continue;
+        }
         step.action = a;
         step.move_judgement = JudgeMove(a, seen, X_plan, truth, tolerance_m);
         step.move_correct = step.move_judgement == "correct";
@@ -462,11 +465,13 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
               {"piled_points", s.piled_points},
               {"frame_folder", s.frame_folder},
               {"decision", s.decision},
-              {"candidates", s.candidates}};
+              {"candidates", s.candidates},
+              {"attempts", s.attempts},
+              {"refusals", s.refusals}};
+    if (s.refusals > 0) j["first_refusal"] = s.first_refusal;
     if (s.action) {
       const manipulation::Action& a = *s.action;
       j["action"] = manipulation::ActionJson(a);
-      j["attempts"] = s.attempts;
       j["move_correct"] = s.move_correct;
       j["move_judgement"] = s.move_judgement;
       j["executed_ok"] = s.execution_ok;

@@ -264,6 +264,10 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
     }
     html << "truth: " << s.true_crossings << " crossings <code>" << Escape(Code(s.true_gauss_code)) << "</code> ("
          << Escape(s.true_knot) << ").";
+    if (!s.action && s.refusals > 0) {
+      html << " The simulator refused all " << s.refusals << " candidates offered (the first: "
+           << Escape(s.first_refusal) << ").";
+    }
     if (s.action) {
       const manipulation::Action& a = *s.action;
       html << " Chosen: <b>" << manipulation::ToString(a.type) << (a.end ? std::string(" at ") + a.end : "")

@@ -27,7 +27,10 @@ struct EpisodeOptions {
   int max_moves = 5;
   // Candidates offered to the simulator, best first, when it refuses one before moving
   // (over-stretch, out of the workspace): a robot's motion planner refuses the same way.
-  int max_attempts_per_move = 6;
+  // Refusals cost nothing (checked before anything moves), and the best candidates are
+  // often variants of one move that share the reason (6 attempts ended 8 of 50 episodes
+  // of seed 9301 with "no feasible action" while feasible moves were left).
+  int max_attempts_per_move = 40;
   // A perceived "untangled" is confirmed on a second frame (new sensor noise, new
   // search seed) before the loop stops: one missed crossing must not end an episode.
   bool confirm_untangled = true;
@@ -115,6 +118,8 @@ struct StepRecord {
   int candidates = 0;  // candidate actions generated (feasible or not)
   std::optional<manipulation::Action> action;  // the action executed (perceived frame W)
   int attempts = 0;    // candidates the simulator was offered for this move
+  int refusals = 0;    // of them, refused by the simulator before moving ...
+  std::string first_refusal;  // ... and why the first one was
   // The action in the simulator: its table frame T, arc lengths along the true rope.
   Vec3 pick_T = Vec3::Zero(), hold_T = Vec3::Zero();
   Vec2 drop_T = Vec2::Zero();
