@@ -23,6 +23,8 @@ void Validate(const ParticleFilterOptions& o) {
   if (!(o.tolerance >= 0)) fail("tolerance", o.tolerance, ">= 0");
   if (o.tries_per_move < 1) fail("tries_per_move", o.tries_per_move, ">= 1");
   if (!(o.greedy_max_gap_diameters > 0)) fail("greedy_max_gap_diameters", o.greedy_max_gap_diameters, "> 0");
+  if (!(o.junction_radius_diameters > 0)) fail("junction_radius_diameters", o.junction_radius_diameters, "> 0");
+  if (o.max_polish_steps < 0) fail("max_polish_steps", o.max_polish_steps, ">= 0");
 }
 
 std::string ToString(StopReason reason) {
@@ -40,6 +42,7 @@ std::string ParticleFilterSummary::Describe() const {
   std::ostringstream out;
   out << "stopped: " << ToString(stop_reason) << " after " << iterations << " iterations (" << time_ms
       << " ms); score " << initial_score << " -> " << final_score;
+  if (polish_steps > 0) out << " (" << polish_steps << " polish steps)";
   return out.str();
 }
 
@@ -412,6 +415,92 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
   return RelocateTailAt(scorer, base, sums, TailCut(rng, n), out);
 }
 
+// One step of the final local search: the best reversal of a run base[i, j) over every
+// start i and every end j that brings a neighbour next to either end of the run (as m7,
+// but all starts rather than a few random ones). A reversal reconnects two links: at a
+// crossing where the ordering comes in on one strand and leaves on the other, it is the
+// change that makes it pass through (both wrong links are replaced at once, which no
+// one-segment move can do without first losing score).
+bool BestReversal(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep,
+                  Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 2) return false;
+  const std::vector<int>& pos = prep.pos;
+  Best best;
+  best.score = scorer.Score(sums);
+  const double base_score = best.score;
+  std::vector<Piece> pieces;
+  std::vector<int> ends;
+  for (int i = 0; i < n; ++i) {
+    ends.assign(1, n);
+    if (i > 0)
+      for (int nb : scorer.Neighbours(base[i - 1].segment))
+        if (pos[nb] >= i) ends.push_back(pos[nb] + 1);
+    for (int nb : scorer.Neighbours(base[i].segment))
+      if (pos[nb] > i) ends.push_back(pos[nb]);
+    std::sort(ends.begin(), ends.end());
+    ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+    for (int j : ends) {
+      if (j - i < 1 || (i == 0 && j == n)) continue;
+      pieces.clear();
+      AddRun(&pieces, 0, i);
+      AddRun(&pieces, i, j, true);
+      AddRun(&pieces, j, n);
+      Consider(scorer, base, sums, prep.phi4, pieces, &best);
+    }
+  }
+  if (!(best.score > base_score + 1e-12)) return false;
+  return Finish(scorer, base, best, out);
+}
+
+// Links of the ordering that meet at one place, as the two strands of a crossing do: x < y
+// with y >= x + 2 such that the exit of base[x] lies near the entry of base[y + 1] and
+// the exit of base[y] near the entry of base[x + 1] (both within `radius_m`): the
+// links x and y could swap their ends.
+std::vector<std::pair<int, int>> Junctions(const Scorer& scorer, const Ordering& base, double radius_m) {
+  const int n = static_cast<int>(base.size());
+  std::vector<std::pair<int, int>> out;
+  const double r2 = radius_m * radius_m;
+  for (int x = 0; x + 1 < n; ++x) {
+    const Vec3& exit_x = scorer.Exit(base[x]);
+    const Vec3& entry_x1 = scorer.Entry(base[x + 1]);
+    for (int y = x + 2; y + 1 < n; ++y)
+      if ((scorer.Entry(base[y + 1]) - exit_x).squaredNorm() < r2 && (scorer.Exit(base[y]) - entry_x1).squaredNorm() < r2)
+        out.emplace_back(x, y);
+  }
+  return out;
+}
+
+// The best double bridge: for two junctions x1 < x2 < y1 < y2 (Junctions), the links
+// x1 and y1 swap their ends and so do x2 and y2, which moves the run between the
+// links x1 and x2 to after the run that ends at link y1 (both kept in their direction).
+// At a pair of crossings where the ordering comes in on one strand and leaves on the
+// other at both, this is the change that makes it pass through both: swapping the ends
+// at one crossing alone would close a loop.
+bool BestDoubleBridge(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep,
+                      double radius_m, Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 5) return false;
+  const auto junctions = Junctions(scorer, base, radius_m);
+  Best best;
+  best.score = scorer.Score(sums);
+  const double base_score = best.score;
+  std::vector<Piece> pieces;
+  for (const auto& [x1, y1] : junctions)
+    for (const auto& [x2, y2] : junctions) {
+      if (!(x1 < x2 && x2 < y1 && y1 < y2)) continue;
+      pieces.clear();
+      AddRun(&pieces, 0, x1 + 1);
+      AddRun(&pieces, y1 + 1, y2 + 1);
+      AddRun(&pieces, x2 + 1, y1 + 1);
+      AddRun(&pieces, x1 + 1, x2 + 1);
+      AddRun(&pieces, y2 + 1, n);
+      Consider(scorer, base, sums, prep.phi4, pieces, &best);
+    }
+  if (!(best.score > base_score + 1e-12)) return false;
+  return Finish(scorer, base, best, out);
+}
+
 std::uint64_t Hash(const Ordering& o) {
   std::uint64_t h = 1469598103934665603ull;
   for (const auto& s : o) {
@@ -446,6 +535,27 @@ bool ApplyPrepared(const Scorer& scorer, Move move, const Ordering& ordering, co
 bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
                const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out) {
   return ApplyPrepared(scorer, move, ordering, sums, Prepared(scorer, ordering), options, rng, out);
+}
+
+Candidate PolishOrdering(const Scorer& scorer, const Ordering& ordering, const ParticleFilterOptions& options,
+                         int* steps) {
+  Validate(options);
+  Candidate current;
+  current.ordering = ordering;
+  current.sums = scorer.Sums(ordering);
+  current.score = scorer.Score(current.sums);
+  const double radius_m = options.junction_radius_diameters * scorer.diameter_m();
+  int done = 0;
+  for (; done < options.max_polish_steps; ++done) {
+    Candidate reversal, bridge;
+    const Prepared prep(scorer, current.ordering);
+    const bool reversed = BestReversal(scorer, current.ordering, current.sums, prep, &reversal);
+    const bool bridged = BestDoubleBridge(scorer, current.ordering, current.sums, prep, radius_m, &bridge);
+    if (!reversed && !bridged) break;
+    current = std::move(bridged && (!reversed || bridge.score > reversal.score) ? bridge : reversal);
+  }
+  if (steps) *steps = done;
+  return current;
 }
 
 std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::SegmentSet& segments, int count,
@@ -647,6 +757,16 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
       reason = StopReason::kConverged;
       break;
     }
+  }
+  // The final local search (see PolishOrdering). With a score bonus (loss-augmented
+  // search in training) it is left out: its candidates are ranked by the plain score.
+  if (options.polish && !options.score_bonus) {
+    const auto t_polish = Clock::now();
+    Particle& top = particles.front();
+    int steps = 0;
+    top.c = PolishOrdering(scorer, top.c.ordering, options, &steps);
+    result.summary.polish_steps = steps;
+    result.summary.polish_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_polish).count();
   }
   result.best = particles.front().c.ordering;
   result.best_score = particles.front().c.score;

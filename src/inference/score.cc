@@ -11,7 +11,11 @@ namespace tangled::inference {
 
 namespace {
 
-const char* const kFeatureNames[kNumFeatures] = {"phi1", "phi2", "phi3", "phi4", "phi5", "phi6", "phi7", "phi8"};
+const char* const kFeatureNames[kNumFeatures] = {"phi1", "phi2", "phi3", "phi4", "phi5",
+                                                 "phi6", "phi7", "phi8", "phi9"};
+// Weights a model file may leave out, and their value then: phi9 came after the first
+// model files (trained on phi1..phi8), which keep scoring as they were trained.
+bool Optional(int k) { return k == 8; }
 
 // A node's part of the sums (its turn, phi4), added (sign +1) or taken away (-1).
 inline void AccumulateNode(double turn, double sign, FeatureSums* sums) {
@@ -20,8 +24,11 @@ inline void AccumulateNode(double turn, double sign, FeatureSums* sums) {
   sums->phi5 += sign * turn * turn;
 }
 
-// An edge's part: its gap (rope diameters) and the change of turn along it.
-inline void AccumulateEdge(double gap, double change, double sign, FeatureSums* sums) {
+// An edge's part: its gap (`link`: exit of one segment to the entry of the next, in rope
+// diameters), the height step along it and the change of turn.
+inline void AccumulateEdge(const Vec3& link, double change, double sign, FeatureSums* sums) {
+  const double gap = link.norm(), step = link.z() * link.z();
+  sums->phi9 += sign * step;
   sums->phi2 += sign * gap;
   sums->phi3 += sign * gap * gap;
   sums->phi6 += sign * change;
@@ -86,6 +93,7 @@ FeatureSums& FeatureSums::operator+=(const FeatureSums& o) {
   phi5 += o.phi5;
   phi6 += o.phi6;
   phi7 += o.phi7;
+  phi9 += o.phi9;
   return *this;
 }
 FeatureSums& FeatureSums::operator-=(const FeatureSums& o) {
@@ -96,6 +104,7 @@ FeatureSums& FeatureSums::operator-=(const FeatureSums& o) {
   phi5 -= o.phi5;
   phi6 -= o.phi6;
   phi7 -= o.phi7;
+  phi9 -= o.phi9;
   return *this;
 }
 
@@ -124,8 +133,12 @@ Model ParseModel(std::string_view text, const std::string& name) {
   const auto& w = j["weights"];
   for (const auto& [key, value] : w.items())
     if (std::find(std::begin(kFeatureNames), std::end(kFeatureNames), key) == std::end(kFeatureNames))
-      throw Error(name + ": unknown weight \"" + key + "\" (expected phi1..phi8)");
+      throw Error(name + ": unknown weight \"" + key + "\" (expected phi1..phi9)");
   for (int k = 0; k < kNumFeatures; ++k) {
+    if (Optional(k) && !w.contains(kFeatureNames[k])) {
+      model.w[k] = 0;
+      continue;
+    }
     if (!w.contains(kFeatureNames[k]) || !w[kFeatureNames[k]].is_number())
       throw Error(name + ": weight \"" + kFeatureNames[k] + "\" missing or not a number");
     model.w[k] = w[kFeatureNames[k]].get<double>();
@@ -152,7 +165,7 @@ std::string ModelToJson(const Model& model) {
 Model DefaultModel() {
   Model m;
   // Keep in step with data/models/default.json (a test compares them).
-  m.w = {4.0, -0.8, -0.08, 1.0, 0.5, -0.5, -0.5, 0.0};
+  m.w = {4.0, -0.8, -0.08, 1.0, 0.5, -0.5, -0.5, 0.0, -2.0};
   m.description = "hand-set weights (tangled default)";
   return m;
 }
@@ -217,8 +230,8 @@ void Scorer::AddNode(const View& view, int k, double sign, FeatureSums* sums) co
 
 template <class View>
 void Scorer::AddEdge(const View& view, int k, double sign, FeatureSums* sums) const {
-  const double gap = (Entry(view.at(k + 1)) - Exit(view.at(k))).norm() * inverse_diameter_;
-  AccumulateEdge(gap, std::abs(Phi4(view, k + 1) - Phi4(view, k)), sign, sums);
+  const Vec3 link = (Entry(view.at(k + 1)) - Exit(view.at(k))) * inverse_diameter_;
+  AccumulateEdge(link, std::abs(Phi4(view, k + 1) - Phi4(view, k)), sign, sums);
 }
 
 FeatureSums Scorer::Sums(const Ordering& ordering) const {
@@ -234,7 +247,7 @@ std::array<double, kNumFeatures> Scorer::JointFeatures(const FeatureSums& s) con
   const double inv_v = 1.0 / std::max(1, num_segments());
   const double inv_e = s.included > 1 ? 1.0 / (s.included - 1) : 0.0;
   return {s.included * inv_v, s.phi2 * inv_e, s.phi3 * inv_e, s.phi4 * inv_v,
-          s.phi5 * inv_v,     s.phi6 * inv_e, s.phi7 * inv_e, 1.0};
+          s.phi5 * inv_v,     s.phi6 * inv_e, s.phi7 * inv_e, 1.0, s.phi9 * inv_e};
 }
 
 std::array<double, kNumFeatures> Scorer::JointFeatures(const Ordering& ordering) const {
@@ -266,7 +279,7 @@ FeatureSums Scorer::SumsAfterInsert(const Ordering& base, const FeatureSums& bas
   auto node = [&](double turn, double sign) { AccumulateNode(turn, sign, &sums); };
   auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
                   double sign) {
-    AccumulateEdge((Entry(to) - Exit(from)).norm() * inverse_diameter_, std::abs(turn_to - turn_from), sign, &sums);
+    AccumulateEdge((Entry(to) - Exit(from)) * inverse_diameter_, std::abs(turn_to - turn_from), sign, &sums);
   };
   // Old: the nodes place - 1 and place (the new segment's neighbours) and the edges that
   // touch them, from place - 2 to place + 1.
@@ -310,8 +323,8 @@ Scorer::Run Scorer::MakeRun(const Ordering& source, const std::vector<double>& s
   // turn changes.
   for (int k = begin + 1; k <= end - 2; ++k) AccumulateNode(source_phi4[k], +1, &run.core);
   for (int k = begin + 1; k + 1 <= end - 2; ++k) {
-    const double gap = (Entry(source[k + 1]) - Exit(source[k])).norm() * inverse_diameter_;
-    AccumulateEdge(gap, std::abs(source_phi4[k + 1] - source_phi4[k]), +1, &run.core);
+    const Vec3 link = (Entry(source[k + 1]) - Exit(source[k])) * inverse_diameter_;
+    AccumulateEdge(link, std::abs(source_phi4[k + 1] - source_phi4[k]), +1, &run.core);
   }
   return run;
 }
@@ -325,7 +338,7 @@ FeatureSums Scorer::SumsAfterInsertRun(const Ordering& rest, const FeatureSums& 
   auto node = [&](double turn, double sign) { AccumulateNode(turn, sign, &sums); };
   auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
                   double sign) {
-    AccumulateEdge((Entry(to) - Exit(from)).norm() * inverse_diameter_, std::abs(turn_to - turn_from), sign, &sums);
+    AccumulateEdge((Entry(to) - Exit(from)) * inverse_diameter_, std::abs(turn_to - turn_from), sign, &sums);
   };
   // Old: the nodes place - 1 and place of `rest` and the edges that touch them.
   const int lo = std::max(0, place - 2), hi = std::min(m - 1, place + 1);
@@ -449,7 +462,7 @@ FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums
   for (int i = 0; i + 1 < count; ++i) {
     const Item &a = items[i], &b = items[i + 1];
     if (!a.next_adjacent || (a.known && b.known)) continue;
-    AccumulateEdge((Entry(b.s) - Exit(a.s)).norm() * inverse_diameter_, std::abs(b.turn - a.turn), +1, &sums);
+    AccumulateEdge((Entry(b.s) - Exit(a.s)) * inverse_diameter_, std::abs(b.turn - a.turn), +1, &sums);
   }
   return sums;
 }

@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "perception/synthetic_scene.h"
@@ -14,6 +15,7 @@
 #include "tangled/inference/overlay_svg.h"
 #include "tangled/io/point_cloud.h"
 #include "tangled/knot/rope.h"
+#include "tangled/learning/ground_truth.h"
 #include "test_util.h"
 
 namespace tangled::inference {
@@ -97,6 +99,86 @@ TEST(InferRope, GaussCodesMatchTheTruthOverSeededSyntheticScenes) {
   }
   EXPECT_EQ(scenes, kScenes);
   EXPECT_GE(same, kRequired);
+}
+
+// The "bounce" (docs/PERCEPTION.md): an ordering that comes in on one strand of a
+// crossing and leaves on the other, at two crossings at once (at one alone the rope would
+// close a loop). Over seeded synthetic knots, every such double bounce of the true
+// ordering y (the two links at each of two true crossings swap their ends) must score
+// below y with the default model (phi9: the bounce's links step up onto the over strand
+// and down again), and the final local search (PolishOrdering) must take it back to a
+// score at least y's. Before phi9 and the polish, the filter's bounces beat y in about
+// half the failing simulator scenes and were not undone in the other half.
+TEST(InferRope, DoubleBouncesScoreBelowTheTruthAndThePolishUndoesThemOverSeededScenes) {
+#ifdef __SANITIZE_ADDRESS__
+  constexpr std::uint32_t kSeeds = 8;
+#else
+  constexpr std::uint32_t kSeeds = 24;
+#endif
+  int bounces = 0, below = 0, undone = 0, below_without_phi9 = 0;
+  Model without_phi9 = DefaultModel();
+  without_phi9.w[8] = 0;
+  for (std::uint32_t k = 0; k < kSeeds; ++k) {
+    const std::uint32_t seed = 3000 + 3 * (k / 2) + 1 + k % 2;  // overhand knots and random curves
+    const TestScene t = MakeScene(seed);
+    const auto perceived = perception::Perceive(t.scene.cloud);
+    ASSERT_EQ(perceived.status, perception::PerceptionStatus::kOk) << seed;
+    learning::PixelArcLengths pixels;
+    for (int i = 0; i < static_cast<int>(t.scene.pixel_arclength.size()); ++i)
+      if (t.scene.pixel_arclength[i] >= 0) pixels[i] = t.scene.pixel_arclength[i];
+    const Ordering y = learning::TrueOrdering(perceived, pixels).ordering;
+    const auto& segments = perceived.segments;
+    const double d = segments.rope_diameter_m;
+    const Scorer scorer(segments, DefaultModel()), plain(segments, without_phi9);
+    const double y_score = scorer.Score(y);
+    // The links of y beside each true crossing (the table frames differ by a rigid motion
+    // in the plane: map the crossings through the camera frame), and pairs of them whose
+    // ends could swap (within 6 d, as the polish's junctions).
+    const auto truth = knot::AnalyzeRope(t.centerline);
+    const Eigen::Isometry3d X_ours_truth = perceived.table.X_WC * t.scene.X_WC.inverse();
+    const int n = static_cast<int>(y.size());
+    auto near_crossing = [&](int x) {
+      const Vec2 mid = ((scorer.Exit(y[x]) + scorer.Entry(y[x + 1])) / 2).head<2>();
+      for (std::size_t c = 0; c < truth.crossings.size(); ++c) {
+        const Vec3 p = X_ours_truth * Vec3(truth.crossings[c].p_xy_m.x(), truth.crossings[c].p_xy_m.y(), 0);
+        if ((p.head<2>() - mid).norm() < 2.5 * d) return static_cast<int>(c);
+      }
+      return -1;
+    };
+    struct Junction {
+      int x, y, crossing;
+    };
+    std::vector<Junction> junctions;
+    for (int a = 0; a + 1 < n; ++a)
+      for (int b = a + 2; b + 1 < n; ++b) {
+        const int c = near_crossing(a);
+        if (c < 0 || near_crossing(b) != c) continue;
+        if ((scorer.Entry(y[b + 1]) - scorer.Exit(y[a])).norm() < 6 * d &&
+            (scorer.Exit(y[b]) - scorer.Entry(y[a + 1])).norm() < 6 * d)
+          junctions.push_back({a, b, c});
+      }
+    std::set<std::pair<int, int>> done;  // one double bounce per pair of crossings
+    for (const auto& j1 : junctions)
+      for (const auto& j2 : junctions) {
+        if (j1.crossing == j2.crossing || !(j1.x < j2.x && j2.x < j1.y && j1.y < j2.y)) continue;
+        if (!done.insert({j1.crossing, j2.crossing}).second) continue;
+        Ordering bounced(y.begin(), y.begin() + j1.x + 1);
+        bounced.insert(bounced.end(), y.begin() + j1.y + 1, y.begin() + j2.y + 1);
+        bounced.insert(bounced.end(), y.begin() + j2.x + 1, y.begin() + j1.y + 1);
+        bounced.insert(bounced.end(), y.begin() + j1.x + 1, y.begin() + j2.x + 1);
+        bounced.insert(bounced.end(), y.begin() + j2.y + 1, y.end());
+        ++bounces;
+        below += scorer.Score(bounced) < y_score;
+        below_without_phi9 += plain.Score(bounced) < plain.Score(y);
+        undone += PolishOrdering(scorer, bounced, ParticleFilterOptions{}).score >= y_score - 1e-9;
+      }
+  }
+  std::printf("%d double bounces: %d below y (%d without phi9), %d undone by the polish\n", bounces, below,
+              below_without_phi9, undone);
+  ASSERT_GE(bounces, static_cast<int>(kSeeds));
+  EXPECT_GE(below, 0.9 * bounces);
+  EXPECT_GE(undone, 0.9 * bounces);
+  EXPECT_TRUE(ParticleFilterOptions{}.polish);  // and the filter polishes its result
 }
 
 // Two ropes in view (the "several ropes"): the filter orders one rope; it does not

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "inference/hand_segments.h"
+#include "tangled/core/error.h"
 #include "tangled/inference/particle_filter.h"
 
 namespace tangled::inference {
@@ -140,6 +141,51 @@ TEST(ParticleFilter, RecoversShuffledLinesFromScratch) {
     EXPECT_GE(r.summary.final_score, r.summary.initial_score);
   }
   EXPECT_GE(exact, 19);
+}
+
+// The double bridge of the polish: the blocks [2, 3] and [7, 8] swapped (both links at
+// two places wrong, as after a bounce off two crossings) come back in one step, which
+// random block swaps (m6) find only by luck.
+TEST(Polish, SwapsTwoBlocksBackInOneStep) {
+  const auto set = Line(10);
+  const Scorer scorer(set, DefaultModel());
+  int steps = 0;
+  const Candidate c = PolishOrdering(scorer, Forward({0, 1, 7, 8, 4, 5, 6, 2, 3, 9}), {}, &steps);
+  EXPECT_TRUE(SameRope(c.ordering, Identity(10)));
+  EXPECT_EQ(steps, 1);
+  EXPECT_DOUBLE_EQ(c.score, scorer.Score(Identity(10)));
+}
+
+TEST(Polish, ReversesAReversedBlock) {
+  const auto set = Line(10);
+  const Scorer scorer(set, DefaultModel());
+  Ordering o = Forward({0, 1, 2, 6, 5, 4, 3, 7, 8, 9});
+  for (int k = 3; k <= 6; ++k) o[k].reversed = true;
+  EXPECT_TRUE(SameRope(PolishOrdering(scorer, o, {}).ordering, Identity(10)));
+}
+
+// Over random orderings: the result never scores lower than the start, its sums are those
+// of the ordering, and the truth stays where it is.
+TEST(Polish, NeverLowersTheScoreAndKeepsTheTruth) {
+  const auto set = Line(14, 2);
+  const Scorer scorer(set, DefaultModel());
+  std::mt19937 rng(5);
+  for (int t = 0; t < 200; ++t) {
+    std::vector<int> ids(16);
+    for (int i = 0; i < 16; ++i) ids[i] = i;
+    std::shuffle(ids.begin(), ids.end(), rng);
+    Ordering o;
+    for (int k = 0; k < 2 + static_cast<int>(rng() % 15); ++k) o.push_back({ids[k], static_cast<bool>(rng() & 1u)});
+    const Candidate c = PolishOrdering(scorer, o, {});
+    EXPECT_GE(c.score, scorer.Score(o)) << t;
+    EXPECT_NEAR(c.score, scorer.Score(c.ordering), 1e-9) << t;
+  }
+  int steps = -1;
+  EXPECT_EQ(PolishOrdering(scorer, Identity(14), {}, &steps).ordering, Identity(14));
+  EXPECT_EQ(steps, 0);
+  ParticleFilterOptions bad;
+  bad.junction_radius_diameters = 0;
+  EXPECT_THROW(PolishOrdering(scorer, Identity(14), bad), Error);
 }
 
 TEST(ParticleFilter, StopsOnEachBudgetAndSaysWhy) {

@@ -28,6 +28,7 @@ void ExpectSumsNear(const FeatureSums& a, const FeatureSums& b, const std::strin
   EXPECT_NEAR(a.phi5, b.phi5, tol * (1 + std::abs(b.phi5))) << what;
   EXPECT_NEAR(a.phi6, b.phi6, tol * (1 + std::abs(b.phi6))) << what;
   EXPECT_NEAR(a.phi7, b.phi7, tol * (1 + std::abs(b.phi7))) << what;
+  EXPECT_NEAR(a.phi9, b.phi9, tol * (1 + std::abs(b.phi9))) << what;
 }
 
 // A random segment set: scattered short segments, so that every feature takes varied values.
@@ -77,14 +78,45 @@ TEST(Model, BadFilesAreRefusedWithTheirProblem) {
   EXPECT_NE(message("{").find("not valid JSON"), std::string::npos);
   EXPECT_NE(message("[]").find("object"), std::string::npos);
   std::string missing = good;
-  missing.replace(missing.find("\"phi3\""), 6, "\"phi9\"");
-  EXPECT_NE(message(missing).find("phi9"), std::string::npos);
+  missing.replace(missing.find("\"phi3\""), 6, "\"phi10\"");
+  EXPECT_NE(message(missing).find("phi10"), std::string::npos);
   std::string wrong_format = good;
   wrong_format.replace(wrong_format.find("tangled-inference-model"), 7, "another");
   EXPECT_NE(message(wrong_format).find("format"), std::string::npos);
   EXPECT_NE(message(R"({"format":"tangled-inference-model","version":1,"weights":{},"extra":1})").find("extra"),
             std::string::npos);
   EXPECT_THROW(ReadModel("/nonexistent/model.json"), Error);
+}
+
+// phi9 came after the first model files: one without it scores as before (w9 = 0).
+TEST(Model, FilesWithoutPhi9ReadWithItsWeightZero) {
+  const Model m = ParseModel(R"({"format":"tangled-inference-model","version":1,"weights":
+      {"phi1":4,"phi2":-0.8,"phi3":-0.08,"phi4":1,"phi5":0.5,"phi6":-0.5,"phi7":-0.5,"phi8":0}})",
+                             "old.json");
+  EXPECT_EQ(m.w[8], 0.0);
+  EXPECT_EQ(m.w[0], 4.0);
+  Model with = m;
+  with.w[8] = -2.5;
+  EXPECT_EQ(ParseModel(ModelToJson(with), "new.json").w[8], -2.5);
+}
+
+// phi9 is the mean squared height step of the links, in diameters: a rope that climbs
+// onto a strand gradually pays little, one that jumps up at a link pays the square.
+TEST(Scorer, Phi9IsTheMeanSquaredHeightStepOfTheLinks) {
+  auto set = Line(4);
+  const double d = set.rope_diameter_m;
+  // Segment 2 lies one diameter higher (on another strand), ends and all.
+  for (Vec3* p : {&set.segments[2].a_W, &set.segments[2].b_W, &set.segments[2].center_W}) p->z() += d;
+  const Scorer scorer(set, DefaultModel());
+  const auto phi = scorer.JointFeatures(Identity(4));
+  // Links 0->1 (flat), 1->2 (up by d), 2->3 (down by d): (0 + 1 + 1) / 3.
+  EXPECT_NEAR(phi[8], 2.0 / 3.0, 1e-12);
+  // Raised gradually (half a diameter per link), the squares are a quarter each.
+  auto ramp = Line(4);
+  for (int i = 1; i < 4; ++i)
+    for (Vec3* p : {&ramp.segments[i].a_W, &ramp.segments[i].b_W, &ramp.segments[i].center_W}) p->z() += 0.5 * d * i;
+  EXPECT_NEAR(Scorer(ramp, DefaultModel()).JointFeatures(Identity(4))[8], 0.25, 1e-12);
+  EXPECT_LT(DefaultModel().w[8], 0.0);  // the default model penalises steps
 }
 
 TEST(Scorer, TheTrueLineOutscoresShuffledAndPartialOrderings) {

@@ -43,6 +43,16 @@ struct ParticleFilterOptions {
   // Greedy chains that start the particles: a chain links to the next segment only if the
   // gap is at most this many rope diameters.
   double greedy_max_gap_diameters = 6.0;
+  // After the iterations, improve the best ordering by local search (PolishOrdering).
+  bool polish = true;
+  // Polish: two links are a junction (where they could swap ends, as at a crossing) when
+  // the swapped ends lie within this many rope diameters of each other. The hidden gap
+  // of an under strand is 2-5 d (more where the sensor drops out), and the gap has to
+  // fit: dev seeds 100-103, Int. Graph 90.25 / 91.0 / 91.75 / 92.0 % at 3 / 4 / 5 / 6 d
+  // and 92.0 % at 8 d, with the default model (docs/PERCEPTION.md).
+  double junction_radius_diameters = 6.0;
+  // Polish: at most this many improving steps.
+  int max_polish_steps = 100;
   // Seed of the random choices (same seed, same result).
   std::uint32_t seed = 1;
   // Optional term added to the score of every ordering the filter ranks (initial particles
@@ -72,6 +82,9 @@ struct ParticleFilterSummary {
   // filter's time goes (bench/infer_bench reports them).
   std::array<double, kNumMoves> move_ms = {};
   double initial_ms = 0;
+  // The final local search: improving steps taken and its time (ms).
+  int polish_steps = 0;
+  double polish_ms = 0;
   std::string Describe() const;  // one line: why it stopped, iterations, scores
 };
 
@@ -96,7 +109,23 @@ struct Candidate {
 bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
                const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out);
 
-// Runs the filter from greedy initial orderings. Throws tangled::Error for invalid options.
+// Local search from `ordering`: repeatedly takes the best-scoring of (a) every reversal of
+// a run that brings a neighbour next to one of its ends (m7 over all starts), and (b)
+// every double bridge: two junctions x1 < x2 < y1 < y2 (links x and y whose ends could be
+// swapped: the exit of ordering[x] within junction_radius_diameters of the entry of
+// ordering[y + 1], and the exit of ordering[y] of the entry of ordering[x + 1]) whose
+// ends are swapped at both, which moves the run between links x1 and x2 behind the run
+// ending at link y1. An ordering that comes in on one strand of a crossing and leaves on
+// the other (a "bounce") does so at two crossings at once, or the rope would close a
+// loop; (b) makes it pass through both, which no move of the filter does in one step
+// (it would have to take the four links apart one at a time, each step losing score).
+// Stops when neither improves the score, after options.max_polish_steps steps. Returns
+// the ordering with its sums and score (never lower than the start's); `steps`, if
+// given, receives the number of improving steps. Throws tangled::Error for invalid options.
+Candidate PolishOrdering(const Scorer& scorer, const Ordering& ordering, const ParticleFilterOptions& options,
+                         int* steps = nullptr);
+
+// Runs the filter from greedy initial orderings, then polishes the best (options.polish). Throws tangled::Error for invalid options.
 ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::SegmentSet& segments,
                                        const ParticleFilterOptions& options = {});
 

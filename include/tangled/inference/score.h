@@ -1,6 +1,7 @@
 // Orderings of segments, the features of Table I and the score of §IV of the Tangled
 // paper: Psi = (1/|V|) sum_v w_v . phi_v + (1/|E|) sum_e w_e . phi_e (+ w8 phi8), with
-// node features phi_v = (phi1, phi4, phi5) and edge features phi_e = (phi2, phi3, phi6, phi7).
+// node features phi_v = (phi1, phi4, phi5) and edge features phi_e = (phi2, phi3, phi6, phi7,
+// phi9); phi9 is ours, not the paper's.
 //
 // The features, made precise (docs/PERCEPTION.md, "Features"):
 //  - V is the set of all segments (|V| = N, included or not); E the links between
@@ -14,6 +15,13 @@
 //    in rope diameters (3D distance); phi3 = phi2^2.
 //  - phi6(e) = |phi4(v) - phi4(v')| for the link's two segments; phi7 = phi6^2.
 //  - phi8 = 1, the constant term.
+//  - phi9(e) = (dz / d)^2, dz the height step of the link (entry height of the next
+//    segment less the exit height of the previous one, each read near that end). The
+//    rope's height is continuous along it, also where it climbs over another strand; a
+//    link from a strand on the table to one lying on top (~1 d higher) is an ordering
+//    that turns from one strand of a crossing onto the other instead of passing through
+//    (docs/PERCEPTION.md, "bounce"), which the gap alone (phi2, phi3) does not tell from
+//    the under strand's hidden gap of 2-5 d.
 #pragma once
 
 #include <array>
@@ -38,9 +46,9 @@ struct OrderedSegment {
 // The rope from end A to end B as a sequence of distinct segments (a label y of §IV-B).
 using Ordering = std::vector<OrderedSegment>;
 
-inline constexpr int kNumFeatures = 8;
+inline constexpr int kNumFeatures = 9;
 
-// Weights w1..w8 of the features phi1..phi8 (w[0] is w1).
+// Weights w1..w9 of the features phi1..phi9 (w[0] is w1).
 struct Model {
   std::array<double, kNumFeatures> w = {};
   std::string description;
@@ -48,8 +56,9 @@ struct Model {
 
 // The model file (JSON, docs/PERCEPTION.md "Model file"):
 //   {"format": "tangled-inference-model", "version": 1, "description": "...",
-//    "weights": {"phi1": 4.0, "phi2": -0.6, ..., "phi8": 0.0}}
-// All eight weights are required and finite; unknown keys are refused. Throws
+//    "weights": {"phi1": 4.0, "phi2": -0.6, ..., "phi8": 0.0, "phi9": -2.0}}
+// phi1..phi8 are required, phi9 is optional (0 when absent: model files from before phi9,
+// trained on phi1..phi8, score as they were trained); all finite; unknown keys are refused. Throws
 // tangled::Error naming `name` and the problem.
 Model ParseModel(std::string_view json_text, const std::string& name);
 Model ReadModel(const std::filesystem::path& path);
@@ -60,7 +69,7 @@ Model DefaultModel();
 // Sums over an ordering of the node and edge features, from which Psi follows in O(1).
 struct FeatureSums {
   int included = 0;          // n, also the sum of phi1
-  double phi2 = 0, phi3 = 0, phi4 = 0, phi5 = 0, phi6 = 0, phi7 = 0;
+  double phi2 = 0, phi3 = 0, phi4 = 0, phi5 = 0, phi6 = 0, phi7 = 0, phi9 = 0;
   FeatureSums& operator+=(const FeatureSums& o);
   FeatureSums& operator-=(const FeatureSums& o);
 };
@@ -96,6 +105,7 @@ class Scorer {
     psi += model_.w[5] * (sums.phi6 * inv_e);
     psi += model_.w[6] * (sums.phi7 * inv_e);
     psi += model_.w[7] * 1.0;
+    psi += model_.w[8] * (sums.phi9 * inv_e);
     return psi;
   }
   double Score(const Ordering& ordering) const { return Score(Sums(ordering)); }
