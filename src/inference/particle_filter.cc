@@ -501,6 +501,86 @@ bool BestDoubleBridge(const Scorer& scorer, const Ordering& base, const FeatureS
   return Finish(scorer, base, best, out);
 }
 
+// Chains of the excluded segments: each excluded segment once, linked end to end to the
+// nearest excluded segment end within `max_gap_m` (exit to entry, 3D), grown from the
+// lowest-numbered free segment in both directions.
+std::vector<Ordering> ExcludedChains(const Scorer& scorer, const std::vector<int>& pos, double max_gap_m) {
+  const int n = scorer.num_segments();
+  std::vector<char> free(n, 0);
+  for (int i = 0; i < n; ++i) free[i] = pos[i] < 0;
+  std::vector<Ordering> chains;
+  // The free segment (and direction) whose entry is nearest to the exit of `from`.
+  auto next_after = [&](const OrderedSegment& from, OrderedSegment* next) {
+    double best = max_gap_m;
+    bool found = false;
+    for (int j : scorer.Neighbours(from.segment)) {
+      if (!free[j]) continue;
+      for (int rev = 0; rev < 2; ++rev) {
+        const OrderedSegment t{j, rev == 1};
+        const double gap = (scorer.Entry(t) - scorer.Exit(from)).norm();
+        if (gap < best) {
+          best = gap;
+          *next = t;
+          found = true;
+        }
+      }
+    }
+    return found;
+  };
+  for (int start = 0; start < n; ++start) {
+    if (!free[start]) continue;
+    std::deque<OrderedSegment> chain{{start, false}};
+    free[start] = 0;
+    OrderedSegment next;
+    while (next_after(chain.back(), &next)) {
+      free[next.segment] = 0;
+      chain.push_back(next);
+    }
+    while (next_after({chain.front().segment, !chain.front().reversed}, &next)) {
+      free[next.segment] = 0;
+      chain.push_front({next.segment, !next.reversed});
+    }
+    chains.emplace_back(chain.begin(), chain.end());
+  }
+  return chains;
+}
+
+// The best insertion of a whole chain of excluded segments (ExcludedChains), either way
+// round, at a place beside the neighbours of the chain's two end segments. A stretch of
+// rope the ordering left out (a loop between two crossings) comes back only as a whole:
+// each of its segments alone (m2) costs a detour out and back that its inclusion does
+// not pay for.
+bool BestChainInsertion(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep,
+                        double max_gap_m, Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  Best best;
+  best.score = scorer.Score(sums);
+  const double base_score = best.score;
+  std::vector<Piece> pieces;
+  std::vector<int> places, more;
+  for (const Ordering& chain : ExcludedChains(scorer, prep.pos, max_gap_m)) {
+    PlacesNear(scorer, chain.front().segment, prep.pos, n, [](int p) { return p; }, &places);
+    PlacesNear(scorer, chain.back().segment, prep.pos, n, [](int p) { return p; }, &more);
+    places.insert(places.end(), more.begin(), more.end());
+    std::sort(places.begin(), places.end());
+    places.erase(std::unique(places.begin(), places.end()), places.end());
+    for (int q : places)
+      for (int rev = 0; rev < 2; ++rev) {
+        pieces.clear();
+        AddRun(&pieces, 0, q);
+        const int m = static_cast<int>(chain.size());
+        for (int k = 0; k < m; ++k) {
+          const OrderedSegment& c = rev ? chain[m - 1 - k] : chain[k];
+          pieces.push_back(Piece::Single(c.segment, rev ? !c.reversed : c.reversed));
+        }
+        AddRun(&pieces, q, n);
+        Consider(scorer, base, sums, prep.phi4, pieces, &best);
+      }
+  }
+  if (!(best.score > base_score + 1e-12)) return false;
+  return Finish(scorer, base, best, out);
+}
+
 std::uint64_t Hash(const Ordering& o) {
   std::uint64_t h = 1469598103934665603ull;
   for (const auto& s : o) {
@@ -545,14 +625,21 @@ Candidate PolishOrdering(const Scorer& scorer, const Ordering& ordering, const P
   current.sums = scorer.Sums(ordering);
   current.score = scorer.Score(current.sums);
   const double radius_m = options.junction_radius_diameters * scorer.diameter_m();
+  const double chain_gap_m = options.greedy_max_gap_diameters * scorer.diameter_m();
   int done = 0;
   for (; done < options.max_polish_steps; ++done) {
-    Candidate reversal, bridge;
+    // The best of the three kinds of step.
+    Candidate tried[3];
     const Prepared prep(scorer, current.ordering);
-    const bool reversed = BestReversal(scorer, current.ordering, current.sums, prep, &reversal);
-    const bool bridged = BestDoubleBridge(scorer, current.ordering, current.sums, prep, radius_m, &bridge);
-    if (!reversed && !bridged) break;
-    current = std::move(bridged && (!reversed || bridge.score > reversal.score) ? bridge : reversal);
+    const bool found[3] = {
+        BestReversal(scorer, current.ordering, current.sums, prep, &tried[0]),
+        BestDoubleBridge(scorer, current.ordering, current.sums, prep, radius_m, &tried[1]),
+        BestChainInsertion(scorer, current.ordering, current.sums, prep, chain_gap_m, &tried[2])};
+    int pick = -1;
+    for (int k = 0; k < 3; ++k)
+      if (found[k] && (pick < 0 || tried[k].score > tried[pick].score)) pick = k;
+    if (pick < 0) break;
+    current = std::move(tried[pick]);
   }
   if (steps) *steps = done;
   return current;

@@ -107,15 +107,17 @@ TEST(InferRope, GaussCodesMatchTheTruthOverSeededSyntheticScenes) {
 // ordering y (the two links at each of two true crossings swap their ends) must score
 // below y with the default model (phi9: the bounce's links step up onto the over strand
 // and down again), and the final local search (PolishOrdering) must take it back to a
-// score at least y's. Before phi9 and the polish, the filter's bounces beat y in about
-// half the failing simulator scenes and were not undone in the other half.
-TEST(InferRope, DoubleBouncesScoreBelowTheTruthAndThePolishUndoesThemOverSeededScenes) {
+// score at least y's; so must it when the stretch between the two crossings is left out
+// (as the filter left loops of knots out). Before phi9 and the polish, the filter's
+// bounces beat y in about half the failing simulator scenes and were not undone in the
+// other half (docs/PERCEPTION.md).
+TEST(InferRope, ThePolishUndoesDoubleBouncesAndPutsLeftOutStretchesBackOverSeededScenes) {
 #ifdef __SANITIZE_ADDRESS__
   constexpr std::uint32_t kSeeds = 8;
 #else
   constexpr std::uint32_t kSeeds = 24;
 #endif
-  int bounces = 0, below = 0, undone = 0, below_without_phi9 = 0;
+  int bounces = 0, below = 0, undone = 0, below_without_phi9 = 0, left_out = 0, put_back = 0;
   Model without_phi9 = DefaultModel();
   without_phi9.w[8] = 0;
   for (std::uint32_t k = 0; k < kSeeds; ++k) {
@@ -171,13 +173,20 @@ TEST(InferRope, DoubleBouncesScoreBelowTheTruthAndThePolishUndoesThemOverSeededS
         below += scorer.Score(bounced) < y_score;
         below_without_phi9 += plain.Score(bounced) < plain.Score(y);
         undone += PolishOrdering(scorer, bounced, ParticleFilterOptions{}).score >= y_score - 1e-9;
+        // The stretch of rope between the two crossings left out (as the filter did with
+        // loops of knots): the polish puts it back.
+        Ordering gapped(y.begin(), y.begin() + j1.x + 1);
+        gapped.insert(gapped.end(), y.begin() + j2.x + 1, y.end());
+        ++left_out;
+        put_back += PolishOrdering(scorer, gapped, ParticleFilterOptions{}).score >= y_score - 1e-9;
       }
   }
-  std::printf("%d double bounces: %d below y (%d without phi9), %d undone by the polish\n", bounces, below,
-              below_without_phi9, undone);
+  std::printf("%d double bounces: %d below y (%d without phi9), %d undone by the polish; %d of %d left-out "
+              "stretches put back\n", bounces, below, below_without_phi9, undone, put_back, left_out);
   ASSERT_GE(bounces, static_cast<int>(kSeeds));
   EXPECT_GE(below, 0.9 * bounces);
   EXPECT_GE(undone, 0.9 * bounces);
+  EXPECT_GE(put_back, 0.9 * left_out);
   EXPECT_TRUE(ParticleFilterOptions{}.polish);  // and the filter polishes its result
 }
 

@@ -156,6 +156,14 @@ TEST(Polish, SwapsTwoBlocksBackInOneStep) {
   EXPECT_DOUBLE_EQ(c.score, scorer.Score(Identity(10)));
 }
 
+// A stretch left out (segments 4-8) comes back as a whole, in place and direction.
+TEST(Polish, PutsALeftOutStretchBack) {
+  const auto set = Line(14, 2);
+  const Scorer scorer(set, DefaultModel());
+  const Candidate c = PolishOrdering(scorer, Forward({0, 1, 2, 3, 9, 10, 11, 12, 13}), {});
+  EXPECT_TRUE(SameRope(c.ordering, Identity(14)));
+}
+
 TEST(Polish, ReversesAReversedBlock) {
   const auto set = Line(10);
   const Scorer scorer(set, DefaultModel());

@@ -109,17 +109,23 @@ struct Candidate {
 bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
                const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out);
 
-// Local search from `ordering`: repeatedly takes the best-scoring of (a) every reversal of
-// a run that brings a neighbour next to one of its ends (m7 over all starts), and (b)
-// every double bridge: two junctions x1 < x2 < y1 < y2 (links x and y whose ends could be
-// swapped: the exit of ordering[x] within junction_radius_diameters of the entry of
-// ordering[y + 1], and the exit of ordering[y] of the entry of ordering[x + 1]) whose
-// ends are swapped at both, which moves the run between links x1 and x2 behind the run
-// ending at link y1. An ordering that comes in on one strand of a crossing and leaves on
-// the other (a "bounce") does so at two crossings at once, or the rope would close a
-// loop; (b) makes it pass through both, which no move of the filter does in one step
-// (it would have to take the four links apart one at a time, each step losing score).
-// Stops when neither improves the score, after options.max_polish_steps steps. Returns
+// Local search from `ordering`: repeatedly takes the best-scoring of
+//  (a) every reversal of a run that brings a neighbour next to one of its ends (m7 over
+//      all starts);
+//  (b) every double bridge: two junctions x1 < x2 < y1 < y2 (links x and y whose ends
+//      could be swapped: the exit of ordering[x] within junction_radius_diameters of the
+//      entry of ordering[y + 1], and the exit of ordering[y] of the entry of
+//      ordering[x + 1]) whose ends are swapped at both, which moves the run between links
+//      x1 and x2 behind the run ending at link y1. An ordering that comes in on one strand
+//      of a crossing and leaves on the other (a "bounce") does so at two crossings at
+//      once, or the rope would close a loop; (b) makes it pass through both, which no
+//      move of the filter does in one step (it would take the four links apart one at a
+//      time, each step losing score);
+//  (c) every insertion of a whole chain of excluded segments (linked end to end within
+//      greedy_max_gap_diameters), either way round, beside the neighbours of its ends: a
+//      left-out loop comes back only as a whole (one segment of it alone, m2, costs a
+//      detour its inclusion does not pay for).
+// Stops when none improves the score, after options.max_polish_steps steps. Returns
 // the ordering with its sums and score (never lower than the start's); `steps`, if
 // given, receives the number of improving steps. Throws tangled::Error for invalid options.
 Candidate PolishOrdering(const Scorer& scorer, const Ordering& ordering, const ParticleFilterOptions& options,
