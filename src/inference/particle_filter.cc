@@ -453,6 +453,9 @@ bool BestReversal(const Scorer& scorer, const Ordering& base, const FeatureSums&
   return Finish(scorer, base, best, out);
 }
 
+// The double bridges of the polish scored exactly per step: those whose links gain most.
+constexpr std::size_t kBridgeCandidates = 64;
+
 // Links of the ordering that meet at one place, as the two strands of a crossing do: x < y
 // with y >= x + 2 such that the exit of base[x] lies near the entry of base[y + 1] and
 // the exit of base[y] near the entry of base[x + 1] (both within `radius_m`): the
@@ -482,21 +485,54 @@ bool BestDoubleBridge(const Scorer& scorer, const Ordering& base, const FeatureS
   const int n = static_cast<int>(base.size());
   if (n < 5) return false;
   const auto junctions = Junctions(scorer, base, radius_m);
+  // The links' part of the score (gap, its square, the height step), by which swapping
+  // the ends at a junction changes the four links' terms; a double bridge changes the
+  // links of its two junctions and no other, so the sum of the two changes is exactly its
+  // change of those terms (the turns beside them change too). Only the pairs with the
+  // best sums are scored exactly (as m1 and m4 do): there can be hundreds of thousands
+  // of pairs where strands run side by side.
+  const auto& w = scorer.model().w;
+  const double inv_d = 1.0 / scorer.diameter_m();
+  auto link_terms = [&](const OrderedSegment& from, const OrderedSegment& to) {
+    const Vec3 link = (scorer.Entry(to) - scorer.Exit(from)) * inv_d;
+    const double gap = link.norm();
+    return w[1] * gap + w[2] * gap * gap + w[8] * link.z() * link.z();
+  };
+  std::vector<double> gain(junctions.size());
+  for (std::size_t k = 0; k < junctions.size(); ++k) {
+    const auto [x, y] = junctions[k];
+    gain[k] = link_terms(base[x], base[y + 1]) + link_terms(base[y], base[x + 1]) - link_terms(base[x], base[x + 1]) -
+              link_terms(base[y], base[y + 1]);
+  }
+  struct Pair {
+    double gain;
+    int a, b;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t a = 0; a < junctions.size(); ++a)
+    for (std::size_t b = 0; b < junctions.size(); ++b) {
+      const auto [x1, y1] = junctions[a];
+      const auto [x2, y2] = junctions[b];
+      if (x1 < x2 && x2 < y1 && y1 < y2) pairs.push_back({gain[a] + gain[b], static_cast<int>(a), static_cast<int>(b)});
+    }
+  const std::size_t keep = std::min<std::size_t>(pairs.size(), kBridgeCandidates);
+  std::partial_sort(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(keep), pairs.end(),
+                    [](const Pair& p, const Pair& q) { return p.gain > q.gain; });
   Best best;
   best.score = scorer.Score(sums);
   const double base_score = best.score;
   std::vector<Piece> pieces;
-  for (const auto& [x1, y1] : junctions)
-    for (const auto& [x2, y2] : junctions) {
-      if (!(x1 < x2 && x2 < y1 && y1 < y2)) continue;
-      pieces.clear();
-      AddRun(&pieces, 0, x1 + 1);
-      AddRun(&pieces, y1 + 1, y2 + 1);
-      AddRun(&pieces, x2 + 1, y1 + 1);
-      AddRun(&pieces, x1 + 1, x2 + 1);
-      AddRun(&pieces, y2 + 1, n);
-      Consider(scorer, base, sums, prep.phi4, pieces, &best);
-    }
+  for (std::size_t k = 0; k < keep; ++k) {
+    const auto [x1, y1] = junctions[pairs[k].a];
+    const auto [x2, y2] = junctions[pairs[k].b];
+    pieces.clear();
+    AddRun(&pieces, 0, x1 + 1);
+    AddRun(&pieces, y1 + 1, y2 + 1);
+    AddRun(&pieces, x2 + 1, y1 + 1);
+    AddRun(&pieces, x1 + 1, x2 + 1);
+    AddRun(&pieces, y2 + 1, n);
+    Consider(scorer, base, sums, prep.phi4, pieces, &best);
+  }
   if (!(best.score > base_score + 1e-12)) return false;
   return Finish(scorer, base, best, out);
 }
