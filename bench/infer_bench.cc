@@ -180,6 +180,7 @@ void BM_InferSimulatedFrame(benchmark::State& state) {
   state.counters["total_ms"] = Median(total);
   state.counters["iterations"] = r.filter.summary.iterations;
   state.counters["initial_ms"] = r.filter.summary.initial_ms;
+  state.counters["polish_ms"] = r.filter.summary.polish_ms;
   for (int m = 0; m < inference::kNumMoves; ++m)
     state.counters["m" + std::to_string(m + 1) + "_ms"] = r.filter.summary.move_ms[m];
   state.counters["segments"] = static_cast<double>(r.perception.segments.segments.size());
