@@ -468,7 +468,8 @@ std::vector<std::pair<int, int>> Junctions(const Scorer& scorer, const Ordering&
     const Vec3& exit_x = scorer.Exit(base[x]);
     const Vec3& entry_x1 = scorer.Entry(base[x + 1]);
     for (int y = x + 2; y + 1 < n; ++y)
-      if ((scorer.Entry(base[y + 1]) - exit_x).squaredNorm() < r2 && (scorer.Exit(base[y]) - entry_x1).squaredNorm() < r2)
+      if ((scorer.Entry(base[y + 1]) - exit_x).squaredNorm() < r2 &&
+          (scorer.Exit(base[y]) - entry_x1).squaredNorm() < r2)
         out.emplace_back(x, y);
   }
   return out;
@@ -513,7 +514,8 @@ bool BestDoubleBridge(const Scorer& scorer, const Ordering& base, const FeatureS
     for (std::size_t b = 0; b < junctions.size(); ++b) {
       const auto [x1, y1] = junctions[a];
       const auto [x2, y2] = junctions[b];
-      if (x1 < x2 && x2 < y1 && y1 < y2) pairs.push_back({gain[a] + gain[b], static_cast<int>(a), static_cast<int>(b)});
+      if (x1 < x2 && x2 < y1 && y1 < y2)
+        pairs.push_back({gain[a] + gain[b], static_cast<int>(a), static_cast<int>(b)});
     }
   const std::size_t keep = std::min<std::size_t>(pairs.size(), kBridgeCandidates);
   std::partial_sort(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(keep), pairs.end(),

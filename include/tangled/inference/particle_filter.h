@@ -131,7 +131,8 @@ bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const 
 Candidate PolishOrdering(const Scorer& scorer, const Ordering& ordering, const ParticleFilterOptions& options,
                          int* steps = nullptr);
 
-// Runs the filter from greedy initial orderings, then polishes the best (options.polish). Throws tangled::Error for invalid options.
+// Runs the filter from greedy initial orderings, then polishes the best (options.polish).
+// Throws tangled::Error for invalid options.
 ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::SegmentSet& segments,
                                        const ParticleFilterOptions& options = {});
 
