@@ -23,6 +23,8 @@ void Validate(const ParticleFilterOptions& o) {
   if (!(o.tolerance >= 0)) fail("tolerance", o.tolerance, ">= 0");
   if (o.tries_per_move < 1) fail("tries_per_move", o.tries_per_move, ">= 1");
   if (!(o.greedy_max_gap_diameters > 0)) fail("greedy_max_gap_diameters", o.greedy_max_gap_diameters, "> 0");
+  if (!(o.junction_radius_diameters > 0)) fail("junction_radius_diameters", o.junction_radius_diameters, "> 0");
+  if (o.max_polish_steps < 0) fail("max_polish_steps", o.max_polish_steps, ">= 0");
 }
 
 std::string ToString(StopReason reason) {
@@ -40,6 +42,7 @@ std::string ParticleFilterSummary::Describe() const {
   std::ostringstream out;
   out << "stopped: " << ToString(stop_reason) << " after " << iterations << " iterations (" << time_ms
       << " ms); score " << initial_score << " -> " << final_score;
+  if (polish_steps > 0) out << " (" << polish_steps << " polish steps)";
   return out.str();
 }
 
@@ -412,6 +415,210 @@ bool RelocateTail(const Scorer& scorer, const Ordering& base, const FeatureSums&
   return RelocateTailAt(scorer, base, sums, TailCut(rng, n), out);
 }
 
+// One step of the final local search: the best reversal of a run base[i, j) over every
+// start i and every end j that brings a neighbour next to either end of the run (as m7,
+// but all starts rather than a few random ones). A reversal reconnects two links: at a
+// crossing where the ordering comes in on one strand and leaves on the other, it is the
+// change that makes it pass through (both wrong links are replaced at once, which no
+// one-segment move can do without first losing score).
+bool BestReversal(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep,
+                  Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 2) return false;
+  const std::vector<int>& pos = prep.pos;
+  Best best;
+  best.score = scorer.Score(sums);
+  const double base_score = best.score;
+  std::vector<Piece> pieces;
+  std::vector<int> ends;
+  for (int i = 0; i < n; ++i) {
+    ends.assign(1, n);
+    if (i > 0)
+      for (int nb : scorer.Neighbours(base[i - 1].segment))
+        if (pos[nb] >= i) ends.push_back(pos[nb] + 1);
+    for (int nb : scorer.Neighbours(base[i].segment))
+      if (pos[nb] > i) ends.push_back(pos[nb]);
+    std::sort(ends.begin(), ends.end());
+    ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+    for (int j : ends) {
+      if (j - i < 1 || (i == 0 && j == n)) continue;
+      pieces.clear();
+      AddRun(&pieces, 0, i);
+      AddRun(&pieces, i, j, true);
+      AddRun(&pieces, j, n);
+      Consider(scorer, base, sums, prep.phi4, pieces, &best);
+    }
+  }
+  if (!(best.score > base_score + 1e-12)) return false;
+  return Finish(scorer, base, best, out);
+}
+
+// The double bridges of the polish scored exactly per step: those whose links gain most.
+constexpr std::size_t kBridgeCandidates = 64;
+
+// Links of the ordering that meet at one place, as the two strands of a crossing do: x < y
+// with y >= x + 2 such that the exit of base[x] lies near the entry of base[y + 1] and
+// the exit of base[y] near the entry of base[x + 1] (both within `radius_m`): the
+// links x and y could swap their ends.
+std::vector<std::pair<int, int>> Junctions(const Scorer& scorer, const Ordering& base, double radius_m) {
+  const int n = static_cast<int>(base.size());
+  std::vector<std::pair<int, int>> out;
+  const double r2 = radius_m * radius_m;
+  for (int x = 0; x + 1 < n; ++x) {
+    const Vec3& exit_x = scorer.Exit(base[x]);
+    const Vec3& entry_x1 = scorer.Entry(base[x + 1]);
+    for (int y = x + 2; y + 1 < n; ++y)
+      if ((scorer.Entry(base[y + 1]) - exit_x).squaredNorm() < r2 &&
+          (scorer.Exit(base[y]) - entry_x1).squaredNorm() < r2)
+        out.emplace_back(x, y);
+  }
+  return out;
+}
+
+// The best double bridge: for two junctions x1 < x2 < y1 < y2 (Junctions), the links
+// x1 and y1 swap their ends and so do x2 and y2, which moves the run between the
+// links x1 and x2 to after the run that ends at link y1 (both kept in their direction).
+// At a pair of crossings where the ordering comes in on one strand and leaves on the
+// other at both, this is the change that makes it pass through both: swapping the ends
+// at one crossing alone would close a loop.
+bool BestDoubleBridge(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep,
+                      double radius_m, Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 5) return false;
+  const auto junctions = Junctions(scorer, base, radius_m);
+  // The links' part of the score (gap, its square, the height step), by which swapping
+  // the ends at a junction changes the four links' terms; a double bridge changes the
+  // links of its two junctions and no other, so the sum of the two changes is exactly its
+  // change of those terms (the turns beside them change too). Only the pairs with the
+  // best sums are scored exactly (as m1 and m4 do): there can be hundreds of thousands
+  // of pairs where strands run side by side.
+  const auto& w = scorer.model().w;
+  const double inv_d = 1.0 / scorer.diameter_m();
+  auto link_terms = [&](const OrderedSegment& from, const OrderedSegment& to) {
+    const Vec3 link = (scorer.Entry(to) - scorer.Exit(from)) * inv_d;
+    const double gap = link.norm();
+    return w[1] * gap + w[2] * gap * gap + w[8] * link.z() * link.z();
+  };
+  std::vector<double> gain(junctions.size());
+  for (std::size_t k = 0; k < junctions.size(); ++k) {
+    const auto [x, y] = junctions[k];
+    gain[k] = link_terms(base[x], base[y + 1]) + link_terms(base[y], base[x + 1]) - link_terms(base[x], base[x + 1]) -
+              link_terms(base[y], base[y + 1]);
+  }
+  struct Pair {
+    double gain;
+    int a, b;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t a = 0; a < junctions.size(); ++a)
+    for (std::size_t b = 0; b < junctions.size(); ++b) {
+      const auto [x1, y1] = junctions[a];
+      const auto [x2, y2] = junctions[b];
+      if (x1 < x2 && x2 < y1 && y1 < y2)
+        pairs.push_back({gain[a] + gain[b], static_cast<int>(a), static_cast<int>(b)});
+    }
+  const std::size_t keep = std::min<std::size_t>(pairs.size(), kBridgeCandidates);
+  std::partial_sort(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(keep), pairs.end(),
+                    [](const Pair& p, const Pair& q) { return p.gain > q.gain; });
+  Best best;
+  best.score = scorer.Score(sums);
+  const double base_score = best.score;
+  std::vector<Piece> pieces;
+  for (std::size_t k = 0; k < keep; ++k) {
+    const auto [x1, y1] = junctions[pairs[k].a];
+    const auto [x2, y2] = junctions[pairs[k].b];
+    pieces.clear();
+    AddRun(&pieces, 0, x1 + 1);
+    AddRun(&pieces, y1 + 1, y2 + 1);
+    AddRun(&pieces, x2 + 1, y1 + 1);
+    AddRun(&pieces, x1 + 1, x2 + 1);
+    AddRun(&pieces, y2 + 1, n);
+    Consider(scorer, base, sums, prep.phi4, pieces, &best);
+  }
+  if (!(best.score > base_score + 1e-12)) return false;
+  return Finish(scorer, base, best, out);
+}
+
+// Chains of the excluded segments: each excluded segment once, linked end to end to the
+// nearest excluded segment end within `max_gap_m` (exit to entry, 3D), grown from the
+// lowest-numbered free segment in both directions.
+std::vector<Ordering> ExcludedChains(const Scorer& scorer, const std::vector<int>& pos, double max_gap_m) {
+  const int n = scorer.num_segments();
+  std::vector<char> free(n, 0);
+  for (int i = 0; i < n; ++i) free[i] = pos[i] < 0;
+  std::vector<Ordering> chains;
+  // The free segment (and direction) whose entry is nearest to the exit of `from`.
+  auto next_after = [&](const OrderedSegment& from, OrderedSegment* next) {
+    double best = max_gap_m;
+    bool found = false;
+    for (int j : scorer.Neighbours(from.segment)) {
+      if (!free[j]) continue;
+      for (int rev = 0; rev < 2; ++rev) {
+        const OrderedSegment t{j, rev == 1};
+        const double gap = (scorer.Entry(t) - scorer.Exit(from)).norm();
+        if (gap < best) {
+          best = gap;
+          *next = t;
+          found = true;
+        }
+      }
+    }
+    return found;
+  };
+  for (int start = 0; start < n; ++start) {
+    if (!free[start]) continue;
+    std::deque<OrderedSegment> chain{{start, false}};
+    free[start] = 0;
+    OrderedSegment next;
+    while (next_after(chain.back(), &next)) {
+      free[next.segment] = 0;
+      chain.push_back(next);
+    }
+    while (next_after({chain.front().segment, !chain.front().reversed}, &next)) {
+      free[next.segment] = 0;
+      chain.push_front({next.segment, !next.reversed});
+    }
+    chains.emplace_back(chain.begin(), chain.end());
+  }
+  return chains;
+}
+
+// The best insertion of a whole chain of excluded segments (ExcludedChains), either way
+// round, at a place beside the neighbours of the chain's two end segments. A stretch of
+// rope the ordering left out (a loop between two crossings) comes back only as a whole:
+// each of its segments alone (m2) costs a detour out and back that its inclusion does
+// not pay for.
+bool BestChainInsertion(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep,
+                        double max_gap_m, Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  Best best;
+  best.score = scorer.Score(sums);
+  const double base_score = best.score;
+  std::vector<Piece> pieces;
+  std::vector<int> places, more;
+  for (const Ordering& chain : ExcludedChains(scorer, prep.pos, max_gap_m)) {
+    PlacesNear(scorer, chain.front().segment, prep.pos, n, [](int p) { return p; }, &places);
+    PlacesNear(scorer, chain.back().segment, prep.pos, n, [](int p) { return p; }, &more);
+    places.insert(places.end(), more.begin(), more.end());
+    std::sort(places.begin(), places.end());
+    places.erase(std::unique(places.begin(), places.end()), places.end());
+    for (int q : places)
+      for (int rev = 0; rev < 2; ++rev) {
+        pieces.clear();
+        AddRun(&pieces, 0, q);
+        const int m = static_cast<int>(chain.size());
+        for (int k = 0; k < m; ++k) {
+          const OrderedSegment& c = rev ? chain[m - 1 - k] : chain[k];
+          pieces.push_back(Piece::Single(c.segment, rev ? !c.reversed : c.reversed));
+        }
+        AddRun(&pieces, q, n);
+        Consider(scorer, base, sums, prep.phi4, pieces, &best);
+      }
+  }
+  if (!(best.score > base_score + 1e-12)) return false;
+  return Finish(scorer, base, best, out);
+}
+
 std::uint64_t Hash(const Ordering& o) {
   std::uint64_t h = 1469598103934665603ull;
   for (const auto& s : o) {
@@ -446,6 +653,34 @@ bool ApplyPrepared(const Scorer& scorer, Move move, const Ordering& ordering, co
 bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const FeatureSums& sums,
                const ParticleFilterOptions& options, std::mt19937& rng, Candidate* out) {
   return ApplyPrepared(scorer, move, ordering, sums, Prepared(scorer, ordering), options, rng, out);
+}
+
+Candidate PolishOrdering(const Scorer& scorer, const Ordering& ordering, const ParticleFilterOptions& options,
+                         int* steps) {
+  Validate(options);
+  Candidate current;
+  current.ordering = ordering;
+  current.sums = scorer.Sums(ordering);
+  current.score = scorer.Score(current.sums);
+  const double radius_m = options.junction_radius_diameters * scorer.diameter_m();
+  const double chain_gap_m = options.greedy_max_gap_diameters * scorer.diameter_m();
+  int done = 0;
+  for (; done < options.max_polish_steps; ++done) {
+    // The best of the three kinds of step.
+    Candidate tried[3];
+    const Prepared prep(scorer, current.ordering);
+    const bool found[3] = {
+        BestReversal(scorer, current.ordering, current.sums, prep, &tried[0]),
+        BestDoubleBridge(scorer, current.ordering, current.sums, prep, radius_m, &tried[1]),
+        BestChainInsertion(scorer, current.ordering, current.sums, prep, chain_gap_m, &tried[2])};
+    int pick = -1;
+    for (int k = 0; k < 3; ++k)
+      if (found[k] && (pick < 0 || tried[k].score > tried[pick].score)) pick = k;
+    if (pick < 0) break;
+    current = std::move(tried[pick]);
+  }
+  if (steps) *steps = done;
+  return current;
 }
 
 std::vector<Ordering> GreedyOrderings(const Scorer& scorer, const perception::SegmentSet& segments, int count,
@@ -647,6 +882,16 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
       reason = StopReason::kConverged;
       break;
     }
+  }
+  // The final local search (see PolishOrdering). With a score bonus (loss-augmented
+  // search in training) it is left out: its candidates are ranked by the plain score.
+  if (options.polish && !options.score_bonus) {
+    const auto t_polish = Clock::now();
+    Particle& top = particles.front();
+    int steps = 0;
+    top.c = PolishOrdering(scorer, top.c.ordering, options, &steps);
+    result.summary.polish_steps = steps;
+    result.summary.polish_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_polish).count();
   }
   result.best = particles.front().c.ordering;
   result.best_score = particles.front().c.score;
