@@ -46,7 +46,7 @@ struct TrainOptions {
 void Validate(const TrainOptions& options);
 
 struct TrainResult {
-  inference::Model model;  // the trained w1..w8 (w8, of the constant phi8, is 0)
+  inference::Model model;  // the trained w1..w9 (w8, of the constant phi8, is 0)
   SvmResult svm;
   double seconds = 0;      // wall time
 };
