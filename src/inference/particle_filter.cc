@@ -50,6 +50,22 @@ namespace {
 
 using Piece = Scorer::Piece;
 
+// Ends j of a reversed run base[i, j) worth trying: those that bring a neighbour next to
+// base[i - 1] (base[j - 1] is one) or next to the flipped base[i] (base[j] is one), and
+// the end of the ordering; sorted, without repeats. `pos` is each segment's position.
+void ReversalEnds(const Scorer& scorer, const Ordering& base, const std::vector<int>& pos, int i,
+                  std::vector<int>* ends) {
+  const int n = static_cast<int>(base.size());
+  ends->assign(1, n);
+  if (i > 0)
+    for (int nb : scorer.Neighbours(base[i - 1].segment))
+      if (pos[nb] >= i) ends->push_back(pos[nb] + 1);
+  for (int nb : scorer.Neighbours(base[i].segment))
+    if (pos[nb] > i) ends->push_back(pos[nb]);
+  std::sort(ends->begin(), ends->end());
+  ends->erase(std::unique(ends->begin(), ends->end()), ends->end());
+}
+
 // Appends a run to `pieces` unless it is empty.
 void AddRun(std::vector<Piece>* pieces, int begin, int end, bool reversed = false) {
   if (end > begin) pieces->push_back(Piece::Run(begin, end, reversed));
@@ -338,16 +354,7 @@ bool ReverseBlock(const Scorer& scorer, const Ordering& base, const FeatureSums&
   std::vector<int> ends;
   for (int t = 0; t < tries; ++t) {
     const int i = UniformInt(rng, 0, n - 1);
-    // Ends j of the reversed run base[i, j) that bring a neighbour next to base[i - 1]
-    // (base[j - 1] is one) or next to the flipped base[i] (base[j] is one), or the end.
-    ends.assign(1, n);
-    if (i > 0)
-      for (int nb : scorer.Neighbours(base[i - 1].segment))
-        if (pos[nb] >= i) ends.push_back(pos[nb] + 1);
-    for (int nb : scorer.Neighbours(base[i].segment))
-      if (pos[nb] > i) ends.push_back(pos[nb]);
-    std::sort(ends.begin(), ends.end());
-    ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+    ReversalEnds(scorer, base, pos, i, &ends);
     for (int j : ends) {
       pieces.clear();
       AddRun(&pieces, 0, i);
@@ -432,14 +439,7 @@ bool BestReversal(const Scorer& scorer, const Ordering& base, const FeatureSums&
   std::vector<Piece> pieces;
   std::vector<int> ends;
   for (int i = 0; i < n; ++i) {
-    ends.assign(1, n);
-    if (i > 0)
-      for (int nb : scorer.Neighbours(base[i - 1].segment))
-        if (pos[nb] >= i) ends.push_back(pos[nb] + 1);
-    for (int nb : scorer.Neighbours(base[i].segment))
-      if (pos[nb] > i) ends.push_back(pos[nb]);
-    std::sort(ends.begin(), ends.end());
-    ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+    ReversalEnds(scorer, base, pos, i, &ends);
     for (int j : ends) {
       if (j - i < 1 || (i == 0 && j == n)) continue;
       pieces.clear();
