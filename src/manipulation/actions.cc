@@ -65,19 +65,22 @@ class CandidateBuilder {
     AddNodeDeletion('A', &sites);
     AddNodeDeletion('B', &sites);
     std::vector<Action> actions;
-    for (const MoveSite& site : sites) {
-      const double on_plan = OnOptimalPlan(site.removes_ids) ? 1.0 : 0.0;
+    std::vector<double> on_plan(sites.size());
+    for (std::size_t i = 0; i < sites.size(); ++i) on_plan[i] = OnOptimalPlan(sites[i].removes_ids) ? 1.0 : 0.0;
+    auto add = [&](const MoveSite& site, double on_plan_site, const std::vector<double>& scales) {
       const std::vector<double>& rotations =
           site.rotations_rad.empty() ? options_.drop_rotations_rad : site.rotations_rad;
-      for (const MoveSite::Hold& hold : site.holds) {
-        for (double scale : options_.drop_scales) {
-          for (double angle : rotations) {
+      for (const MoveSite::Hold& hold : site.holds)
+        for (double scale : scales)
+          for (double angle : rotations)
             actions.push_back(MakeAction(site, hold, site.base_xy + Rotate(site.offset_xy, angle) * scale,
-                                         on_plan));
-          }
-        }
-      }
-    }
+                                         on_plan_site));
+    };
+    for (std::size_t i = 0; i < sites.size(); ++i) add(sites[i], on_plan[i], options_.drop_scales);
+    const bool any_feasible = std::any_of(actions.begin(), actions.end(), [](const Action& a) { return a.feasible; });
+    if (!any_feasible)
+      for (std::size_t i = 0; i < sites.size(); ++i)
+        if (sites[i].type == MoveType::kNodeDeletion) add(sites[i], on_plan[i], options_.partial_pull_scales);
     std::stable_sort(actions.begin(), actions.end(), [](const Action& a, const Action& b) {
       if (a.feasible != b.feasible) return a.feasible;
       return a.score > b.score;
@@ -361,6 +364,8 @@ void Validate(const CandidateOptions& o) {
   if (o.drop_scales.empty()) throw Error("CandidateOptions::drop_scales is empty; give at least one");
   for (double s : o.drop_scales)
     if (!(s > 0)) fail("drop_scales[]", s, "> 0");
+  for (double s : o.partial_pull_scales)
+    if (!(s > 0 && s < 1)) fail("partial_pull_scales[]", s, "in (0, 1)");
   if (!(o.node_deletion_hold_lift_m >= 0 && o.node_deletion_hold_lift_m <= 0.25))
     fail("node_deletion_hold_lift_m", o.node_deletion_hold_lift_m, "in [0, 0.25]");
   if (o.node_deletion_rotations_rad.empty())

@@ -160,6 +160,37 @@ TEST(CandidateActions, OverhandOffersNodeDeletionsAtBothEnds) {
   EXPECT_EQ(actions.front().chi[6], 1.0);
 }
 
+// When no full pull fits (here a workspace shrunk around the knot), shorter node-deletion
+// pulls are offered: in the pull's direction, drawing part of the end piece out.
+TEST(CandidateActions, PartialPullsWhenNoFullPullFits) {
+  const Polyline3 rope = OverhandRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  Vec2 centre = Vec2::Zero();
+  for (const knot::RopeCrossing& c : summary.crossings) centre += c.p_xy_m / 3.0;
+  bool found = false;
+  for (double half = 0.4; half > 0.02 && !found; half *= 0.9) {
+    CandidateOptions options = Options();
+    options.workspace_min_m = centre.array() - half;
+    options.workspace_max_m = centre.array() + half;
+    options.partial_pull_scales = {};
+    const std::vector<Action> full = CandidateActions(rope, summary, {}, options);
+    ASSERT_FALSE(full.empty());
+    if (full.front().feasible) continue;  // some full pull still fits
+    options.partial_pull_scales = {0.4, 0.6};
+    const std::vector<Action> partial = CandidateActions(rope, summary, {}, options);
+    if (!partial.front().feasible) break;  // the box is too small even for those
+    found = true;
+    EXPECT_GT(partial.size(), full.size());
+    EXPECT_EQ(partial.front().type, MoveType::kNodeDeletion);
+    // The partial pull goes the same way as one of the full pulls of that site, shorter.
+    double shortest_full = 1e9;
+    for (const Action& a : full)
+      if (a.end == partial.front().end) shortest_full = std::min(shortest_full, (a.drop_xy_m - a.pick_W.head<2>()).norm());
+    EXPECT_LT((partial.front().drop_xy_m - partial.front().pick_W.head<2>()).norm(), shortest_full);
+  }
+  EXPECT_TRUE(found) << "no workspace left the full pulls out and a partial one in";
+}
+
 TEST(CandidateActions, NoCrossingNoAction) {
   Polyline3 rope = {{-0.2, 0, kLow}};
   LineTo(&rope, {0.2, 0.05, kLow});
@@ -211,6 +242,11 @@ TEST(CandidateActions, RandomRopesGiveSortedFeasibleActionsThatRespectTheLimits)
 }
 
 TEST(CandidateActions, InvalidOptionsNameTheField) {
+  {
+    CandidateOptions o = Options();
+    o.partial_pull_scales = {1.2};  // not shorter than the full pull
+    EXPECT_THROW(Validate(o), Error);
+  }
   CandidateOptions options = Options();
   options.max_stretch = 1.5;
   const Polyline3 rope = CurlRope();

@@ -97,6 +97,10 @@ struct CandidateOptions {
   double rope_diameter_m = 0.008;
   // Scales of the drop offset tried per move (multiples of the move's natural offset).
   std::vector<double> drop_scales = {0.8, 1.0, 1.3};
+  // Shorter node-deletion pulls, tried only when no candidate at `drop_scales` is
+  // feasible (the full pull of a long end piece leaves the workspace or stretches the
+  // rope): part of the end piece is drawn out, and a later move draws the rest.
+  std::vector<double> partial_pull_scales = {0.4, 0.6};
   // Rotations of the drop offset tried per move (radians).
   std::vector<double> drop_rotations_rad = {-0.45, 0.0, 0.45};
   // How far past a crossing along the rope the pick (node deletion) or hold point sits
