@@ -230,8 +230,21 @@ void Scorer::AddNode(const View& view, int k, double sign, FeatureSums* sums) co
 
 template <class View>
 void Scorer::AddEdge(const View& view, int k, double sign, FeatureSums* sums) const {
-  const Vec3 link = (Entry(view.at(k + 1)) - Exit(view.at(k))) * inverse_diameter_;
-  AccumulateEdge(link, std::abs(Phi4(view, k + 1) - Phi4(view, k)), sign, sums);
+  AddLink(view.at(k), view.at(k + 1), Phi4(view, k), Phi4(view, k + 1), sign, sums);
+}
+
+void Scorer::AddLink(const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
+                     double sign, FeatureSums* sums) const {
+  AccumulateEdge((Entry(to) - Exit(from)) * inverse_diameter_, std::abs(turn_to - turn_from), sign, sums);
+}
+
+void Scorer::TakeOutAround(const Ordering& base, const std::vector<double>& phi4, int place, FeatureSums* sums,
+                           int* lo, int* hi) const {
+  const int m = static_cast<int>(base.size());
+  *lo = std::max(0, place - 2);
+  *hi = std::min(m - 1, place + 1);
+  for (int k = std::max(0, place - 1); k <= std::min(m - 1, place); ++k) AccumulateNode(phi4[k], -1, sums);
+  for (int k = *lo; k < *hi; ++k) AddLink(base[k], base[k + 1], phi4[k], phi4[k + 1], -1, sums);
 }
 
 FeatureSums Scorer::Sums(const Ordering& ordering) const {
@@ -276,16 +289,10 @@ FeatureSums Scorer::SumsAfterInsert(const Ordering& base, const FeatureSums& bas
   const int m = static_cast<int>(base.size());
   TANGLED_CHECK(place >= 0 && place <= m, "SumsAfterInsert: place out of range");
   FeatureSums sums = base_sums;
-  auto node = [&](double turn, double sign) { AccumulateNode(turn, sign, &sums); };
-  auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
-                  double sign) {
-    AccumulateEdge((Entry(to) - Exit(from)) * inverse_diameter_, std::abs(turn_to - turn_from), sign, &sums);
-  };
   // Old: the nodes place - 1 and place (the new segment's neighbours) and the edges that
   // touch them, from place - 2 to place + 1.
-  const int lo = std::max(0, place - 2), hi = std::min(m - 1, place + 1);
-  for (int k = std::max(0, place - 1); k <= std::min(m - 1, place); ++k) node(phi4[k], -1);
-  for (int k = lo; k < hi; ++k) edge(base[k], base[k + 1], phi4[k], phi4[k + 1], -1);
+  int lo = 0, hi = 0;
+  TakeOutAround(base, phi4, place, &sums, &lo, &hi);
   // New: items lo..hi of base with s between place - 1 and place; the turns of s and its
   // neighbours are new, the others' are the cached ones.
   std::array<OrderedSegment, 5> items;
@@ -308,9 +315,9 @@ FeatureSums Scorer::SumsAfterInsert(const Ordering& base, const FeatureSums& bas
     const OrderedSegment* prev = pos > 0 ? &items[i - 1] : nullptr;
     const OrderedSegment* next = pos + 1 < new_size ? &items[i + 1] : nullptr;
     turns[i] = Turn(prev, items[i], next);
-    node(turns[i], +1);
+    AccumulateNode(turns[i], +1, &sums);
   }
-  for (int i = 0; i + 1 < count; ++i) edge(items[i], items[i + 1], turns[i], turns[i + 1], +1);
+  for (int i = 0; i + 1 < count; ++i) AddLink(items[i], items[i + 1], turns[i], turns[i + 1], +1, &sums);
   return sums;
 }
 
@@ -322,10 +329,8 @@ Scorer::Run Scorer::MakeRun(const Ordering& source, const std::vector<double>& s
   // turn, which leaves its cosine), and the edges between two of them their gaps and
   // turn changes.
   for (int k = begin + 1; k <= end - 2; ++k) AccumulateNode(source_phi4[k], +1, &run.core);
-  for (int k = begin + 1; k + 1 <= end - 2; ++k) {
-    const Vec3 link = (Entry(source[k + 1]) - Exit(source[k])) * inverse_diameter_;
-    AccumulateEdge(link, std::abs(source_phi4[k + 1] - source_phi4[k]), +1, &run.core);
-  }
+  for (int k = begin + 1; k + 1 <= end - 2; ++k)
+    AddLink(source[k], source[k + 1], source_phi4[k], source_phi4[k + 1], +1, &run.core);
   return run;
 }
 
@@ -335,15 +340,9 @@ FeatureSums Scorer::SumsAfterInsertRun(const Ordering& rest, const FeatureSums& 
   TANGLED_CHECK(place >= 0 && place <= m, "SumsAfterInsertRun: place out of range");
   FeatureSums sums = rest_sums;
   sums += run.core;
-  auto node = [&](double turn, double sign) { AccumulateNode(turn, sign, &sums); };
-  auto edge = [&](const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
-                  double sign) {
-    AccumulateEdge((Entry(to) - Exit(from)) * inverse_diameter_, std::abs(turn_to - turn_from), sign, &sums);
-  };
   // Old: the nodes place - 1 and place of `rest` and the edges that touch them.
-  const int lo = std::max(0, place - 2), hi = std::min(m - 1, place + 1);
-  for (int k = std::max(0, place - 1); k <= std::min(m - 1, place); ++k) node(phi4[k], -1);
-  for (int k = lo; k < hi; ++k) edge(rest[k], rest[k + 1], phi4[k], phi4[k + 1], -1);
+  int lo = 0, hi = 0;
+  TakeOutAround(rest, phi4, place, &sums, &lo, &hi);
   // New: one window around each end of the run (one window for runs of 1-2 segments):
   // items whose turn is known (cached) or recomputed, their edges recomputed.
   auto run_item = [&](int k) {
@@ -366,9 +365,9 @@ FeatureSums Scorer::SumsAfterInsertRun(const Ordering& rest, const FeatureSums& 
         continue;
       }
       turns[i] = Turn(i > 0 ? &items[i - 1].s : nullptr, items[i].s, i + 1 < count ? &items[i + 1].s : nullptr);
-      node(turns[i], +1);
+      AccumulateNode(turns[i], +1, &sums);
     }
-    for (int i = 0; i + 1 < count; ++i) edge(items[i].s, items[i + 1].s, turns[i], turns[i + 1], +1);
+    for (int i = 0; i + 1 < count; ++i) AddLink(items[i].s, items[i + 1].s, turns[i], turns[i + 1], +1, &sums);
   };
   std::array<Item, 8> window;
   int count = 0;
@@ -462,7 +461,7 @@ FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums
   for (int i = 0; i + 1 < count; ++i) {
     const Item &a = items[i], &b = items[i + 1];
     if (!a.next_adjacent || (a.known && b.known)) continue;
-    AccumulateEdge((Entry(b.s) - Exit(a.s)) * inverse_diameter_, std::abs(b.turn - a.turn), +1, &sums);
+    AddLink(a.s, b.s, a.turn, b.turn, +1, &sums);
   }
   return sums;
 }

@@ -184,6 +184,15 @@ class Scorer {
   void AddNode(const View& view, int k, double sign, FeatureSums* sums) const;
   template <class View>
   void AddEdge(const View& view, int k, double sign, FeatureSums* sums) const;
+  // The edge from `from` to `to` whose nodes turn by turn_from and turn_to, added (sign
+  // +1) to or taken away (-1) from `sums`.
+  void AddLink(const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
+               double sign, FeatureSums* sums) const;
+  // Takes the nodes place - 1 and place of `base` (cached turns `phi4`) and the edges that
+  // touch them out of `sums`: what an insertion between them changes. [*lo, *hi] are the
+  // items of `base` whose edges were taken out.
+  void TakeOutAround(const Ordering& base, const std::vector<double>& phi4, int place, FeatureSums* sums,
+                     int* lo, int* hi) const;
 
   // phi4 of segment `s` between `prev` and `next` (nullptr at an end of the ordering).
   double Turn(const OrderedSegment* prev, const OrderedSegment& s, const OrderedSegment* next) const;
