@@ -60,17 +60,16 @@ NodeDeletion NodeDeletionAt(const knot::GaussCode& code, char end) {
 
 bool Inside(double s, double a, double b) { return s > std::min(a, b) && s < std::max(a, b); }
 
-// The part of the table the cloud sees, in the table frame W: the bounding rectangle of
-// its points lying on the table plane, shrunk by `margin_m`.
-bool TableWorkspace(const io::PointCloud& cloud, const perception::PerceptionResult& perceived, double margin_m,
+// The part of the table the cloud sees, in a table frame W (X_WC: cloud coordinates,
+// times `scale`, to W): the bounding rectangle of its points lying on the table plane,
+// shrunk by `margin_m`.
+bool TableWorkspace(const io::PointCloud& cloud, const Eigen::Isometry3d& X_WC, double scale, double margin_m,
                     Vec2* lo, Vec2* hi) {
-  // The table frame is fitted to the cloud in meters (millimetre clouds are scaled).
-  const double scale = perceived.input_in_millimetres ? 0.001 : 1.0;
   Vec2 l(1e9, 1e9), h(-1e9, -1e9);
   int count = 0;
   for (const Eigen::Vector3f& p : cloud.xyz) {
     if (!p.allFinite()) continue;
-    const Vec3 q = perceived.table.X_WC * (scale * p.cast<double>());
+    const Vec3 q = X_WC * (scale * p.cast<double>());
     if (std::abs(q.z()) > 0.01) continue;
     l = l.cwiseMin(q.head<2>());
     h = h.cwiseMax(q.head<2>());
@@ -89,18 +88,10 @@ std::vector<manipulation::Action> PlanOnTruth(const sim::SceneTruth& truth, cons
                                               manipulation::CandidateOptions options, double margin_m = 0.03) {
   if (truth.knot.crossings.empty()) return {};
   options.rope_diameter_m = diameter_m;
-  Vec2 lo(1e9, 1e9), hi(-1e9, -1e9);
-  const Eigen::Isometry3d X_WC(frame.camera.X_WC);
-  for (const Eigen::Vector3f& p : frame.cloud.xyz) {
-    if (!p.allFinite()) continue;
-    const Vec3 q = X_WC * p.cast<double>();
-    if (std::abs(q.z()) > 0.01) continue;
-    lo = lo.cwiseMin(q.head<2>());
-    hi = hi.cwiseMax(q.head<2>());
-  }
-  if (((hi - lo).array() > 2 * margin_m + 0.05).all()) {
-    options.workspace_min_m = lo.array() + margin_m;
-    options.workspace_max_m = hi.array() - margin_m;
+  Vec2 lo, hi;
+  if (TableWorkspace(frame.cloud, Eigen::Isometry3d(frame.camera.X_WC), 1.0, margin_m, &lo, &hi)) {
+    options.workspace_min_m = lo;
+    options.workspace_max_m = hi;
   }
   return manipulation::CandidateActions(truth.centerline_W, truth.knot, model, options);
 }
@@ -161,7 +152,9 @@ std::vector<manipulation::Action> PlanActions(const inference::InferResult& infe
   if (!inference.ok() || inference.rope_W.size() < 2 || inference.knot.crossings.empty()) return {};
   options.rope_diameter_m = inference.perception.segments.rope_diameter_m;
   Vec2 lo, hi;
-  if (TableWorkspace(cloud, inference.perception, margin_m, &lo, &hi)) {
+  // The table frame is fitted to the cloud in meters (millimetre clouds are scaled).
+  const double scale = inference.perception.input_in_millimetres ? 0.001 : 1.0;
+  if (TableWorkspace(cloud, inference.perception.table.X_WC, scale, margin_m, &lo, &hi)) {
     options.workspace_min_m = lo;
     options.workspace_max_m = hi;
   }
@@ -264,12 +257,12 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       step.frame = frame;
       step.move = result.moves;
       scene.Render(frame, &renderer, &rendered);  // buffers reused frame to frame
+      const sim::SceneTruth truth = current;
       if (!options.frames_dir.empty()) {
         step.frame_folder =
             (std::filesystem::path(options.frames_prefix) / ("step" + std::to_string(step.index))).generic_string();
-        scene.WriteFolder(options.frames_dir / step.frame_folder, frame);  // the same frame, rendered again
+        scene.WriteFolder(options.frames_dir / step.frame_folder, rendered, truth);
       }
-      const sim::SceneTruth truth = current;
       inference::InferOptions infer = options.infer;
       // New search and RANSAC seeds per frame: a confirmation must be independent.
       infer.filter.seed = static_cast<std::uint32_t>(spec.seed * 7919u + 31u * frame + 1u);

@@ -294,20 +294,24 @@ std::string Scene::TopViewSvg(const SceneTruth& truth) const {
 }
 
 SceneTruth Scene::WriteFolder(const std::filesystem::path& folder, int frame_index) const {
+  const SceneTruth truth = Truth();
+  WriteFolder(folder, Render(frame_index), truth);
+  return truth;
+}
+
+void Scene::WriteFolder(const std::filesystem::path& folder, const RenderedFrame& frame,
+                        const SceneTruth& truth) const {
   std::error_code ec;
   std::filesystem::create_directories(folder, ec);
   if (ec || !std::filesystem::is_directory(folder)) {
     throw Error("cannot create output folder '" + folder.string() + "': " + ec.message());
   }
-  const RenderedFrame frame = Render(frame_index);
-  const SceneTruth truth = Truth();
   io::WritePcd(folder / "cloud.pcd", frame.cloud, io::Encoding::kBinary);
   io::WriteDepthPng(folder / "depth.png", frame.depth);
   io::WriteRgbPng(folder / "rgb.png", frame.rgb);
   io::WriteCameraJson(folder / "camera.json", frame.camera.intrinsics);
   WriteFileAtomically(folder / "truth.json", TruthJson(truth, frame).dump(1) + "\n");
   WriteFileAtomically(folder / "scene.svg", TopViewSvg(truth));
-  return truth;
 }
 
 }  // namespace tangled::sim

@@ -82,6 +82,9 @@ class Scene {
   // Writes cloud.pcd, depth.png, rgb.png, camera.json, truth.json and scene.svg into
   // `folder` (created if missing), each file atomically. Returns the truth written.
   SceneTruth WriteFolder(const std::filesystem::path& folder, int frame = 0) const;
+  // The same for a frame already rendered and the truth already computed (of the scene as
+  // it lies now), so that neither is done twice.
+  void WriteFolder(const std::filesystem::path& folder, const RenderedFrame& frame, const SceneTruth& truth) const;
 
   // Called during a move with the simulated time since the move began (s), every
   // `observe_every_s` of it and once at rest; may read physics() (e.g. to record the move).
