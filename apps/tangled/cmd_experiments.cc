@@ -145,9 +145,7 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
   options.max_moves = o.max_moves;
   options.keep_figures = !o.out.empty();
   if (!o.frames.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(o.frames, ec);
-    if (ec || !std::filesystem::is_directory(o.frames)) throw Error("cannot create frames folder '" + o.frames + "'");
+    CreateFolder(o.frames, "frames");
     options.frames_dir = o.frames;
   }
   if (demo) {
@@ -195,16 +193,8 @@ int RunExperiment(const ExperimentCliOptions& o) {
   if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
   if (o.max_moves < 0 || o.max_moves > 100) throw Error("--max-moves " + std::to_string(o.max_moves) + " must be in 0..100");
   const Models models = LoadModels(o.model);
-  if (!o.out.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(o.out, ec);
-    if (ec || !std::filesystem::is_directory(o.out)) throw Error("cannot create output folder '" + o.out + "'");
-  }
-  if (!o.frames.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(o.frames, ec);
-    if (ec || !std::filesystem::is_directory(o.frames)) throw Error("cannot create frames folder '" + o.frames + "'");
-  }
+  if (!o.out.empty()) CreateFolder(o.out, "output");
+  if (!o.frames.empty()) CreateFolder(o.frames, "frames");
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   experiments::EpisodeOptions options;
   options.max_moves = o.max_moves;

@@ -92,11 +92,7 @@ int RunDataset(const DatasetOptions& o) {
   }
   if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
   const std::filesystem::path out = o.out;
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  if (ec || !std::filesystem::is_directory(out)) {
-    throw Error("cannot create output folder '" + o.out + "'");
-  }
+  CreateFolder(o.out, "output");
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.per_cell);
   std::vector<nlohmann::json> results(cells.size());
   ParallelFor(cells.size(), o.jobs, "dataset", true, [&](std::size_t i) {

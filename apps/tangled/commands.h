@@ -25,4 +25,8 @@ void AddExperimentCommands(CLI::App& app, Action& action);  // cmd_experiments.c
 // Prints `document` as indented JSON to stdout, with a final newline.
 void PrintJson(const nlohmann::json& document);
 
+// Creates folder `path` (and its parents) unless it exists; throws tangled::Error
+// "cannot create <what> folder '<path>'" when it cannot.
+void CreateFolder(const std::string& path, const std::string& what);
+
 }  // namespace tangled::cli

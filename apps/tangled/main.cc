@@ -1,6 +1,7 @@
 // tangled: from an RGB-D view of a tangled rope to its knot structure and the moves that
 // untangle it. Exit codes: 0 success, 1 failure (bad input, ...), 2 usage error.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <new>
 
@@ -10,6 +11,12 @@
 
 namespace tangled::cli {
 void PrintJson(const nlohmann::json& document) { std::cout << document.dump(2) << "\n"; }
+
+void CreateFolder(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec || !std::filesystem::is_directory(path)) throw Error("cannot create " + what + " folder '" + path + "'");
+}
 }  // namespace tangled::cli
 
 int main(int argc, char** argv) {
