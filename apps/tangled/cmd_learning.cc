@@ -30,6 +30,8 @@ struct LearningCliOptions {
   int threads = 2;
   std::uint32_t seed = 1;
   bool oracle_inference = false;
+  std::string loss = "eq2";
+  std::string prior;  // model file, "default" for the shipped model; empty = none
   bool json = false;
 };
 
@@ -55,6 +57,13 @@ learning::TrainOptions TrainOptionsFrom(const LearningCliOptions& o) {
   t.svm.progress = Terminal();
   t.seed = o.seed;
   t.oracle_adds_inference = o.oracle_inference;
+  try {
+    t.loss = learning::ParseTrainingLoss(o.loss);
+  } catch (const Error&) {
+    throw Error("--loss = " + o.loss + "; must be eq2 or jumps");
+  }
+  if (!o.prior.empty()) t.prior = o.prior == "default" ? inference::DefaultModel() : inference::ReadModel(o.prior);
+  if (t.prior && t.prior->description.empty()) t.prior->description = o.prior;
   return t;
 }
 
@@ -118,12 +127,15 @@ int RunEval(const LearningCliOptions& o) {
     j["cross_validation"] = {{"folds", o.folds},
                              {"seed", o.seed},
                              {"c", o.c},
+                             {"loss", o.loss},
+                             {"prior", o.prior.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.prior)},
                              {"fold_scenes", cv.folds},
                              {"fold_weights", models},
                              {"train_seconds", cv.train_seconds}};
-    char line[160];
-    std::snprintf(line, sizeof(line), "%d-fold cross-validation (seed %u, C = %g, held-out folds)", o.folds,
-                  static_cast<unsigned>(o.seed), o.c);
+    char line[256];
+    std::snprintf(line, sizeof(line), "%d-fold cross-validation (seed %u, C = %g, training loss %s%s, held-out folds)",
+                  o.folds, static_cast<unsigned>(o.seed), o.c, o.loss.c_str(),
+                  o.prior.empty() ? "" : (", prior " + o.prior).c_str());
     how = line;
     if (!o.json) std::cout << "Table II, " << how << ":\n\n" << learning::ScoresMarkdown(cv.scores);
   } else {
@@ -159,6 +171,14 @@ void AddLearningCommands(CLI::App& app, Action& action) {
   train->add_option("--threads", train_options->threads, "Threads")->capture_default_str();
   train->add_flag("--oracle-inference", train_options->oracle_inference,
                   "Also offer the separation oracle inference's own answer under w");
+  train->add_option("--loss", train_options->loss,
+                 "Training loss: eq2 (the paper's Eq. 2) or jumps (links that jump between strands, "
+                 "left-out stretches and misplaced ends: aligned with the intersection graph)")
+      ->capture_default_str();
+  train->add_option("--prior", train_options->prior,
+                 "Regularise towards these weights (a model file, or 'default' for the shipped "
+                 "model) instead of towards 0")
+      ->capture_default_str();
   train->add_flag("--json", train_options->json, "Print the summary as JSON");
   train->callback([train_options, &action] { action = [train_options] { return RunTrain(*train_options); }; });
 
@@ -181,6 +201,14 @@ void AddLearningCommands(CLI::App& app, Action& action) {
   eval->add_option("--threads", eval_options->threads, "Threads")->capture_default_str();
   eval->add_flag("--oracle-inference", eval_options->oracle_inference,
                  "For --folds training: also offer the separation oracle inference's own answer under w");
+  eval->add_option("--loss", eval_options->loss,
+                 "Training loss: eq2 (the paper's Eq. 2) or jumps (links that jump between strands, "
+                 "left-out stretches and misplaced ends: aligned with the intersection graph)")
+      ->capture_default_str();
+  eval->add_option("--prior", eval_options->prior,
+                 "Regularise towards these weights (a model file, or 'default' for the shipped "
+                 "model) instead of towards 0")
+      ->capture_default_str();
   eval->add_flag("--json", eval_options->json, "Print the results as JSON");
   eval->callback([eval_options, &action] {
     action = [eval_options] {

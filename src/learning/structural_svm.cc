@@ -82,10 +82,14 @@ void Validate(const SvmOptions& o) {
   if (o.threads < 1) fail("threads", o.threads, ">= 1");
 }
 
-SvmResult TrainStructuralSvm(const StructuredProblem& problem, const SvmOptions& options) {
+SvmResult TrainStructuralSvm(const StructuredProblem& problem, const SvmOptions& options,
+                             const Eigen::VectorXd* prior) {
   Validate(options);
   if (problem.num_samples() < 1) throw Error("structural SVM: no training samples");
   if (problem.num_dimensions() < 1) throw Error("structural SVM: no features");
+  if (prior != nullptr && (prior->size() != problem.num_dimensions() || !prior->allFinite()))
+    throw Error("structural SVM: the prior must have " + std::to_string(problem.num_dimensions()) +
+                " finite weights, it has " + std::to_string(prior->size()));
 
   DlibProblem dlib_problem(problem, options);
   dlib_problem.set_c(options.c);
@@ -96,14 +100,14 @@ SvmResult TrainStructuralSvm(const StructuredProblem& problem, const SvmOptions&
   DlibVector w;
   dlib::oca solver;
   SvmResult result;
-  result.objective = solver(dlib_problem, w);
+  result.objective = prior != nullptr ? solver(dlib_problem, w, ToDlib(*prior)) : solver(dlib_problem, w);
   result.w = ToEigen(w);
   result.oracle_calls = dlib_problem.oracle_calls();
   result.passes = result.oracle_calls / problem.num_samples();
   std::ostringstream summary;
   summary << "structural SVM: objective " << result.objective << " after " << result.passes
           << " passes (" << result.oracle_calls << " oracle calls), C = " << options.c
-          << ", epsilon = " << options.epsilon;
+          << ", epsilon = " << options.epsilon << (prior != nullptr ? ", with a prior" : "");
   result.summary = summary.str();
   return result;
 }

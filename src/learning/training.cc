@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <functional>
 #include <memory>
 #include <sstream>
 
@@ -33,7 +35,13 @@ class OrderingProblem : public StructuredProblem {
       : scenes_(std::move(scenes)), options_(options), calls_(new std::atomic<long>[scenes_.size()]) {
     for (std::size_t i = 0; i < scenes_.size(); ++i) calls_[i] = 0;
     for (const auto* s : scenes_) {
-      truth_ids_.push_back(s->truth.Ids());
+      const std::vector<int> ids = s->truth.Ids();
+      if (options.loss == TrainingLoss::kStrandJumps) {
+        auto jumps = std::make_shared<const StrandJumpLoss>(*s, options.jump_tolerance_diameters);
+        losses_.push_back([jumps](const inference::Ordering& o) { return (*jumps)(o); });
+      } else {
+        losses_.push_back([ids](const inference::Ordering& o) { return OrderingLoss(ids, o); });
+      }
       const inference::Scorer scorer(s->perception.segments, inference::Model{});
       truth_features_.push_back(ToEigen(scorer.JointFeatures(s->truth.ordering)));
     }
@@ -53,11 +61,11 @@ class OrderingProblem : public StructuredProblem {
     const long call = calls_[sample]++;
     filter.seed = options_.seed * 2654435761u + static_cast<std::uint32_t>(sample) * 40503u +
                   static_cast<std::uint32_t>(call);
-    const std::vector<int>& truth = truth_ids_[sample];
-    filter.score_bonus = [&truth](const inference::Ordering& o) { return OrderingLoss(truth, o); };
+    const auto& loss_of = losses_[sample];
+    filter.score_bonus = loss_of;
     const auto result = inference::RunParticleFilter(scorer, scene.perception.segments, filter);
     inference::Ordering best = result.best;
-    double best_loss = OrderingLoss(truth, best);
+    double best_loss = loss_of(best);
     double best_value = scorer.Score(best) + best_loss;
     if (options_.oracle_adds_inference) {
       // The answer inference itself gives under w (its full search, no loss term): the
@@ -67,7 +75,7 @@ class OrderingProblem : public StructuredProblem {
       plain.seed = filter.seed ^ 0x9e3779b9u;
       plain.score_bonus = nullptr;
       const auto p = inference::RunParticleFilter(scorer, scene.perception.segments, plain);
-      const double loss = OrderingLoss(truth, p.best);
+      const double loss = loss_of(p.best);
       const double value = scorer.Score(p.best) + loss;
       if (value > best_value) {
         best = p.best;
@@ -88,7 +96,7 @@ class OrderingProblem : public StructuredProblem {
  private:
   std::vector<const LabelledScene*> scenes_;
   TrainOptions options_;
-  std::vector<std::vector<int>> truth_ids_;
+  std::vector<std::function<double(const inference::Ordering&)>> losses_;  // Δ(y_i, .)
   std::vector<Eigen::VectorXd> truth_features_;
   std::unique_ptr<std::atomic<long>[]> calls_;
 };
@@ -101,8 +109,83 @@ double OrderingLoss(const std::vector<int>& truth_ids, const inference::Ordering
   return std::min(Loss(truth_ids, ids), Loss(reversed, ids));
 }
 
+long long StrandJumpLoss::LinkKey(int from, bool from_reversed, int to, bool to_reversed) {
+  return ((static_cast<long long>(from) * 2 + from_reversed) << 32) | (static_cast<long long>(to) * 2 + to_reversed);
+}
+
+StrandJumpLoss::StrandJumpLoss(const LabelledScene& scene, double tolerance_diameters) {
+  if (!(tolerance_diameters > 0) || !std::isfinite(tolerance_diameters)) {
+    std::ostringstream m;
+    m << "StrandJumpLoss: tolerance_diameters = " << tolerance_diameters << "; must be > 0";
+    throw Error(m.str());
+  }
+  tolerance_m_ = tolerance_diameters * scene.rope_diameter_m;
+  const inference::Ordering& y = scene.truth.ordering;
+  TANGLED_CHECK(scene.truth.arclength_m.size() == y.size(), "an arc length per segment of y");
+  const auto& segments = scene.perception.segments.segments;
+  size_ = y.size();
+  for (std::size_t k = 0; k < y.size(); ++k) {
+    const int id = y[k].segment;
+    TANGLED_CHECK(id >= 0 && id < static_cast<int>(segments.size()), "segment id out of range");
+    const double half = 0.5 * segments[id].length_m, s = scene.truth.arclength_m[k];
+    // y walks a -> b (or b -> a when reversed) with growing arc length.
+    ends_[id] = y[k].reversed ? Ends{s + half, s - half} : Ends{s - half, s + half};
+    if (k + 1 < y.size()) {
+      const auto& next = y[k + 1];
+      true_links_.push_back(LinkKey(id, y[k].reversed, next.segment, next.reversed));
+      true_links_.push_back(LinkKey(next.segment, !next.reversed, id, !y[k].reversed));  // walked back
+    }
+  }
+  std::sort(true_links_.begin(), true_links_.end());
+  if (!y.empty()) {
+    const Ends& first = ends_[y.front().segment];
+    const Ends& last = ends_[y.back().segment];
+    first_arc_m_ = y.front().reversed ? first.arc_b_m : first.arc_a_m;
+    last_arc_m_ = y.back().reversed ? last.arc_a_m : last.arc_b_m;
+  }
+}
+
+double StrandJumpLoss::operator()(const inference::Ordering& inferred) const {
+  if (size_ == 0) return inferred.empty() ? 0.0 : 1.0;
+  if (inferred.empty()) return 1.0;
+  // The true arc length where the walk enters (entry) or leaves (exit) a segment; NaN when
+  // the segment is not rope.
+  auto arc = [this](const inference::OrderedSegment& o, bool exit) {
+    const auto it = ends_.find(o.segment);
+    if (it == ends_.end()) return std::nan("");
+    return exit != o.reversed ? it->second.arc_b_m : it->second.arc_a_m;
+  };
+  int bad = 0;
+  for (std::size_t k = 0; k + 1 < inferred.size(); ++k) {
+    const auto& from = inferred[k];
+    const auto& to = inferred[k + 1];
+    if (std::binary_search(true_links_.begin(), true_links_.end(),
+                           LinkKey(from.segment, from.reversed, to.segment, to.reversed)))
+      continue;
+    const double jump = std::abs(arc(to, false) - arc(from, true));
+    bad += !(jump <= tolerance_m_);  // NaN (not rope) counts as bad
+  }
+  const double start = arc(inferred.front(), false), end = arc(inferred.back(), true);
+  auto off = [this](double a, double b) { return static_cast<int>(!(std::abs(a - b) <= tolerance_m_)); };
+  bad += std::min(off(start, first_arc_m_) + off(end, last_arc_m_), off(start, last_arc_m_) + off(end, first_arc_m_));
+  return std::min(1.0, static_cast<double>(bad) / static_cast<double>(size_ + 1));
+}
+
+TrainingLoss ParseTrainingLoss(const std::string& text) {
+  if (text == "eq2") return TrainingLoss::kEq2;
+  if (text == "jumps") return TrainingLoss::kStrandJumps;
+  throw Error("training loss '" + text + "': must be eq2 or jumps");
+}
+
+std::string TrainingLossName(TrainingLoss loss) { return loss == TrainingLoss::kEq2 ? "eq2" : "jumps"; }
+
 void Validate(const TrainOptions& options) {
   Validate(options.svm);
+  if (!(options.jump_tolerance_diameters > 0) || !std::isfinite(options.jump_tolerance_diameters)) {
+    std::ostringstream m;
+    m << "TrainOptions::jump_tolerance_diameters = " << options.jump_tolerance_diameters << "; must be > 0";
+    throw Error(m.str());
+  }
   inference::Validate(options.filter);
   inference::Validate(options.inference_filter);
 }
@@ -118,12 +201,18 @@ TrainResult TrainModel(const std::vector<const LabelledScene*>& scenes, const Tr
   const auto t0 = std::chrono::steady_clock::now();
   const OrderingProblem problem(usable, options);
   TrainResult result;
-  result.svm = TrainStructuralSvm(problem, options.svm);
+  Eigen::VectorXd prior;
+  if (options.prior) prior = ToEigen(options.prior->w);
+  result.svm = TrainStructuralSvm(problem, options.svm, options.prior ? &prior : nullptr);
   for (int k = 0; k < inference::kNumFeatures; ++k) result.model.w[k] = result.svm.w(k);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::ostringstream d;
   d << "structural SVM (Eq. 3) on " << usable.size() << " scenes, C = " << options.svm.c
-    << ", epsilon = " << options.svm.epsilon << ", seed " << options.seed;
+    << ", epsilon = " << options.svm.epsilon << ", loss " << TrainingLossName(options.loss)
+    << (options.prior ? ", prior: " + (options.prior->description.empty() ? std::string("given weights")
+                                                                          : options.prior->description)
+                      : std::string())
+    << ", seed " << options.seed;
   result.model.description = d.str();
   return result;
 }

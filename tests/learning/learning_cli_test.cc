@@ -62,6 +62,12 @@ TEST(LearningCli, BadOptionsAreRefused) {
   EXPECT_NE(r.err.find("--folds"), std::string::npos) << r.err;
   r = RunCli("eval " + dir.string() + " --folds 5 --model m.json");
   EXPECT_EQ(r.exit_code, 2);
+  r = RunCli("train " + dir.string() + " --out " + (dir / "m.json").string() + " --loss hinge");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--loss = hinge"), std::string::npos) << r.err;
+  r = RunCli("eval " + dir.string() + " --folds 2 --prior " + (dir / "no_model.json").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no_model.json"), std::string::npos) << r.err;
   r = RunCli("train " + dir.string() + " --out " + (dir / "no_folder" / "m.json").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
@@ -109,6 +115,20 @@ TEST(LearningCli, TinyDatasetTrainsAndEvaluates) {
   ASSERT_EQ(cv["cross_validation"]["fold_scenes"].size(), 2u);
   EXPECT_EQ(cv["cross_validation"]["fold_scenes"][0].size(), 1u);
   for (const auto& s : cv["per_scene"]) EXPECT_TRUE(s.contains("fold"));
+  EXPECT_EQ(cv["cross_validation"]["loss"], "eq2");
+  EXPECT_TRUE(cv["cross_validation"]["prior"].is_null());
+
+  // The strand-jump loss from the shipped weights: each fold's weights start from them.
+  r = RunCli("eval " + data.string() + " --folds 2 --loss jumps --prior default --c 0.001 --iterations " +
+             std::to_string(kFoldIterations) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto cv_prior = nlohmann::json::parse(r.out);
+  ExpectTableJson(cv_prior, 2);
+  EXPECT_EQ(cv_prior["cross_validation"]["loss"], "jumps");
+  EXPECT_EQ(cv_prior["cross_validation"]["prior"], "default");
+  const inference::Model shipped = inference::DefaultModel();
+  for (const auto& w : cv_prior["cross_validation"]["fold_weights"])
+    EXPECT_NEAR(w["phi1"].get<double>(), shipped.w[0], 0.05) << w;  // a small C keeps them near the prior
 
   r = RunCli("eval " + data.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include "../inference/hand_segments.h"
 #include "tangled/core/error.h"
 
@@ -17,8 +19,49 @@ LabelledScene LineScene(int count, int outliers) {
   scene.path = "line" + std::to_string(count) + "+" + std::to_string(outliers);
   scene.perception.segments = inference::testing::Line(count, outliers);
   scene.truth.ordering = inference::testing::Identity(count);
-  for (int i = 0; i < count; ++i) scene.truth.arclength_m.push_back(0.01 * i);
+  // Piece i covers arc lengths [0.01 i, 0.01 i + 0.008]; its median is the middle.
+  for (int i = 0; i < count; ++i) scene.truth.arclength_m.push_back(0.01 * i + 0.004);
+  scene.rope_diameter_m = 0.008;
   return scene;
+}
+
+inference::Ordering Reversed(const inference::Ordering& o) {
+  inference::Ordering r(o.rbegin(), o.rend());
+  for (auto& s : r) s.reversed = !s.reversed;
+  return r;
+}
+
+// The strand-jump loss ignores what does not change the intersection graph (short pieces
+// side by side walked in another order), and counts what does: a jump over a stretch of
+// rope, a piece that is not rope, an end away from the rope's end.
+TEST(StrandJumpLoss, CountsJumpsBetweenStrandsAndMisplacedEndsOnly) {
+  const LabelledScene scene = LineScene(12, 2);  // segments 12 and 13 are not rope
+  const StrandJumpLoss loss(scene, 3.0);         // 3 d = 24 mm
+  const inference::Ordering& y = scene.truth.ordering;
+  EXPECT_EQ(loss(y), 0.0);
+  EXPECT_EQ(loss(Reversed(y)), 0.0);  // the rope walked from its other end
+
+  inference::Ordering swapped = y;  // two neighbouring pieces walked in the other order
+  std::swap(swapped[5], swapped[6]);
+  EXPECT_EQ(loss(swapped), 0.0);
+  EXPECT_GT(OrderingLoss(scene.truth.Ids(), swapped), 0.1);  // which Eq. 2 counts
+
+  const double unit = 1.0 / 13;  // |y| + 1 = 13 links and ends
+  inference::Ordering skip = y;  // leaves out pieces 4-7 (40 mm): one bad link
+  skip.erase(skip.begin() + 4, skip.begin() + 8);
+  EXPECT_NEAR(loss(skip), unit, 1e-12);
+  inference::Ordering stray = y;  // a stray piece in the middle: the links to and from it
+  stray.insert(stray.begin() + 6, inference::OrderedSegment{12, false});
+  EXPECT_NEAR(loss(stray), 2 * unit, 1e-12);
+  inference::Ordering late = y;  // starts 30 mm along the rope: one end off
+  late.erase(late.begin(), late.begin() + 3);
+  EXPECT_NEAR(loss(late), unit, 1e-12);
+  inference::Ordering flipped = y;  // one piece walked backwards: 8 mm detours, within 3 d
+  flipped[4].reversed = true;
+  EXPECT_EQ(loss(flipped), 0.0);
+  EXPECT_NEAR(StrandJumpLoss(scene, 0.5)(flipped), 2 * unit, 1e-12);  // beyond 0.5 d they count
+  EXPECT_EQ(loss({}), 1.0);
+  EXPECT_THROW(StrandJumpLoss(scene, 0.0), Error);
 }
 
 TEST(LossAugmentedSearch, AScoreBonusOfTheLossDrivesTheFilterAwayFromTheTruth) {
@@ -41,24 +84,34 @@ TEST(LossAugmentedSearch, AScoreBonusOfTheLossDrivesTheFilterAwayFromTheTruth) {
   EXPECT_GE(far, 9);
 }
 
-void ExpectWeightsRecoverHeldOutOrderings(bool oracle_adds_inference) {
+// How many of four held-out line scenes `model` orders exactly.
+int ExactHeldOut(const inference::Model& model) {
+  int exact = 0;
+  for (const auto& [count, outliers] : {std::pair{9, 2}, std::pair{11, 3}, std::pair{13, 1}, std::pair{16, 2}}) {
+    const LabelledScene test = LineScene(count, outliers);
+    const inference::Scorer scorer(test.perception.segments, model);
+    const auto best = inference::RunParticleFilter(scorer, test.perception.segments);
+    exact += OrderingLoss(test.truth.Ids(), best.best) < 1e-9;
+  }
+  return exact;
+}
+
+void ExpectWeightsRecoverHeldOutOrderings(bool oracle_adds_inference, TrainingLoss loss = TrainingLoss::kEq2,
+                                          std::optional<inference::Model> prior = std::nullopt, double c = 10) {
   std::vector<LabelledScene> training = {LineScene(10, 2), LineScene(14, 3), LineScene(8, 1), LineScene(12, 4)};
   std::vector<const LabelledScene*> pointers;
   for (const auto& s : training) pointers.push_back(&s);
   TrainOptions options;
-  options.svm.c = 10;
+  options.svm.c = c;
   options.oracle_adds_inference = oracle_adds_inference;
+  options.loss = loss;
+  options.prior = prior;
   const TrainResult r = TrainModel(pointers, options);
-  EXPECT_GT(r.model.w[0], 0.0);  // including rope pieces pays ...
-  EXPECT_LT(r.model.w[1] + r.model.w[2], 0.0);  // ... long links cost
-  int exact = 0;
-  for (const auto& [count, outliers] : {std::pair{9, 2}, std::pair{11, 3}, std::pair{13, 1}, std::pair{16, 2}}) {
-    const LabelledScene test = LineScene(count, outliers);
-    const inference::Scorer scorer(test.perception.segments, r.model);
-    const auto best = inference::RunParticleFilter(scorer, test.perception.segments);
-    exact += OrderingLoss(test.truth.Ids(), best.best) < 1e-9;
+  if (!prior) {
+    EXPECT_GT(r.model.w[0], 0.0);                 // including rope pieces pays ...
+    EXPECT_LT(r.model.w[1] + r.model.w[2], 0.0);  // ... long links cost
   }
-  EXPECT_EQ(exact, 4);
+  EXPECT_EQ(ExactHeldOut(r.model), 4);
 }
 
 TEST(TrainModel, WeightsLearnedFromZeroRecoverHeldOutOrderings) { ExpectWeightsRecoverHeldOutOrderings(false); }
@@ -66,6 +119,33 @@ TEST(TrainModel, WeightsLearnedFromZeroRecoverHeldOutOrderings) { ExpectWeightsR
 // The oracle that also offers inference's own answer under w trains as well.
 TEST(TrainModel, WeightsLearnedWithInferenceInTheOracleRecoverHeldOutOrderings) {
   ExpectWeightsRecoverHeldOutOrderings(true);
+}
+
+TEST(TrainModel, WeightsLearnedWithTheStrandJumpLossRecoverHeldOutOrderings) {
+  ExpectWeightsRecoverHeldOutOrderings(false, TrainingLoss::kStrandJumps);
+}
+
+// From a prior that gets the orderings wrong (it pays for long links), training with a
+// large C still moves the weights to ones that get them right.
+TEST(TrainModel, WeightsLearnedFromABadPriorRecoverHeldOutOrderings) {
+  inference::Model bad;
+  bad.w[1] = 1.0;
+  bad.w[2] = 1.0;
+  ASSERT_EQ(ExactHeldOut(bad), 0);
+  ExpectWeightsRecoverHeldOutOrderings(false, TrainingLoss::kStrandJumps, bad, 1000);
+}
+
+// With a prior and a small C the weights stay near the prior.
+TEST(TrainModel, APriorHoldsTheWeightsNearItWhenCIsSmall) {
+  const LabelledScene scene = LineScene(10, 2);
+  TrainOptions options;
+  options.svm.c = 1e-4;
+  options.prior = inference::DefaultModel();
+  const TrainResult r = TrainModel({&scene}, options);
+  for (int k = 0; k < inference::kNumFeatures; ++k)
+    EXPECT_NEAR(r.model.w[k], options.prior->w[k], 0.01) << "w" << k + 1;
+  EXPECT_NO_THROW(ParseTrainingLoss("jumps"));
+  EXPECT_THROW(ParseTrainingLoss("hinge"), Error);
 }
 
 TEST(TrainModel, RefusesNoLabelledSceneAndBadOptions) {
@@ -78,6 +158,9 @@ TEST(TrainModel, RefusesNoLabelledSceneAndBadOptions) {
   TrainOptions bad_inference;
   bad_inference.inference_filter.particles = 0;
   EXPECT_THROW(TrainModel({&scene}, bad_inference), Error);
+  TrainOptions bad_tolerance;
+  bad_tolerance.jump_tolerance_diameters = 0;
+  EXPECT_THROW(TrainModel({&scene}, bad_tolerance), Error);
 }
 
 }  // namespace

@@ -53,7 +53,10 @@ struct SvmResult {
   std::string summary;      // one line for a log
 };
 
-// Trains w. Throws tangled::Error on invalid options or an empty problem.
-SvmResult TrainStructuralSvm(const StructuredProblem& problem, const SvmOptions& options);
+// Trains w. With `prior` (of the problem's dimension) the regulariser is ½‖w − prior‖²
+// instead of ½‖w‖². Throws tangled::Error on invalid options, an empty problem or a prior of
+// the wrong size.
+SvmResult TrainStructuralSvm(const StructuredProblem& problem, const SvmOptions& options,
+                             const Eigen::VectorXd* prior = nullptr);
 
 }  // namespace tangled::learning

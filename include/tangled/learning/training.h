@@ -4,7 +4,9 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "tangled/inference/particle_filter.h"
@@ -19,9 +21,60 @@ namespace tangled::learning {
 // reversed rope is as right as the rope itself.
 double OrderingLoss(const std::vector<int>& truth_ids, const inference::Ordering& inferred);
 
+// A training loss aligned with the intersection graph rather than with the order of the
+// segments (Eq. 2). The graph of an ordering changes where its rope jumps from one strand
+// to another (a "bounce" at a crossing adds or loses crossings), where it leaves out a long
+// stretch (a crossing there is lost) and where it ends away from a rope end (an end node);
+// it does not change when a few short pieces lying side by side at a crossing are walked in
+// another order, which Eq. 2 counts as broken streaks (docs/LEARNING.md, "Why, scene by
+// scene"). So:
+//   Δ_jump(y, ŷ) = (bad links + bad ends) / (|y| + 1), at most 1,
+// where a link of ŷ (exit of one segment to the entry of the next) is bad unless it is a
+// link of y (walked either way) or the true arc lengths at its two ends lie within
+// `tolerance` of each other (a link to a segment that is not rope is always bad), and an end
+// of ŷ is bad when its arc length is farther than `tolerance` from the rope end it is
+// paired with (the better pairing of ŷ's two ends with y's). The arc length at a segment's
+// ends is its median arc length ∓ half its length, in y's direction. Δ_jump(y, y) = 0 and
+// Δ_jump(y, reverse(y)) = 0.
+class StrandJumpLoss {
+ public:
+  // `scene` must outlive the loss. Throws tangled::Error when tolerance_diameters <= 0.
+  StrandJumpLoss(const LabelledScene& scene, double tolerance_diameters);
+  double operator()(const inference::Ordering& inferred) const;
+
+ private:
+  struct Ends {
+    double arc_a_m = 0, arc_b_m = 0;  // true arc length at the segment's a and b ends
+  };
+  static long long LinkKey(int from, bool from_reversed, int to, bool to_reversed);
+  std::unordered_map<int, Ends> ends_;  // rope segments of y
+  std::vector<long long> true_links_;   // sorted keys of y's links, in both walking directions
+  double first_arc_m_ = 0, last_arc_m_ = 0;
+  double tolerance_m_ = 0;
+  std::size_t size_ = 0;
+};
+
+// The loss the separation oracle maximises against.
+enum class TrainingLoss {
+  kEq2,          // Δ of Eq. (2), the paper's (OrderingLoss)
+  kStrandJumps,  // StrandJumpLoss
+};
+
+// "eq2" or "jumps"; throws tangled::Error naming `text` otherwise.
+TrainingLoss ParseTrainingLoss(const std::string& text);
+std::string TrainingLossName(TrainingLoss loss);
+
 struct TrainOptions {
   // c, epsilon, max_iterations (cutting-plane iterations), threads, progress.
   SvmOptions svm;
+  TrainingLoss loss = TrainingLoss::kEq2;
+  // StrandJumpLoss's tolerance, in rope diameters: more than a crossing's hidden gap in the
+  // under strand (about one diameter of the over strand plus its shadow).
+  double jump_tolerance_diameters = 3.0;
+  // When set, training minimises ½‖w − w_prior‖² + C·R(w) instead of ½‖w‖² + C·R(w): it
+  // starts from these weights (e.g. the shipped ones) and moves away from them only as far as
+  // the training scenes ask.
+  std::optional<inference::Model> prior;
   // The oracle's search; its seed is replaced per sample and call (from `seed`). A shorter
   // budget than inference's (the loss term keeps the search improving much longer than Psi
   // alone). It can miss orderings that the longer inference search then finds (on the
