@@ -112,6 +112,7 @@ struct UntangleCliOptions {
   std::uint64_t seed = 0;
   int max_moves = 5;
   bool json = false;
+  bool oracle = false;
 };
 
 // One progress line per step, on stderr.
@@ -143,6 +144,7 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
   const Models models = LoadModels(o.model);
   experiments::EpisodeOptions options;
   options.max_moves = o.max_moves;
+  options.oracle_perception = o.oracle;
   options.keep_figures = !o.out.empty();
   if (!o.frames.empty()) {
     CreateFolder(o.frames, "frames");
@@ -398,6 +400,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     auto* curve = cmd->add_option("--curve", o->curve, "a rope curve: CSV of x,y,z rows in meters, end A to end B");
     knot->excludes(curve);
     add_episode_options(cmd, o.get());
+    cmd->add_flag("--oracle-perception", o->oracle,
+                  "ablation: decide and plan on the simulator's true rope instead of the perceived one "
+                  "(perception is still run and judged)");
     cmd->add_option("--out", o->out, "write the HTML report (report.html + images) and episode.json here");
     cmd->add_flag("--json", o->json, "print the episode as one JSON object");
     cmd->callback([o, &action] { action = [o] { return RunUntangle(*o, false); }; });

@@ -136,6 +136,7 @@ sim::PickPlaceAction SimAction(const manipulation::Action& a) {
   move.drop_xy_m = a.drop_xy_m;
   move.lift_height_m = a.lift_height_m;
   move.hold_lift_m = a.hold_lift_m;
+  move.via_xy_m = a.via_xy_m;
   return move;
 }
 
@@ -206,6 +207,13 @@ std::string JudgeMove(const manipulation::Action& action, const knot::RopeKnotSu
       for (char end : {'A', 'B'}) {
         const NodeDeletion deletion = NodeDeletionAt(code, end);
         if (deletion.removed != true_ids) continue;
+        if (action.loop_over_end) {
+          // The pick point must lie on the loop the end passes through: the over strand
+          // of that crossing, within a few diameters of it.
+          if (std::abs(pick_s - cx(deletion.under).s_over_m) <= 2 * tolerance_m) return "correct";
+          why = "the pick point is not on the over strand of the end's under-crossing";
+          continue;
+        }
         // The pick point must lie beyond the under-crossing, on the rope that is pulled.
         const double s_under = cx(deletion.under).s_under_m;
         if (end == 'A' ? pick_s > s_under : pick_s < s_under) return "correct";
@@ -360,6 +368,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         move.pick_s_m = step.true_pick_s_m;
         move.hold_s_m = step.true_hold_s_m;
         move.drop_xy_m = step.drop_T;
+        for (Vec2& v : move.via_xy_m) v = (X_plan * Vec3(v.x(), v.y(), 0)).head<2>();
         sim::Scene::MoveObserver record;
         if (figures) {
           figures->move.clear();

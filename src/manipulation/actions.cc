@@ -39,6 +39,10 @@ struct MoveSite {
   };
   std::vector<Hold> holds;
   std::vector<double> rotations_rad;  // of the drop offset; empty: CandidateOptions::drop_rotations_rad
+  std::vector<double> scales;         // of the drop offset; empty: the scales Build passes
+  bool loop_over_end = false;         // Action::loop_over_end
+  int rank_class = 1;                 // Action::rank_class
+  std::vector<Vec2> via_xy;           // Action::via_xy_m
   Vec2 base_xy = Vec2::Zero();    // the drop is base + R(θ) · offset · scale
   Vec2 offset_xy = Vec2::Zero();
   Vec2 after_dir = Vec2::UnitX(); // "the rope after u" for χ3
@@ -70,8 +74,9 @@ class CandidateBuilder {
     auto add = [&](const MoveSite& site, double on_plan_site, const std::vector<double>& scales) {
       const std::vector<double>& rotations =
           site.rotations_rad.empty() ? options_.drop_rotations_rad : site.rotations_rad;
+      const std::vector<double>& site_scales = site.scales.empty() ? scales : site.scales;
       for (const MoveSite::Hold& hold : site.holds)
-        for (double scale : scales)
+        for (double scale : site_scales)
           for (double angle : rotations)
             actions.push_back(MakeAction(site, hold, site.base_xy + Rotate(site.offset_xy, angle) * scale,
                                          on_plan_site));
@@ -80,9 +85,14 @@ class CandidateBuilder {
     const bool any_feasible = std::any_of(actions.begin(), actions.end(), [](const Action& a) { return a.feasible; });
     if (!any_feasible)
       for (std::size_t i = 0; i < sites.size(); ++i)
-        if (sites[i].type == MoveType::kNodeDeletion) add(sites[i], on_plan[i], options_.partial_pull_scales);
+        if (sites[i].type == MoveType::kNodeDeletion && !sites[i].loop_over_end) {
+          MoveSite partial = sites[i];
+          partial.scales.clear();
+          add(partial, on_plan[i], options_.partial_pull_scales);
+        }
     std::stable_sort(actions.begin(), actions.end(), [](const Action& a, const Action& b) {
       if (a.feasible != b.feasible) return a.feasible;
+      if (a.feasible && a.rank_class != b.rank_class) return a.rank_class < b.rank_class;
       return a.score > b.score;
     });
     return actions;
@@ -244,6 +254,63 @@ class CandidateBuilder {
       site.offset_xy = away.normalized() * site.offset_xy.norm();
       sites->push_back(site);
     }
+    if (options_.loop_over_end) AddLoopOverEnd(end, site.removes_ids, c, sites);
+  }
+
+  // The node deletion the other way round: the end's tip held, the over strand of its
+  // first under-crossing `under` lifted and carried along the end piece's chord past the
+  // tip, so that the end piece comes out from under it.
+  void AddLoopOverEnd(char end, const std::vector<int>& removes_ids, const knot::RopeCrossing& under,
+                      std::vector<MoveSite>* sites) const {
+    const double length = curve_.length();
+    const double sign = end == 'A' ? 1.0 : -1.0;
+    const double tip_s = end == 'A' ? 0.0 : length;
+    const double tip_hold_s = tip_s + sign * options_.loop_over_end_hold_diameters * d_;
+    const Vec2 tip_xy = curve_.PointAt(tip_s).head<2>();
+    // Out of the tip, away from the rope.
+    const Vec2 out = -sign * curve_.TangentAt(tip_s);
+    // The carry follows the end piece from its under-crossing to the tip: straight to the
+    // tip, the loop would sweep over whatever lies between a curved end piece and its chord.
+    std::vector<Vec2> via;
+    const double spacing = options_.loop_over_end_via_spacing_m;
+    for (double s = under.s_under_m - sign * clear_m_; sign * (s - tip_s) > 0.5 * spacing; s -= sign * spacing)
+      via.push_back(curve_.PointAt(s).head<2>());
+    via.push_back(tip_xy);
+    for (double side : {-1.0, 1.0}) {
+      MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
+      site.loop_over_end = true;
+      site.pick_s = under.s_over_m + side * clear_m_;
+      if (site.pick_s < 0 || site.pick_s > length) continue;
+      if (options_.loop_over_end_follow_end) {
+        site.via_xy = via;
+        site.base_xy = tip_xy;
+        site.offset_xy = out * options_.loop_over_end_margin_m;
+        site.scales = {1.0, 2.0};
+        site.rotations_rad = {0.0};
+      } else {
+        const Vec2 chord = tip_xy - under.p_xy_m;
+        if (chord.norm() < d_) continue;
+        site.base_xy = curve_.PointAt(site.pick_s).head<2>();
+        site.offset_xy = chord + chord.normalized() * options_.loop_over_end_margin_m;
+        site.scales = {1.0, 1.3};
+        site.rotations_rad = {-0.3, 0.0, 0.3};
+      }
+      site.after_dir = (tip_xy - curve_.PointAt(site.pick_s).head<2>()).normalized();
+      // The loop's rope near the pick is what moves.
+      const double reach = std::abs(under.s_under_m - tip_s) + options_.loop_over_end_margin_m;
+      site.moved_begin = std::max(0.0, site.pick_s - reach);
+      site.moved_end = std::min(length, site.pick_s + reach);
+      site.carry_height_m = options_.loop_over_end_lift_m;
+      if (options_.loop_over_end_first) {
+        const double end_piece = std::abs(under.s_under_m - tip_s);
+        const double loop = std::abs(under.s_over_m - under.s_under_m);
+        const auto& knots = options_.loop_over_end_first_knots;
+        const bool knot_listed = std::find(knots.begin(), knots.end(), summary_.knot) != knots.end();
+        site.rank_class = knot_listed && end_piece >= options_.loop_over_end_first_ratio * loop ? 0 : 2;
+      }
+      AddHold(tip_hold_s, &site);
+      if (!site.holds.empty()) sites->push_back(site);
+    }
   }
 
   Action MakeAction(const MoveSite& site, const MoveSite::Hold& hold, const Vec2& drop_xy, double on_plan) const {
@@ -259,6 +326,9 @@ class CandidateBuilder {
     a.drop_xy_m = drop_xy;
     a.lift_height_m = site.carry_height_m > 0 ? site.carry_height_m : options_.lift_height_m;
     a.hold_lift_m = hold.lift_m;
+    a.loop_over_end = site.loop_over_end;
+    a.rank_class = site.rank_class;
+    a.via_xy_m = site.via_xy;
     a.moved_begin_s_m = site.moved_begin;
     a.moved_end_s_m = site.moved_end;
 
@@ -329,6 +399,7 @@ std::string Describe(const Action& a) {
   out << " (crossings";
   for (int label : a.removes) out << ' ' << label;
   out << ")";
+  if (a.loop_over_end) out << ", the loop carried over the held end";
   if (a.hold_lift_m > 0) out << ", held strand lifted " << std::lround(a.hold_lift_m * 100) << " cm";
   return out.str();
 }
@@ -348,7 +419,13 @@ nlohmann::json ActionJson(const Action& a) {
                       {"score", a.score},
                       {"chi", chi},
                       {"feasible", a.feasible},
+                      {"loop_over_end", a.loop_over_end},
                       {"description", Describe(a)}};
+  if (!a.via_xy_m.empty()) {
+    nlohmann::json via = nlohmann::json::array();
+    for (const Vec2& v : a.via_xy_m) via.push_back({v.x(), v.y()});
+    j["via_m"] = via;
+  }
   if (a.end) j["end"] = std::string(1, a.end);
   if (!a.feasible) j["infeasible_reason"] = a.infeasible_reason;
   return j;
@@ -384,6 +461,15 @@ void Validate(const CandidateOptions& o) {
   if (!(o.max_stretch > 0 && o.max_stretch <= 1)) fail("max_stretch", o.max_stretch, "in (0, 1]");
   if ((o.workspace_min_m.array() >= o.workspace_max_m.array()).any())
     throw Error("CandidateOptions::workspace_min_m must be below workspace_max_m");
+  if (!(o.loop_over_end_margin_m >= 0 && o.loop_over_end_margin_m <= 0.3))
+    fail("loop_over_end_margin_m", o.loop_over_end_margin_m, "in [0, 0.3]");
+  if (!(o.loop_over_end_first_ratio >= 0)) fail("loop_over_end_first_ratio", o.loop_over_end_first_ratio, ">= 0");
+  if (!(o.loop_over_end_via_spacing_m >= 0.005 && o.loop_over_end_via_spacing_m <= 0.5))
+    fail("loop_over_end_via_spacing_m", o.loop_over_end_via_spacing_m, "in [0.005, 0.5]");
+  if (!(o.loop_over_end_lift_m > 0 && o.loop_over_end_lift_m <= 0.25))
+    fail("loop_over_end_lift_m", o.loop_over_end_lift_m, "in (0, 0.25]");
+  if (!(o.loop_over_end_hold_diameters >= 0 && o.loop_over_end_hold_diameters <= 20))
+    fail("loop_over_end_hold_diameters", o.loop_over_end_hold_diameters, "in [0, 20]");
   if (o.plan_max_states < 1) fail("plan_max_states", o.plan_max_states, ">= 1");
 }
 

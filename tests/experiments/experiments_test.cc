@@ -180,6 +180,53 @@ TEST(ClosedLoop, OraclePerceptionPlansOnTheTruthAndNeverStopsWrongly) {
   }
 }
 
+// Loose overhands, planned on the truth and executed in the simulator, with the loop
+// carried over the held end tried first (CandidateOptions::loop_over_end): most come
+// undone within two moves (dev seed 777: 5 of 5 loose overhands in two moves, 4 of 5
+// with the pulls alone). Scenes of a seed no development looked at.
+TEST(ClosedLoop, LoopCarriedOverTheEndUntiesMostLooseOverhands) {
+  int untangled = 0, loop_moves = 0;
+  const std::vector<sim::RopeType> ropes = {sim::RopeType::kNylon, sim::RopeType::kPoly, sim::RopeType::kHose};
+  for (sim::RopeType rope : ropes) {
+    sim::SceneSpec spec;
+    spec.rope = rope;
+    spec.configuration = 1;
+    spec.seed = sim::CellSeed(4242, rope, 1, 0);
+    sim::Scene scene(spec);
+    const sim::RenderedFrame frame = scene.Render(0);
+    for (int move = 0; move < 2; ++move) {
+      const sim::SceneTruth truth = scene.Truth();
+      if (truth.knot.untangled_rigorous == knot::Verdict::kYes) break;
+      manipulation::CandidateOptions o;
+      o.rope_diameter_m = scene.rope().diameter_m;
+      // The table the camera sees, as the loop's PlanOnTruth takes it.
+      Vec2 lo(1e9, 1e9), hi(-1e9, -1e9);
+      for (const Eigen::Vector3f& p : frame.cloud.xyz) {
+        if (!p.allFinite()) continue;
+        const Vec3 q = Eigen::Isometry3d(frame.camera.X_WC) * p.cast<double>();
+        if (std::abs(q.z()) > 0.01) continue;
+        lo = lo.cwiseMin(q.head<2>());
+        hi = hi.cwiseMax(q.head<2>());
+      }
+      o.workspace_min_m = lo.array() + 0.03;
+      o.workspace_max_m = hi.array() - 0.03;
+      bool executed = false;
+      for (const Action& a : manipulation::CandidateActions(truth.centerline_W, truth.knot, {}, o)) {
+        if (!a.feasible) break;
+        const sim::ActionOutcome out = scene.Execute(SimAction(a));
+        if (out.status == sim::ActionStatus::kRefused) continue;
+        executed = true;
+        loop_moves += a.loop_over_end;
+        break;
+      }
+      if (!executed) break;
+    }
+    untangled += scene.Truth().knot.untangled_rigorous == knot::Verdict::kYes;
+  }
+  EXPECT_GE(loop_moves, 2);
+  EXPECT_GE(untangled, 2) << "of " << ropes.size() << " loose overhands";
+}
+
 TEST(PiledPoints, CountsRopePointsAboveTheHeightInRopeDiameters) {
   perception::PerceptionResult p;
   p.segments.rope_diameter_m = 0.01;

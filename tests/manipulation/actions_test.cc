@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <set>
 
 #include "tangled/core/error.h"
 #include "test_ropes.h"
@@ -160,6 +162,71 @@ TEST(CandidateActions, OverhandOffersNodeDeletionsAtBothEnds) {
   EXPECT_EQ(actions.front().chi[6], 1.0);
 }
 
+// The node deletion the other way round: the end's tip held, the loop it passes through
+// (the over strand of its first under-crossing) carried past the tip. Offered at both
+// ends of an overhand, feasible however long the end piece, and ordered by it.
+TEST(CandidateActions, OverhandOffersTheLoopCarriedOverEitherHeldEnd) {
+  const Polyline3 rope = OverhandRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  const CandidateOptions options = Options();
+  const std::vector<Action> actions = CandidateActions(rope, summary, {}, options);
+  ASSERT_FALSE(actions.empty());
+  EXPECT_TRUE(actions.front().feasible);
+  double length = 0;
+  for (std::size_t i = 1; i < rope.size(); ++i) length += (rope[i] - rope[i - 1]).norm();
+  std::set<char> ends;
+  int last_class = 0;
+  for (const Action& a : actions) {
+    if (!a.feasible) continue;
+    // Feasible candidates come in their order classes: a loop carried over a long end
+    // piece first (0), the other moves (1), a loop carried over a short one last (2).
+    EXPECT_GE(a.rank_class, last_class);
+    last_class = a.rank_class;
+    if (!a.loop_over_end) {
+      EXPECT_EQ(a.rank_class, 1);
+      continue;
+    }
+    EXPECT_NE(a.rank_class, 1);
+    EXPECT_EQ(a.type, MoveType::kNodeDeletion);
+    ends.insert(a.end);
+    // The picked point is an over strand, close to its crossing.
+    double nearest_over = 1e9;
+    for (const knot::RopeCrossing& c : summary.crossings) nearest_over = std::min(nearest_over, std::abs(a.pick_s_m - c.s_over_m));
+    EXPECT_LE(nearest_over, options.crossing_clearance_diameters * kDiameter + 1e-9);
+    // The held point is the tip; the drop lies past it, and the grippers only come closer.
+    const double tip_s = a.end == 'A' ? 0.0 : length;
+    EXPECT_NEAR(a.hold_s_m, tip_s, 2 * kDiameter);
+    const Vec2 hold_xy = a.hold_W.head<2>();
+    EXPECT_LT((a.drop_xy_m - hold_xy).norm(), (a.pick_W.head<2>() - hold_xy).norm());
+    const Vec2 tip_xy = rope[a.end == 'A' ? 0 : rope.size() - 1].head<2>();
+    EXPECT_GT((a.drop_xy_m - a.pick_W.head<2>()).norm(), (tip_xy - a.pick_W.head<2>()).norm() * 0.8);
+  }
+  EXPECT_EQ(ends, (std::set<char>{'A', 'B'}));
+
+  CandidateOptions off = options;
+  off.loop_over_end = false;
+  for (const Action& a : CandidateActions(rope, summary, {}, off)) EXPECT_FALSE(a.loop_over_end);
+  // Carried along the end piece instead of its chord, the carry has waypoints on it.
+  CandidateOptions follow = options;
+  follow.loop_over_end_follow_end = true;
+  bool with_via = false;
+  for (const Action& a : CandidateActions(rope, summary, {}, follow))
+    if (a.loop_over_end && a.feasible) {
+      with_via = true;
+      ASSERT_FALSE(a.via_xy_m.empty());
+      for (const Vec2& v : a.via_xy_m) {
+        double nearest = 1e9;
+        for (std::size_t i = 1; i < rope.size(); ++i) {
+          const Vec2 p = rope[i - 1].head<2>(), q = rope[i].head<2>();
+          const double t = std::clamp((v - p).dot(q - p) / std::max((q - p).squaredNorm(), 1e-12), 0.0, 1.0);
+          nearest = std::min(nearest, (p + t * (q - p) - v).norm());
+        }
+        EXPECT_LT(nearest, kDiameter);
+      }
+    }
+  EXPECT_TRUE(with_via);
+}
+
 // When no full pull fits (here a workspace shrunk around the knot), shorter node-deletion
 // pulls are offered: in the pull's direction, drawing part of the end piece out.
 TEST(CandidateActions, PartialPullsWhenNoFullPullFits) {
@@ -173,6 +240,7 @@ TEST(CandidateActions, PartialPullsWhenNoFullPullFits) {
     options.workspace_min_m = centre.array() - half;
     options.workspace_max_m = centre.array() + half;
     options.partial_pull_scales = {};
+    options.loop_over_end = false;  // about the pulls only
     const std::vector<Action> full = CandidateActions(rope, summary, {}, options);
     ASSERT_FALSE(full.empty());
     if (full.front().feasible) continue;  // some full pull still fits
@@ -220,7 +288,8 @@ TEST(CandidateActions, RandomRopesGiveSortedFeasibleActionsThatRespectTheLimits)
     for (std::size_t i = 0; i < actions.size(); ++i) {
       const Action& a = actions[i];
       ASSERT_TRUE(std::isfinite(a.score));
-      if (i > 0 && actions[i - 1].feasible == a.feasible) {
+      if (i > 0 && actions[i - 1].feasible == a.feasible &&
+          (!a.feasible || actions[i - 1].rank_class == a.rank_class)) {
         EXPECT_GE(actions[i - 1].score, a.score);
       }
       if (i > 0) {

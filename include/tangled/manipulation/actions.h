@@ -84,6 +84,16 @@ struct Action {
   Vec2 drop_xy_m = Vec2::Zero();  // where the picked point is put down (table plane)
   double lift_height_m = 0.05;    // height the picked point is carried at, above where it lay
   double hold_lift_m = 0;         // how high the hold point is lifted during the move; 0 = held down
+  // A node deletion done the other way round: the picked point is the over strand of the
+  // end's first under-crossing (the loop the end passes through), carried past the end's
+  // tip while the tip is held, instead of the end being drawn out under it.
+  bool loop_over_end = false;
+  // Order class of the candidate among the feasible ones (CandidateOptions::
+  // loop_over_end_first): 0 first, 1 the usual, 2 last.
+  int rank_class = 1;
+  // Waypoints of the carry between pick and drop (table plane; empty: straight): a loop
+  // carried over the end follows the end piece to its tip.
+  std::vector<Vec2> via_xy_m;
   // The arc-length interval [begin, end] of the rope the move displaces.
   double moved_begin_s_m = 0, moved_end_s_m = 0;
   ActionFeatures chi = {};
@@ -125,6 +135,35 @@ struct CandidateOptions {
   // Reidemeister moves, since a pull along the rope often drags through the knot's loops
   // and a pull to the side that keeps clear of the rope (χ5) slides the end out as well.
   std::vector<double> node_deletion_rotations_rad = {-1.1, -0.55, 0.0, 0.55, 1.1};
+  // Node deletions are also offered the other way round (Action::loop_over_end): the end's
+  // tip is held and the loop it passes through (the over strand of its first
+  // under-crossing, `crossing_clearance_diameters` to either side) is lifted
+  // `loop_over_end_lift_m` and carried along the end piece's chord to
+  // `loop_over_end_margin_m` past the tip. The picked point then comes closer to the held
+  // one as it goes, so the rope between them is never stretched, however long the end
+  // piece (a pull on the end piece has to travel its whole length away from the loop).
+  bool loop_over_end = true;
+  double loop_over_end_margin_m = 0.05;
+  double loop_over_end_via_spacing_m = 0.03;
+  // true: carry the loop along the end piece (waypoints); false: straight along the end
+  // piece's chord (better on dev seed 777's overhands: 5 of 5 against 1 of 2 for the
+  // loose overhand, the loop dragged along a curved end piece tightens the knot).
+  bool loop_over_end_follow_end = false;
+  // Feasible loop-over-end candidates whose end piece (tip to the under-crossing) is at
+  // least `loop_over_end_first_ratio` times the loop (the rope between that crossing's
+  // passages) are offered before every other feasible candidate; the other
+  // loop-over-end candidates after every other feasible one (best Γ first within each
+  // group). A pull drags the pick the end piece's length away from the loop held, which
+  // only fits when the loop is longer; the loop carried over the end always fits.
+  bool loop_over_end_first = true;
+  double loop_over_end_first_ratio = 1.0;
+  // ... and only on ropes whose knot type (knot::RopeKnotSummary::knot) is one of these:
+  // truth-planned on dev seed 777, the loop carried first untied 14 of 15 overhands
+  // (10 of 15 without it) but 6 of 10 figure-eights.
+  std::vector<std::string> loop_over_end_first_knots = {"3_1"};
+  double loop_over_end_lift_m = 0.05;
+  // Where the tip is held: this many rope diameters from the end.
+  double loop_over_end_hold_diameters = 1.5;
   // Feasibility: the drop must lie in this table rectangle (m, table frame).
   Vec2 workspace_min_m = Vec2(-0.45, -0.35);
   Vec2 workspace_max_m = Vec2(0.45, 0.35);
@@ -141,7 +180,8 @@ void Validate(const CandidateOptions& options);
 
 // The action as JSON: type, removes, end (node deletions), pick_m / hold_m (x, y, z) and
 // drop_m (x, y) in the rope's frame, pick_s_m / hold_s_m, lift_m, hold_lift_m, score,
-// chi, feasible (+ infeasible_reason) and description (Describe).
+// chi, feasible (+ infeasible_reason), loop_over_end, via_m (when the carry has
+// waypoints) and description (Describe).
 nlohmann::json ActionJson(const Action& action);
 
 // "node_deletion at end B (crossings 3)", "reidemeister_2 (crossings 2 3), held strand
@@ -151,7 +191,8 @@ std::string Describe(const Action& action);
 // Every candidate action for the rope: each RI loop, each RII bigon (moving either
 // strand) and a node deletion at each end that has an under-crossing, each with its
 // candidate drops and holds, featurised, scored with `model`, feasibility checked, sorted
-// best first (feasible ones before infeasible ones). Empty when the rope has no crossing.
+// best first (feasible ones before infeasible ones, the feasible ones by rank_class, then
+// Γ). Empty when the rope has no crossing.
 // Throws tangled::Error for a rope of fewer than 2 points or invalid options.
 std::vector<Action> CandidateActions(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,
                                      const ActionModel& model = {},
