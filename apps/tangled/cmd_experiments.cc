@@ -113,6 +113,7 @@ struct UntangleCliOptions {
   int max_moves = 5;
   bool json = false;
   bool oracle = false;
+  bool robust_untangled = false;
 };
 
 // One progress line per step, on stderr.
@@ -145,6 +146,7 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
   experiments::EpisodeOptions options;
   options.max_moves = o.max_moves;
   options.oracle_perception = o.oracle;
+  options.robust_untangled = o.robust_untangled;
   options.keep_figures = !o.out.empty();
   if (!o.frames.empty()) {
     CreateFolder(o.frames, "frames");
@@ -188,6 +190,7 @@ struct ExperimentCliOptions {
   int max_moves = 5;
   bool json = false;
   bool oracle = false;
+  bool robust_untangled = false;
 };
 
 int RunExperiment(const ExperimentCliOptions& o) {
@@ -202,6 +205,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
   options.max_moves = o.max_moves;
   options.frames_dir = o.frames;
   options.oracle_perception = o.oracle;
+  options.robust_untangled = o.robust_untangled;
   std::vector<experiments::EpisodeResult> episodes(cells.size());
   ParallelFor(cells.size(), o.jobs, "experiment", true, [&](std::size_t i) {
     experiments::EpisodeOptions episode = options;
@@ -216,6 +220,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
   table["seeds_per_cell"] = o.seeds;
   table["max_moves"] = o.max_moves;
   table["oracle_perception"] = o.oracle;
+  table["robust_untangled"] = o.robust_untangled;
   const std::string markdown =
       std::string(o.oracle ? "Moves decided and planned on the true rope (--oracle-perception).\n\n" : "") +
       experiments::Table3Markdown(episodes);
@@ -403,6 +408,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--oracle-perception", o->oracle,
                   "ablation: decide and plan on the simulator's true rope instead of the perceived one "
                   "(perception is still run and judged)");
+    cmd->add_flag("--robust-untangled", o->robust_untangled,
+                  "believe a perceived untangled rope with 3 or more crossings only if it stays untangled "
+                  "with any one crossing switched; otherwise act on its crossings");
     cmd->add_option("--out", o->out, "write the HTML report (report.html + images) and episode.json here");
     cmd->add_flag("--json", o->json, "print the episode as one JSON object");
     cmd->callback([o, &action] { action = [o] { return RunUntangle(*o, false); }; });
@@ -421,6 +429,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--oracle-perception", o->oracle,
                   "ablation: decide and plan on the simulator's true rope instead of the perceived one "
                   "(perception is still run and judged)");
+    cmd->add_flag("--robust-untangled", o->robust_untangled,
+                  "believe a perceived untangled rope with 3 or more crossings only if it stays untangled "
+                  "with any one crossing switched; otherwise act on its crossings");
     cmd->add_flag("--json", o->json, "print Table III as JSON");
     cmd->callback([o, &action] { action = [o] { return RunExperiment(*o); }; });
   }

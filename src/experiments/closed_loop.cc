@@ -9,7 +9,9 @@
 #include "tangled/core/error.h"
 #include "tangled/core/polyline.h"
 #include "tangled/inference/overlay_svg.h"
+#include "tangled/knot/analysis.h"
 #include "tangled/knot/reidemeister.h"
+#include "tangled/knot/rope.h"
 #include "tangled/perception/perception.h"
 #include "tangled/sim/rope_physics.h"
 
@@ -138,6 +140,22 @@ sim::PickPlaceAction SimAction(const manipulation::Action& a) {
   move.hold_lift_m = a.hold_lift_m;
   move.via_xy_m = a.via_xy_m;
   return move;
+}
+
+bool UntangledDespiteOneSwitch(const knot::RopeKnotSummary& seen) {
+  if (seen.untangled_rigorous != knot::Verdict::kYes) return false;
+  const knot::GaussCode code = knot::LabelledGaussCode(seen);
+  if (code.NumCrossings() < 3) return true;  // no knot has fewer than three crossings
+  knot::PlanOptions no_plan;
+  no_plan.max_states = 1;  // the verdict only, not the optimal plan
+  for (int c = 0; c < code.NumCrossings(); ++c) {
+    knot::GaussCode switched = code;
+    for (knot::Visit& v : switched.visits)
+      if (v.crossing == c) v.over = !v.over;
+    switched.signs[c] = -switched.signs[c];
+    if (knot::AnalyzeOpenRope(switched, no_plan).untangled_rigorous != knot::Verdict::kYes) return false;
+  }
+  return true;
 }
 
 int PiledPoints(const perception::PerceptionResult& perceived, double height_diameters) {
@@ -333,8 +351,11 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       // The rope and its knot the loop decides on: the perceived ones, or the truth.
       const knot::RopeKnotSummary& seen = options.oracle_perception ? truth.knot : r.knot;
       const Eigen::Isometry3d X_plan = options.oracle_perception ? Eigen::Isometry3d::Identity() : X_TW;
-      const bool seen_untangled =
-          seen.untangled_rigorous == knot::Verdict::kYes && (options.oracle_perception || !piled);
+      const bool seen_unknot = seen.untangled_rigorous == knot::Verdict::kYes;
+      // Seen untangled but one switched crossing from a knot: act on the crossings first.
+      const bool doubtful = options.robust_untangled && !options.oracle_perception && seen_unknot &&
+                            !piled && !UntangledDespiteOneSwitch(seen);
+      const bool seen_untangled = seen_unknot && (options.oracle_perception || !piled) && !doubtful;
       if (seen_untangled) {
         if (options.confirm_untangled && !confirming && !options.oracle_perception) {
           confirming = true;
@@ -388,6 +409,14 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         break;
       }
       if (!step.action) {
+        if (doubtful) {
+          // Nothing the loop could do to the crossings it doubted: the rope is as untangled
+          // as it can tell.
+          result.perceived_untangled = true;
+          push("untangled");
+          finish("untangled");
+          break;
+        }
         if (piled && !options.oracle_perception && r.knot.untangled_rigorous == knot::Verdict::kYes) {
           // Seen untangled, but piled up: neither claim success nor pretend to know better.
           push("tight knot");

@@ -9,6 +9,7 @@
 #include "tangled/experiments/closed_loop.h"
 #include "tangled/experiments/table3.h"
 #include "tangled/knot/rope.h"
+#include "tangled/knot/analysis.h"
 #include "../manipulation/test_ropes.h"
 
 namespace tangled::experiments {
@@ -186,7 +187,14 @@ TEST(ClosedLoop, OraclePerceptionPlansOnTheTruthAndNeverStopsWrongly) {
 // with the pulls alone). Scenes of a seed no development looked at.
 TEST(ClosedLoop, LoopCarriedOverTheEndUntiesMostLooseOverhands) {
   int untangled = 0, loop_moves = 0;
+#ifdef __SANITIZE_ADDRESS__
+  // The simulator runs ~5x slower under the sanitizers: one rope checks the memory use.
+  const std::vector<sim::RopeType> ropes = {sim::RopeType::kNylon};
+#else
   const std::vector<sim::RopeType> ropes = {sim::RopeType::kNylon, sim::RopeType::kPoly, sim::RopeType::kHose};
+#endif
+  // Most: all but one of three, or the one.
+  const int need = std::max(1, static_cast<int>(ropes.size()) - 1);
   for (sim::RopeType rope : ropes) {
     sim::SceneSpec spec;
     spec.rope = rope;
@@ -223,8 +231,40 @@ TEST(ClosedLoop, LoopCarriedOverTheEndUntiesMostLooseOverhands) {
     }
     untangled += scene.Truth().knot.untangled_rigorous == knot::Verdict::kYes;
   }
-  EXPECT_GE(loop_moves, 2);
-  EXPECT_GE(untangled, 2) << "of " << ropes.size() << " loose overhands";
+  EXPECT_GE(loop_moves, need);
+  EXPECT_GE(untangled, need) << "of " << ropes.size() << " loose overhands";
+}
+
+// A seen "untangled" is doubted when one wrong over/under makes it a knot.
+TEST(RobustUntangled, AnUnknotOneSwitchFromATrefoilIsDoubtedThreeKinksAreNot) {
+  const knot::RopeKnotSummary overhand = knot::AnalyzeRope(test_ropes::OverhandRope());
+  ASSERT_EQ(overhand.crossings.size(), 3u);
+  EXPECT_FALSE(UntangledDespiteOneSwitch(overhand));  // not untangled at all
+
+  knot::RopeKnotSummary switched = overhand;  // the overhand with its first crossing misjudged
+  auto& c = switched.crossings[0];
+  std::swap(c.s_over_m, c.s_under_m);
+  std::swap(c.z_over_m, c.z_under_m);
+  c.sign = -c.sign;
+  ASSERT_EQ(knot::AnalyzeOpenRope(knot::LabelledGaussCode(switched)).untangled_rigorous, knot::Verdict::kYes);
+  switched.untangled_rigorous = knot::Verdict::kYes;
+  EXPECT_FALSE(UntangledDespiteOneSwitch(switched));
+
+  const knot::RopeKnotSummary curl = knot::AnalyzeRope(test_ropes::CurlRope());
+  ASSERT_EQ(curl.untangled_rigorous, knot::Verdict::kYes);
+  EXPECT_TRUE(UntangledDespiteOneSwitch(curl));  // fewer than three crossings
+
+  knot::RopeKnotSummary kinks;  // three kinks in a row: O1 U1 O2 U2 O3 U3, unknotted however judged
+  for (int k = 0; k < 3; ++k) {
+    knot::RopeCrossing x;
+    x.label = k + 1;
+    x.s_over_m = 0.1 + 0.2 * k;
+    x.s_under_m = 0.2 + 0.2 * k;
+    x.sign = k % 2 == 0 ? 1 : -1;
+    kinks.crossings.push_back(x);
+  }
+  kinks.untangled_rigorous = knot::Verdict::kYes;
+  EXPECT_TRUE(UntangledDespiteOneSwitch(kinks));
 }
 
 TEST(PiledPoints, CountsRopePointsAboveTheHeightInRopeDiameters) {

@@ -22,6 +22,10 @@
 
 namespace tangled::experiments {
 
+// True when the rope `seen` is untangled (rigorous test) and stays so with any single
+// crossing's over/under switched (EpisodeOptions::robust_untangled).
+bool UntangledDespiteOneSwitch(const knot::RopeKnotSummary& seen);
+
 struct EpisodeOptions {
   // Moves executed at most (the paper's experiment allowed 5).
   int max_moves = 5;
@@ -43,6 +47,13 @@ struct EpisodeOptions {
   // pile_min_points = 0 turns the check off.
   double pile_height_diameters = 2.5;
   int pile_min_points = 15;
+  // A perceived "untangled" with crossings is believed only if it survives any one wrong
+  // over/under judgement: with every single crossing switched, the rope is still
+  // untangled (AnalyzeOpenRope's rigorous test). Up to two crossings always pass (no knot
+  // has fewer than three); a seen unknot of three or more that one switch makes a knot
+  // is acted on like a seen tangle, and the loop stops as untangled only when no move
+  // of it can be executed.
+  bool robust_untangled = false;
   // An ablation: decide on the simulator's truth instead of the perception (whether the
   // rope is untangled, and the candidate moves, planned on the true rope), so that the
   // moves are measured without perception's errors. Every frame is still perceived and
