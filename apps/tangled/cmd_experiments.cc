@@ -388,6 +388,15 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--json", o->json, "print one JSON object");
     cmd->callback([o, &action] { action = [o] { return RunPlan(*o); }; });
   }
+  // The closed loop's decision flags, the same on `untangle` and `experiment`.
+  auto add_loop_flags = [](CLI::App* cmd, bool* oracle, bool* robust_untangled) {
+    cmd->add_flag("--oracle-perception", *oracle,
+                  "ablation: decide and plan on the simulator's true rope instead of the perceived one "
+                  "(perception is still run and judged)");
+    cmd->add_flag("--robust-untangled", *robust_untangled,
+                  "believe a perceived untangled rope with 3 or more crossings only if it stays untangled "
+                  "with any one crossing switched; otherwise act on its crossings");
+  };
   auto add_episode_options = [](CLI::App* cmd, UntangleCliOptions* o) {
     cmd->add_option("--rope", o->rope, "nylon | hose | manila | poly | power");
     cmd->add_option("--seed", o->seed, "seed of the scene (and of everything random in the episode)");
@@ -405,12 +414,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     auto* curve = cmd->add_option("--curve", o->curve, "a rope curve: CSV of x,y,z rows in meters, end A to end B");
     knot->excludes(curve);
     add_episode_options(cmd, o.get());
-    cmd->add_flag("--oracle-perception", o->oracle,
-                  "ablation: decide and plan on the simulator's true rope instead of the perceived one "
-                  "(perception is still run and judged)");
-    cmd->add_flag("--robust-untangled", o->robust_untangled,
-                  "believe a perceived untangled rope with 3 or more crossings only if it stays untangled "
-                  "with any one crossing switched; otherwise act on its crossings");
+    add_loop_flags(cmd, &o->oracle, &o->robust_untangled);
     cmd->add_option("--out", o->out, "write the HTML report (report.html + images) and episode.json here");
     cmd->add_flag("--json", o->json, "print the episode as one JSON object");
     cmd->callback([o, &action] { action = [o] { return RunUntangle(*o, false); }; });
@@ -426,12 +430,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--frames", o->frames,
                     "also write every perceived frame with its truth here, as a `tangled dataset` folder "
                     "(~6 MB per frame) for `tangled eval`");
-    cmd->add_flag("--oracle-perception", o->oracle,
-                  "ablation: decide and plan on the simulator's true rope instead of the perceived one "
-                  "(perception is still run and judged)");
-    cmd->add_flag("--robust-untangled", o->robust_untangled,
-                  "believe a perceived untangled rope with 3 or more crossings only if it stays untangled "
-                  "with any one crossing switched; otherwise act on its crossings");
+    add_loop_flags(cmd, &o->oracle, &o->robust_untangled);
     cmd->add_flag("--json", o->json, "print Table III as JSON");
     cmd->callback([o, &action] { action = [o] { return RunExperiment(*o); }; });
   }

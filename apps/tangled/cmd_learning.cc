@@ -152,6 +152,18 @@ int RunEval(const LearningCliOptions& o) {
   return 0;
 }
 
+// --loss and --prior, the same for `train` and for the training of `eval --folds`.
+void AddLossOptions(CLI::App* cmd, LearningCliOptions* o) {
+  cmd->add_option("--loss", o->loss,
+                  "Training loss: eq2 (the paper's Eq. 2) or jumps (links that jump between strands, "
+                  "left-out stretches and misplaced ends: aligned with the intersection graph)")
+      ->capture_default_str();
+  cmd->add_option("--prior", o->prior,
+                  "Regularise towards these weights (a model file, or 'default' for the shipped "
+                  "model) instead of towards 0")
+      ->capture_default_str();
+}
+
 }  // namespace
 
 void AddLearningCommands(CLI::App& app, Action& action) {
@@ -171,14 +183,7 @@ void AddLearningCommands(CLI::App& app, Action& action) {
   train->add_option("--threads", train_options->threads, "Threads")->capture_default_str();
   train->add_flag("--oracle-inference", train_options->oracle_inference,
                   "Also offer the separation oracle inference's own answer under w");
-  train->add_option("--loss", train_options->loss,
-                 "Training loss: eq2 (the paper's Eq. 2) or jumps (links that jump between strands, "
-                 "left-out stretches and misplaced ends: aligned with the intersection graph)")
-      ->capture_default_str();
-  train->add_option("--prior", train_options->prior,
-                 "Regularise towards these weights (a model file, or 'default' for the shipped "
-                 "model) instead of towards 0")
-      ->capture_default_str();
+  AddLossOptions(train, train_options.get());
   train->add_flag("--json", train_options->json, "Print the summary as JSON");
   train->callback([train_options, &action] { action = [train_options] { return RunTrain(*train_options); }; });
 
@@ -201,14 +206,7 @@ void AddLearningCommands(CLI::App& app, Action& action) {
   eval->add_option("--threads", eval_options->threads, "Threads")->capture_default_str();
   eval->add_flag("--oracle-inference", eval_options->oracle_inference,
                  "For --folds training: also offer the separation oracle inference's own answer under w");
-  eval->add_option("--loss", eval_options->loss,
-                 "Training loss: eq2 (the paper's Eq. 2) or jumps (links that jump between strands, "
-                 "left-out stretches and misplaced ends: aligned with the intersection graph)")
-      ->capture_default_str();
-  eval->add_option("--prior", eval_options->prior,
-                 "Regularise towards these weights (a model file, or 'default' for the shipped "
-                 "model) instead of towards 0")
-      ->capture_default_str();
+  AddLossOptions(eval, eval_options.get());
   eval->add_flag("--json", eval_options->json, "Print the results as JSON");
   eval->callback([eval_options, &action] {
     action = [eval_options] {
