@@ -62,27 +62,6 @@ NodeDeletion NodeDeletionAt(const knot::GaussCode& code, char end) {
 
 bool Inside(double s, double a, double b) { return s > std::min(a, b) && s < std::max(a, b); }
 
-// The part of the table the cloud sees, in a table frame W (X_WC: cloud coordinates,
-// times `scale`, to W): the bounding rectangle of its points lying on the table plane,
-// shrunk by `margin_m`.
-bool TableWorkspace(const io::PointCloud& cloud, const Eigen::Isometry3d& X_WC, double scale, double margin_m,
-                    Vec2* lo, Vec2* hi) {
-  Vec2 l(1e9, 1e9), h(-1e9, -1e9);
-  int count = 0;
-  for (const Eigen::Vector3f& p : cloud.xyz) {
-    if (!p.allFinite()) continue;
-    const Vec3 q = X_WC * (scale * p.cast<double>());
-    if (std::abs(q.z()) > 0.01) continue;
-    l = l.cwiseMin(q.head<2>());
-    h = h.cwiseMax(q.head<2>());
-    ++count;
-  }
-  if (count < 100) return false;
-  *lo = l.array() + margin_m;
-  *hi = h.array() - margin_m;
-  return ((*hi - *lo).array() > 0.05).all();
-}
-
 // The candidates planned on the true rope (EpisodeOptions::oracle_perception), in the
 // simulator's table frame, within the part of the table the camera sees.
 std::vector<manipulation::Action> PlanOnTruth(const sim::SceneTruth& truth, const sim::RenderedFrame& frame,
@@ -140,6 +119,24 @@ sim::PickPlaceAction SimAction(const manipulation::Action& a) {
   move.hold_lift_m = a.hold_lift_m;
   move.via_xy_m = a.via_xy_m;
   return move;
+}
+
+bool TableWorkspace(const io::PointCloud& cloud, const Eigen::Isometry3d& X_WC, double scale, double margin_m,
+                    Vec2* lo, Vec2* hi) {
+  Vec2 l(1e9, 1e9), h(-1e9, -1e9);
+  int count = 0;
+  for (const Eigen::Vector3f& p : cloud.xyz) {
+    if (!p.allFinite()) continue;
+    const Vec3 q = X_WC * (scale * p.cast<double>());
+    if (std::abs(q.z()) > 0.01) continue;
+    l = l.cwiseMin(q.head<2>());
+    h = h.cwiseMax(q.head<2>());
+    ++count;
+  }
+  if (count < 100) return false;
+  *lo = l.array() + margin_m;
+  *hi = h.array() - margin_m;
+  return ((*hi - *lo).array() > 0.05).all();
 }
 
 bool UntangledDespiteOneSwitch(const knot::RopeKnotSummary& seen) {

@@ -208,16 +208,8 @@ TEST(ClosedLoop, LoopCarriedOverTheEndUntiesMostLooseOverhands) {
       manipulation::CandidateOptions o;
       o.rope_diameter_m = scene.rope().diameter_m;
       // The table the camera sees, as the loop's PlanOnTruth takes it.
-      Vec2 lo(1e9, 1e9), hi(-1e9, -1e9);
-      for (const Eigen::Vector3f& p : frame.cloud.xyz) {
-        if (!p.allFinite()) continue;
-        const Vec3 q = Eigen::Isometry3d(frame.camera.X_WC) * p.cast<double>();
-        if (std::abs(q.z()) > 0.01) continue;
-        lo = lo.cwiseMin(q.head<2>());
-        hi = hi.cwiseMax(q.head<2>());
-      }
-      o.workspace_min_m = lo.array() + 0.03;
-      o.workspace_max_m = hi.array() - 0.03;
+      ASSERT_TRUE(TableWorkspace(frame.cloud, Eigen::Isometry3d(frame.camera.X_WC), 1.0, 0.03, &o.workspace_min_m,
+                                 &o.workspace_max_m));
       bool executed = false;
       for (const Action& a : manipulation::CandidateActions(truth.centerline_W, truth.knot, {}, o)) {
         if (!a.feasible) break;

@@ -22,6 +22,13 @@
 
 namespace tangled::experiments {
 
+// The part of the table `cloud` sees, in a table frame W (X_WC maps cloud coordinates,
+// times `scale`, to W): the bounding rectangle of its points on the table plane (|z| <=
+// 1 cm), shrunk by `margin_m` on every side. False (lo, hi not to be used) when fewer than 100
+// points lie on the table or the rectangle left is 5 cm or less across.
+bool TableWorkspace(const io::PointCloud& cloud, const Eigen::Isometry3d& X_WC, double scale, double margin_m,
+                    Vec2* lo, Vec2* hi);
+
 // True when the rope `seen` is untangled (rigorous test) and stays so with any single
 // crossing's over/under switched (EpisodeOptions::robust_untangled).
 bool UntangledDespiteOneSwitch(const knot::RopeKnotSummary& seen);
