@@ -31,6 +31,8 @@ struct LearningCliOptions {
   std::uint32_t seed = 1;
   bool oracle_inference = false;
   std::string loss = "eq2";
+  std::string surrogate = "jumps";  // --loss graph: the search's loss
+  int finalists = 8;                // --loss graph: orderings judged by the graph per oracle call
   std::string prior;  // model file, "default" for the shipped model; empty = none
   bool json = false;
 };
@@ -60,8 +62,13 @@ learning::TrainOptions TrainOptionsFrom(const LearningCliOptions& o) {
   try {
     t.loss = learning::ParseTrainingLoss(o.loss);
   } catch (const Error&) {
-    throw Error("--loss = " + o.loss + "; must be eq2 or jumps");
+    throw Error("--loss = " + o.loss + "; must be eq2, jumps or graph");
   }
+  if (o.surrogate != "eq2" && o.surrogate != "jumps")
+    throw Error("--surrogate = " + o.surrogate + "; must be eq2 or jumps");
+  t.graph_surrogate = learning::ParseTrainingLoss(o.surrogate);
+  if (o.finalists < 1) throw Error("--finalists = " + std::to_string(o.finalists) + "; must be >= 1");
+  t.graph_finalists = o.finalists;
   if (!o.prior.empty()) t.prior = o.prior == "default" ? inference::DefaultModel() : inference::ReadModel(o.prior);
   if (t.prior && t.prior->description.empty()) t.prior->description = o.prior;
   return t;
@@ -132,6 +139,10 @@ int RunEval(const LearningCliOptions& o) {
                              {"fold_scenes", cv.folds},
                              {"fold_weights", models},
                              {"train_seconds", cv.train_seconds}};
+    if (o.loss == "graph") {
+      j["cross_validation"]["surrogate"] = o.surrogate;
+      j["cross_validation"]["finalists"] = o.finalists;
+    }
     char line[256];
     std::snprintf(line, sizeof(line), "%d-fold cross-validation (seed %u, C = %g, training loss %s%s, held-out folds)",
                   o.folds, static_cast<unsigned>(o.seed), o.c, o.loss.c_str(),
@@ -156,7 +167,16 @@ int RunEval(const LearningCliOptions& o) {
 void AddLossOptions(CLI::App* cmd, LearningCliOptions* o) {
   cmd->add_option("--loss", o->loss,
                   "Training loss: eq2 (the paper's Eq. 2) or jumps (links that jump between strands, "
-                  "left-out stretches and misplaced ends: aligned with the intersection graph)")
+                  "left-out stretches and misplaced ends: aligned with the intersection graph) or graph "
+                  "(the intersection graph's own error, Int. Graph and Nodes, on the oracle's finalists)")
+      ->capture_default_str();
+  cmd->add_option("--surrogate", o->surrogate,
+                  "With --loss graph: the loss (eq2 or jumps) the separation oracle's search adds to w.phi "
+                  "to find its finalists")
+      ->capture_default_str();
+  cmd->add_option("--finalists", o->finalists,
+                  "With --loss graph: the search's best distinct orderings judged by the graph per oracle call "
+                  "(inference's own answer is always added)")
       ->capture_default_str();
   cmd->add_option("--prior", o->prior,
                   "Regularise towards these weights (a model file, or 'default' for the shipped "

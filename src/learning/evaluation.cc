@@ -131,6 +131,29 @@ GraphMatch MatchGraph(const Polyline3& rope_W, const knot::RopeKnotSummary& infe
   return match;
 }
 
+GraphMatch MatchSceneGraph(const LabelledScene& scene, const Eigen::Isometry3d& X_WC, const Polyline3& rope_W,
+                           const knot::RopeKnotSummary& knot, double match_tolerance_diameters) {
+  // Our table frame W (fitted by perception) -> the simulator's table frame T.
+  const Eigen::Isometry3d X_TW = scene.X_TC * X_WC.inverse();
+  return MatchGraph(rope_W, knot, X_TW, scene.centerline_T, scene.crossings, scene.gauss_code, scene.rope_diameter_m,
+                    match_tolerance_diameters * scene.rope_diameter_m);
+}
+
+GraphMatch GraphOfOrdering(const LabelledScene& scene, const inference::Ordering& ordering,
+                           const inference::CrossingJudgementOptions& crossings, double match_tolerance_diameters) {
+  const auto& segments = scene.perception.segments;
+  Polyline3 rope_W = inference::RopePolyline(segments, ordering);
+  if (rope_W.size() < 2) {
+    GraphMatch none;
+    none.nodes_total = static_cast<int>(scene.crossings.size()) + 2;
+    return none;
+  }
+  std::vector<inference::CrossingEvidence> evidence;
+  const knot::RopeKnotSummary knot =
+      inference::JudgeCrossings(&rope_W, scene.perception.rope_points_W, segments.rope_diameter_m, crossings, &evidence);
+  return MatchSceneGraph(scene, scene.perception.table.X_WC, rope_W, knot, match_tolerance_diameters);
+}
+
 SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options) {
   SceneScore score;
   score.path = scene.path;
@@ -156,11 +179,8 @@ SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& mod
   }
   score.loss = OrderingLoss(scene.truth.Ids(), r.filter.best);
   score.inferred_crossings = static_cast<int>(r.knot.crossings.size());
-  // Our table frame W (fitted by perception) -> the simulator's table frame T.
-  const Eigen::Isometry3d X_TW = scene.X_TC * r.perception.table.X_WC.inverse();
-  const GraphMatch match = MatchGraph(r.rope_W, r.knot, X_TW, scene.centerline_T, scene.crossings, scene.gauss_code,
-                                      scene.rope_diameter_m,
-                                      options.match_tolerance_diameters * scene.rope_diameter_m);
+  const GraphMatch match =
+      MatchSceneGraph(scene, r.perception.table.X_WC, r.rope_W, r.knot, options.match_tolerance_diameters);
   score.nodes = match.nodes();
   score.int_graph = match.int_graph;
   return score;

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "tangled/core/error.h"
+#include "tangled/learning/evaluation.h"
 #include "tangled/learning/loss.h"
 
 namespace tangled::learning {
@@ -35,12 +36,11 @@ class OrderingProblem : public StructuredProblem {
       : scenes_(std::move(scenes)), options_(options), calls_(new std::atomic<long>[scenes_.size()]) {
     for (std::size_t i = 0; i < scenes_.size(); ++i) calls_[i] = 0;
     for (const auto* s : scenes_) {
-      const std::vector<int> ids = s->truth.Ids();
-      if (options.loss == TrainingLoss::kStrandJumps) {
-        auto jumps = std::make_shared<const StrandJumpLoss>(*s, options.jump_tolerance_diameters);
-        losses_.push_back([jumps](const inference::Ordering& o) { return (*jumps)(o); });
-      } else {
-        losses_.push_back([ids](const inference::Ordering& o) { return OrderingLoss(ids, o); });
+      const bool graph = options.loss == TrainingLoss::kGraph;
+      losses_.push_back(OrderLoss(*s, graph ? options.graph_surrogate : options.loss));
+      if (graph) {
+        auto g = std::make_shared<const GraphLoss>(*s, options.crossings, options.match_tolerance_diameters);
+        graph_losses_.push_back([g](const inference::Ordering& o) { return (*g)(o); });
       }
       const inference::Scorer scorer(s->perception.segments, inference::Model{});
       truth_features_.push_back(ToEigen(scorer.JointFeatures(s->truth.ordering)));
@@ -62,6 +62,7 @@ class OrderingProblem : public StructuredProblem {
     filter.seed = options_.seed * 2654435761u + static_cast<std::uint32_t>(sample) * 40503u +
                   static_cast<std::uint32_t>(call);
     const auto& loss_of = losses_[sample];
+    if (options_.loss == TrainingLoss::kGraph) return GraphOracle(sample, scorer, filter, features);
     filter.score_bonus = loss_of;
     const auto result = inference::RunParticleFilter(scorer, scene.perception.segments, filter);
     inference::Ordering best = result.best;
@@ -94,9 +95,80 @@ class OrderingProblem : public StructuredProblem {
   }
 
  private:
+  using LossFn = std::function<double(const inference::Ordering&)>;
+
+  LossFn OrderLoss(const LabelledScene& s, TrainingLoss kind) const {
+    if (kind == TrainingLoss::kStrandJumps) {
+      auto jumps = std::make_shared<const StrandJumpLoss>(s, options_.jump_tolerance_diameters);
+      return [jumps](const inference::Ordering& o) { return (*jumps)(o); };
+    }
+    return [ids = s.truth.Ids()](const inference::Ordering& o) { return OrderingLoss(ids, o); };
+  }
+
+  // The separation oracle of --loss graph (TrainOptions::graph_surrogate): finalists from
+  // the surrogate-augmented search and inference's own answer, judged by Δ_graph.
+  double GraphOracle(int sample, const inference::Scorer& scorer, inference::ParticleFilterOptions filter,
+                     Eigen::VectorXd* features) const {
+    const LabelledScene& scene = *scenes_[sample];
+    const auto& surrogate = losses_[sample];
+    const std::size_t keep = static_cast<std::size_t>(options_.graph_finalists);
+    std::vector<std::pair<double, inference::Ordering>> finalists;  // best first, distinct
+    auto offer = [&finalists, keep](double value, const inference::Ordering& o) {
+      if (finalists.size() == keep && value <= finalists.back().first) return;
+      for (const auto& f : finalists)
+        if (f.second == o) return;
+      const auto at = std::find_if(finalists.begin(), finalists.end(), [value](const auto& f) { return value > f.first; });
+      finalists.insert(at, {value, o});
+      if (finalists.size() > keep) finalists.pop_back();
+    };
+    // The filter is single-threaded: the bonus sees every ordering it ranks, in turn.
+    filter.score_bonus = [&](const inference::Ordering& o) {
+      const double bonus = surrogate(o);
+      offer(scorer.Score(o) + bonus, o);
+      return bonus;
+    };
+    const auto searched = inference::RunParticleFilter(scorer, scene.perception.segments, filter);
+    std::vector<inference::Ordering> candidates;
+    candidates.reserve(finalists.size() + 2);
+    for (auto& f : finalists) candidates.push_back(std::move(f.second));
+    candidates.push_back(searched.best);
+    // What inference answers under w (its full search with the polish, no loss term): the
+    // mistakes that count at test time.
+    inference::ParticleFilterOptions plain = options_.inference_filter;
+    plain.seed = filter.seed ^ 0x9e3779b9u;
+    plain.score_bonus = nullptr;
+    candidates.push_back(inference::RunParticleFilter(scorer, scene.perception.segments, plain).best);
+    const auto& graph_loss = graph_losses_[sample];
+    // y itself is the baseline: value w·φ(y), loss 0.
+    double best_value = w_dot_truth(sample, scorer), best_loss = 0;
+    const inference::Ordering* best = nullptr;
+    for (const auto& c : candidates) {
+      if (c.empty()) continue;
+      const double loss = graph_loss(c);
+      if (loss <= 0) continue;  // no margin asked for: never more violated than y
+      const double value = scorer.Score(c) + loss;
+      if (value > best_value) {
+        best_value = value;
+        best_loss = loss;
+        best = &c;
+      }
+    }
+    if (best == nullptr) {
+      *features = truth_features_[sample];
+      return 0.0;
+    }
+    *features = ToEigen(scorer.JointFeatures(*best));
+    return best_loss;
+  }
+
+  double w_dot_truth(int sample, const inference::Scorer& scorer) const {
+    return scorer.Score(scenes_[sample]->truth.ordering);
+  }
+
   std::vector<const LabelledScene*> scenes_;
   TrainOptions options_;
-  std::vector<std::function<double(const inference::Ordering&)>> losses_;  // Δ(y_i, .)
+  std::vector<LossFn> losses_;  // Δ(y_i, .) of the search (the surrogate with kGraph)
+  std::vector<LossFn> graph_losses_;  // Δ_graph(y_i, .) with kGraph
   std::vector<Eigen::VectorXd> truth_features_;
   std::unique_ptr<std::atomic<long>[]> calls_;
 };
@@ -171,13 +243,41 @@ double StrandJumpLoss::operator()(const inference::Ordering& inferred) const {
   return std::min(1.0, static_cast<double>(bad) / static_cast<double>(size_ + 1));
 }
 
+GraphLoss::GraphLoss(const LabelledScene& scene, const inference::CrossingJudgementOptions& crossings,
+                     double match_tolerance_diameters)
+    : scene_(&scene), crossings_(crossings), tolerance_diameters_(match_tolerance_diameters) {
+  if (!(match_tolerance_diameters > 0) || !std::isfinite(match_tolerance_diameters)) {
+    std::ostringstream m;
+    m << "GraphLoss: match_tolerance_diameters = " << match_tolerance_diameters << "; must be > 0";
+    throw Error(m.str());
+  }
+  truth_error_ = GraphError(scene.truth.ordering);
+}
+
+double GraphLoss::GraphError(const inference::Ordering& ordering) const {
+  const GraphMatch m = GraphOfOrdering(*scene_, ordering, crossings_, tolerance_diameters_);
+  return 0.5 * (m.int_graph ? 0.0 : 1.0) + 0.5 * (1.0 - m.nodes());
+}
+
+double GraphLoss::operator()(const inference::Ordering& inferred) const {
+  return std::max(0.0, GraphError(inferred) - truth_error_);
+}
+
 TrainingLoss ParseTrainingLoss(const std::string& text) {
   if (text == "eq2") return TrainingLoss::kEq2;
   if (text == "jumps") return TrainingLoss::kStrandJumps;
-  throw Error("training loss '" + text + "': must be eq2 or jumps");
+  if (text == "graph") return TrainingLoss::kGraph;
+  throw Error("training loss '" + text + "': must be eq2, jumps or graph");
 }
 
-std::string TrainingLossName(TrainingLoss loss) { return loss == TrainingLoss::kEq2 ? "eq2" : "jumps"; }
+std::string TrainingLossName(TrainingLoss loss) {
+  switch (loss) {
+    case TrainingLoss::kEq2: return "eq2";
+    case TrainingLoss::kStrandJumps: return "jumps";
+    case TrainingLoss::kGraph: return "graph";
+  }
+  return "?";
+}
 
 void Validate(const TrainOptions& options) {
   Validate(options.svm);
@@ -186,6 +286,16 @@ void Validate(const TrainOptions& options) {
     m << "TrainOptions::jump_tolerance_diameters = " << options.jump_tolerance_diameters << "; must be > 0";
     throw Error(m.str());
   }
+  if (options.graph_surrogate == TrainingLoss::kGraph)
+    throw Error("TrainOptions::graph_surrogate = graph; must be eq2 or jumps (a loss cheap enough for every ordering)");
+  if (options.graph_finalists < 1)
+    throw Error("TrainOptions::graph_finalists = " + std::to_string(options.graph_finalists) + "; must be >= 1");
+  if (!(options.match_tolerance_diameters > 0) || !std::isfinite(options.match_tolerance_diameters)) {
+    std::ostringstream m;
+    m << "TrainOptions::match_tolerance_diameters = " << options.match_tolerance_diameters << "; must be > 0";
+    throw Error(m.str());
+  }
+  inference::Validate(options.crossings);
   inference::Validate(options.filter);
   inference::Validate(options.inference_filter);
 }

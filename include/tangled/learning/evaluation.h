@@ -67,6 +67,17 @@ GraphMatch MatchGraph(const Polyline3& rope_W, const knot::RopeKnotSummary& infe
                       const std::vector<knot::RopeCrossing>& true_crossings, const std::string& true_gauss_code,
                       double rope_diameter_m, double tolerance_m);
 
+// The intersection graph of the rope an ordering of `scene`'s segments walks, judged as
+// inference judges it (inference::RopePolyline, then inference::JudgeCrossings: each
+// crossing's over/under from the depth beside it), compared with the simulator's truth by
+// MatchGraph. X_WC is the camera pose in the table frame W the segments are in (the
+// perception result's table). The one place where `tangled eval`'s Int. Graph and Nodes
+// of a scene and the training loss Δ_graph (GraphLoss, training.h) are computed.
+GraphMatch MatchSceneGraph(const LabelledScene& scene, const Eigen::Isometry3d& X_WC, const Polyline3& rope_W,
+                           const knot::RopeKnotSummary& knot, double match_tolerance_diameters);
+GraphMatch GraphOfOrdering(const LabelledScene& scene, const inference::Ordering& ordering,
+                           const inference::CrossingJudgementOptions& crossings, double match_tolerance_diameters);
+
 // Infers the rope of `scene` (re-reading its cloud and the truth's rope pixels) with
 // `model` and scores it. Throws tangled::Error for a malformed truth.json.
 SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& model, const EvaluationOptions& options);

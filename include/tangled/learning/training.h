@@ -9,6 +9,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "tangled/inference/infer.h"
 #include "tangled/inference/particle_filter.h"
 #include "tangled/learning/dataset.h"
 #include "tangled/learning/structural_svm.h"
@@ -54,13 +55,42 @@ class StrandJumpLoss {
   std::size_t size_ = 0;
 };
 
+// The training loss that is the graph itself: what Table II's Int. Graph and Nodes count.
+// The rope ŷ walks is built and its crossings judged over/under from the depth exactly as
+// inference does it, and compared with the simulator's truth as `tangled eval` compares it
+// (GraphOfOrdering in evaluation.h, the same code):
+//   err(ŷ) = ½ [intersection graph wrong] + ½ (1 − Nodes(ŷ))          (in [0, 1])
+//   Δ_graph(y, ŷ) = max(0, err(ŷ) − err(y)).
+// Subtracting err(y) makes Δ_graph(y, y) = 0 also in the few scenes where even the true
+// ordering's rope misses the true graph (a crossing misjudged from the depth, a stretch
+// perception did not see): the SVM is asked for margins only against orderings that are
+// worse than y. An ordering walked in another order or direction with the same graph as y
+// costs nothing, unlike Eq. 2. About a millisecond per ordering (the crossings are judged
+// from the rope points), so the separation oracle only evaluates it on a few finalists.
+class GraphLoss {
+ public:
+  // `scene` must outlive the loss. Throws tangled::Error when match_tolerance_diameters <= 0.
+  GraphLoss(const LabelledScene& scene, const inference::CrossingJudgementOptions& crossings,
+            double match_tolerance_diameters);
+  double GraphError(const inference::Ordering& ordering) const;  // err(ŷ)
+  double operator()(const inference::Ordering& inferred) const;  // Δ_graph(y, ŷ)
+  double TruthError() const { return truth_error_; }        // err(y)
+
+ private:
+  const LabelledScene* scene_;
+  inference::CrossingJudgementOptions crossings_;
+  double tolerance_diameters_;
+  double truth_error_ = 0;
+};
+
 // The loss the separation oracle maximises against.
 enum class TrainingLoss {
   kEq2,          // Δ of Eq. (2), the paper's (OrderingLoss)
   kStrandJumps,  // StrandJumpLoss
+  kGraph,        // GraphLoss, on the oracle's finalists (TrainOptions::graph_*)
 };
 
-// "eq2" or "jumps"; throws tangled::Error naming `text` otherwise.
+// "eq2", "jumps" or "graph"; throws tangled::Error naming `text` otherwise.
 TrainingLoss ParseTrainingLoss(const std::string& text);
 std::string TrainingLossName(TrainingLoss loss);
 
@@ -91,6 +121,18 @@ struct TrainOptions {
   // loss-augmented search alone can miss the orderings inference then finds.
   bool oracle_adds_inference = false;
   inference::ParticleFilterOptions inference_filter;  // inference's (tangled infer's) search
+  // With loss kGraph. Δ_graph is too slow for every ordering the filter ranks, so the
+  // oracle runs the loss-augmented filter with this cheaper surrogate as its bonus (kEq2 or
+  // kStrandJumps), keeps the `graph_finalists` distinct orderings it ranked highest under
+  // w·φ + Δ_surrogate, adds inference's own answer under w (the inference_filter search:
+  // what is tested), and returns the one of these (or y) most violated under
+  // w·φ(ŷ) + Δ_graph(ŷ). A cutting-plane method only needs each returned constraint to be
+  // valid (it is: the true Δ_graph of a real ordering); taking the best of the finalists
+  // instead of the true argmax makes ξ an underestimate, so training may stop early.
+  TrainingLoss graph_surrogate = TrainingLoss::kStrandJumps;
+  int graph_finalists = 8;
+  inference::CrossingJudgementOptions crossings;  // as inference judges them (tangled infer's)
+  double match_tolerance_diameters = 3.0;         // as `tangled eval` matches nodes
   // Seed of the oracle's random choices (same seed and scenes, same weights).
   std::uint32_t seed = 1;
 };
