@@ -5,7 +5,9 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <sstream>
 
 #include "tangled/core/error.h"
@@ -40,7 +42,30 @@ class OrderingProblem : public StructuredProblem {
       losses_.push_back(OrderLoss(*s, graph ? options.graph_surrogate : options.loss));
       if (graph) {
         auto g = std::make_shared<const GraphLoss>(*s, options.crossings, options.match_tolerance_diameters);
-        graph_losses_.push_back([g](const inference::Ordering& o) { return (*g)(o); });
+        // Δ_graph costs the knot analysis of the ordering's rope (JudgeCrossings analyses
+        // it fully), and the same finalists (inference's answer above all) come back pass
+        // after pass: remembered per sample. Calls for one sample never overlap (dlib's
+        // threads split the samples), the mutex only guards against a future change.
+        struct Memo {
+          std::mutex mutex;
+          std::map<std::vector<int>, double> loss;
+        };
+        auto memo = std::make_shared<Memo>();
+        graph_losses_.push_back([g, memo](const inference::Ordering& o) {
+          std::vector<int> key;
+          key.reserve(o.size());
+          for (const auto& x : o) key.push_back(2 * x.segment + (x.reversed ? 1 : 0));
+          {
+            const std::lock_guard<std::mutex> lock(memo->mutex);
+            const auto it = memo->loss.find(key);
+            if (it != memo->loss.end()) return it->second;
+          }
+          const double loss = (*g)(o);
+          const std::lock_guard<std::mutex> lock(memo->mutex);
+          if (memo->loss.size() >= 512) memo->loss.clear();  // bounded memory
+          memo->loss.emplace(std::move(key), loss);
+          return loss;
+        });
       }
       const inference::Scorer scorer(s->perception.segments, inference::Model{});
       truth_features_.push_back(ToEigen(scorer.JointFeatures(s->truth.ordering)));
