@@ -65,6 +65,12 @@ TEST(LearningCli, BadOptionsAreRefused) {
   r = RunCli("train " + dir.string() + " --out " + (dir / "m.json").string() + " --loss hinge");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--loss = hinge"), std::string::npos) << r.err;
+  r = RunCli("eval " + dir.string() + " --folds 2 --loss graph --surrogate graph");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--surrogate = graph"), std::string::npos) << r.err;
+  r = RunCli("eval " + dir.string() + " --folds 2 --loss graph --finalists 0");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--finalists = 0"), std::string::npos) << r.err;
   r = RunCli("eval " + dir.string() + " --folds 2 --prior " + (dir / "no_model.json").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no_model.json"), std::string::npos) << r.err;
@@ -118,13 +124,16 @@ TEST(LearningCli, TinyDatasetTrainsAndEvaluates) {
   EXPECT_EQ(cv["cross_validation"]["loss"], "eq2");
   EXPECT_TRUE(cv["cross_validation"]["prior"].is_null());
 
-  // The strand-jump loss from the shipped weights: each fold's weights start from them.
-  r = RunCli("eval " + data.string() + " --folds 2 --loss jumps --prior default --c 0.001 --iterations " +
-             std::to_string(kFoldIterations) + " --json");
+  // The graph loss (its search's surrogate the strand-jump loss) from the shipped weights:
+  // each fold's weights start from them.
+  r = RunCli("eval " + data.string() + " --folds 2 --loss graph --surrogate jumps --finalists 3 --prior default "
+             "--c 0.001 --iterations " + std::to_string(kFoldIterations) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto cv_prior = nlohmann::json::parse(r.out);
   ExpectTableJson(cv_prior, 2);
-  EXPECT_EQ(cv_prior["cross_validation"]["loss"], "jumps");
+  EXPECT_EQ(cv_prior["cross_validation"]["loss"], "graph");
+  EXPECT_EQ(cv_prior["cross_validation"]["surrogate"], "jumps");
+  EXPECT_EQ(cv_prior["cross_validation"]["finalists"], 3);
   EXPECT_EQ(cv_prior["cross_validation"]["prior"], "default");
   const inference::Model shipped = inference::DefaultModel();
   for (const auto& w : cv_prior["cross_validation"]["fold_weights"])
