@@ -66,13 +66,10 @@ const std::vector<learning::LabelledScene>& Scenes() {
   return scenes;
 }
 
-void BM_Train40Scenes(benchmark::State& state) {
+void TrainBenchmark(benchmark::State& state, const learning::TrainOptions& options) {
   const auto& scenes = Scenes();
   std::vector<const learning::LabelledScene*> pointers;
   for (const auto& s : scenes) pointers.push_back(&s);
-  learning::TrainOptions options;  // the library's defaults, then `tangled train`'s
-  options.svm.max_iterations = 60;
-  options.svm.threads = 2;
   long oracle_calls = 0, passes = 0;
   for (auto _ : state) {
     const learning::TrainResult r = learning::TrainModel(pointers, options);
@@ -84,7 +81,27 @@ void BM_Train40Scenes(benchmark::State& state) {
   state.counters["oracle_calls"] = static_cast<double>(oracle_calls);
   state.counters["passes"] = static_cast<double>(passes);
 }
+learning::TrainOptions CliTrainOptions() {
+  learning::TrainOptions options;  // the library's defaults, then `tangled train`'s
+  options.svm.max_iterations = 60;
+  options.svm.threads = 2;
+  return options;
+}
+
+void BM_Train40Scenes(benchmark::State& state) { TrainBenchmark(state, CliTrainOptions()); }
 BENCHMARK(BM_Train40Scenes)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+// --loss graph --finalists 3 --prior default --c 100 (the configuration docs/LEARNING.md
+// reports): the oracle also runs inference's search and judges the graph of its finalists.
+void BM_Train40ScenesGraphLoss(benchmark::State& state) {
+  learning::TrainOptions options = CliTrainOptions();
+  options.loss = learning::TrainingLoss::kGraph;
+  options.graph_finalists = 3;
+  options.prior = inference::DefaultModel();
+  options.svm.c = 100;
+  TrainBenchmark(state, options);
+}
+BENCHMARK(BM_Train40ScenesGraphLoss)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 }  // namespace
 }  // namespace tangled
