@@ -113,7 +113,7 @@ struct UntangleCliOptions {
   int max_moves = 5;
   bool json = false;
   bool oracle = false;
-  bool robust_untangled = false;
+  bool robust_untangled = true;
 };
 
 // One progress line per step, on stderr.
@@ -190,7 +190,7 @@ struct ExperimentCliOptions {
   int max_moves = 5;
   bool json = false;
   bool oracle = false;
-  bool robust_untangled = false;
+  bool robust_untangled = true;
 };
 
 int RunExperiment(const ExperimentCliOptions& o) {
@@ -393,9 +393,10 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--oracle-perception", *oracle,
                   "ablation: decide and plan on the simulator's true rope instead of the perceived one "
                   "(perception is still run and judged)");
-    cmd->add_flag("--robust-untangled", *robust_untangled,
-                  "believe a perceived untangled rope with 3 or more crossings only if it stays untangled "
-                  "with any one crossing switched; otherwise act on its crossings");
+    cmd->add_flag("--robust-untangled,!--trust-untangled", *robust_untangled,
+                  "(the default) believe a perceived untangled rope with 3 or more crossings only if it stays "
+                  "untangled with any one crossing switched, otherwise act on its crossings; "
+                  "--trust-untangled believes every perceived untangled rope");
   };
   auto add_episode_options = [](CLI::App* cmd, UntangleCliOptions* o) {
     cmd->add_option("--rope", o->rope, "nylon | hose | manila | poly | power");

@@ -65,6 +65,9 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_NE(bad.err.find("--max-moves"), std::string::npos) << bad.err;
   EXPECT_EQ(RunCli("untangle --knot 42").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --seeds 0").exit_code, 1);
+  // The off-switch of the default --robust-untangled parses (exit 1 is the --seeds check, 2 a parse error).
+  EXPECT_EQ(RunCli("experiment --trust-untangled --seeds 0").exit_code, 1);
+  EXPECT_EQ(RunCli("untangle --trust-untangled").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --ropes silk").exit_code, 1);
 }
 
@@ -109,6 +112,7 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["episodes"], 1);
+  EXPECT_EQ(j["robust_untangled"], true);  // the default; --trust-untangled turns it off
   EXPECT_TRUE(j["by_rope"].contains("power"));
   for (const char* key : {"node_inference", "rope_inference", "move_inference", "move_execution", "untangled"})
     EXPECT_TRUE(j["average"].contains(key)) << key;

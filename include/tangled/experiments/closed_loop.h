@@ -59,8 +59,10 @@ struct EpisodeOptions {
   // untangled (AnalyzeOpenRope's rigorous test). Up to two crossings always pass (no knot
   // has fewer than three); a seen unknot of three or more that one switch makes a knot
   // is acted on like a seen tangle, and the loop stops as untangled only when no move
-  // of it can be executed.
-  bool robust_untangled = false;
+  // of it can be executed. On by default: held-out seed 9511 untangled 30 -> 38 % with it,
+  // wrong "untangled" stops 17 -> 4 of 50 (docs/RESULTS.md); false restores the plain
+  // rule (the CLI's --trust-untangled).
+  bool robust_untangled = true;
   // An ablation: decide on the simulator's truth instead of the perception (whether the
   // rope is untangled, and the candidate moves, planned on the true rope), so that the
   // moves are measured without perception's errors. Every frame is still perceived and
