@@ -61,7 +61,10 @@ nlohmann::json ToJson(const inference::InferResult& r, const std::string& cloud_
                          {"under", {{"s_m", c.s_under_m}, {"z_m", c.z_under_m}, {"segment", ev.under_segment}}},
                          {"over_strand", c.s_over_m < c.s_under_m ? "first" : "second"},
                          {"sign", c.sign},
-                         {"judged_from_points", ev.from_points}});
+                         {"judged_from_points", ev.from_points},
+                         {"judged_from_top", ev.from_top},
+                         {"top_votes", {ev.top_votes_first, ev.top_votes_second}},
+                         {"heights_beside_m", {ev.height_first_m, ev.height_second_m}}});
   }
   j["crossings"] = crossings;
   j["gauss_code"] = r.knot.gauss_code;

@@ -18,6 +18,12 @@ void Validate(const CrossingJudgementOptions& o) {
   if (!(o.other_exclusion_diameters >= 0)) fail("other_exclusion_diameters", o.other_exclusion_diameters, ">= 0");
   if (!(o.height_quantile >= 0 && o.height_quantile <= 1)) fail("height_quantile", o.height_quantile, "in [0, 1]");
   if (o.min_points < 1) fail("min_points", o.min_points, ">= 1");
+  if (!(o.top_radius_diameters >= 0 && o.top_radius_diameters <= 3))
+    fail("top_radius_diameters", o.top_radius_diameters, "in [0, 3]");
+  if (!(o.top_quantile >= 0 && o.top_quantile <= 1)) fail("top_quantile", o.top_quantile, "in [0, 1]");
+  if (o.top_min_votes < 1) fail("top_min_votes", o.top_min_votes, ">= 1");
+  if (!(o.top_ambiguity_diameters >= 0)) fail("top_ambiguity_diameters", o.top_ambiguity_diameters, ">= 0");
+  if (!(o.top_vote_share > 0.5 && o.top_vote_share <= 1)) fail("top_vote_share", o.top_vote_share, "in (0.5, 1]");
 }
 
 Polyline3 RopePolyline(const perception::SegmentSet& segments, const Ordering& ordering) {
@@ -92,9 +98,20 @@ knot::RopeKnotSummary AnalyzeInferredRope(const Polyline3& rope_W, int max_cross
   return summary;
 }
 
-knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>& points, double d,
-                                     const CrossingJudgementOptions& options, std::vector<CrossingEvidence>* evidence) {
-  Validate(options);
+namespace {
+
+// Which ordered segment holds each rope point, and the arc length (along the rope
+// polyline, before any lift) of each ordered segment's centre: what the vote at a
+// crossing needs (CrossingJudgementOptions::top_radius_diameters).
+struct SegmentArcs {
+  std::vector<int> position_of_point;  // index into the ordering, -1: no ordered segment
+  std::vector<double> centre_arc_m;    // per ordering position
+  std::vector<double> half_length_m;   // per ordering position
+};
+
+knot::RopeKnotSummary Judge(Polyline3* rope_W, const std::vector<Vec3>& points, double d,
+                            const CrossingJudgementOptions& options, const SegmentArcs* arcs,
+                            std::vector<CrossingEvidence>* evidence) {
   Polyline3& rope = *rope_W;
   evidence->clear();
   if (rope.size() < 2) return AnalyzeInferredRope(rope);
@@ -141,17 +158,54 @@ knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>&
     if (ev.points_first >= options.min_points && ev.points_second >= options.min_points) {
       ev.height_first_m = Quantile(heights[0], options.height_quantile);
       ev.height_second_m = Quantile(heights[1], options.height_quantile);
-      if (ev.height_first_m != ev.height_second_m) {
-        ev.from_points = true;
-        for (int k = 0; k < 2; ++k) {
-          const double z = k == 0 ? ev.height_first_m : ev.height_second_m;
-          // Two vertices just around the crossing carry the judged height, so that the
-          // height at the crossing itself is exactly the judged one.
-          const double len = (rope[piece[k] + 1].head<2>() - rope[piece[k]].head<2>()).norm();
-          const double dt = std::min(0.05 * d / std::max(len, 1e-9), 0.25);
-          lifts.push_back({piece[k], std::clamp(t[k] - dt, 1e-3, 1 - 1e-3), z});
-          lifts.push_back({piece[k], std::clamp(t[k] + dt, 1e-3, 1 - 1e-3), z});
+      if (ev.height_first_m != ev.height_second_m) ev.from_points = true;
+    }
+    // Beside heights that hardly differ (both windows on a pile) are settled by the vote
+    // of the points at the crossing: its top is the over strand's.
+    const bool ambiguous =
+        !ev.from_points || std::abs(ev.height_first_m - ev.height_second_m) < options.top_ambiguity_diameters * d;
+    if (arcs && options.top_radius_diameters > 0 && ambiguous) {
+      const double r2 = std::pow(options.top_radius_diameters * d, 2);
+      std::vector<std::pair<double, int>> near;  // (height, point)
+      for (int i = 0; i < static_cast<int>(points.size()); ++i)
+        if ((points[i].head<2>() - c.p_xy_m).squaredNorm() <= r2) near.emplace_back(points[i].z(), i);
+      if (!near.empty()) {
+        std::vector<double> h(near.size());
+        for (std::size_t k = 0; k < near.size(); ++k) h[k] = near[k].first;
+        const double top = Quantile(h, options.top_quantile);
+        int votes[2] = {0, 0};
+        double top_z = 0;
+        for (const auto& [z, i] : near) {
+          if (z < top) continue;
+          top_z = std::max(top_z, z);
+          const int pos = arcs->position_of_point[i];
+          if (pos < 0) continue;
+          const double reach = arcs->half_length_m[pos] + d;
+          const double e0 = std::abs(arcs->centre_arc_m[pos] - s_first);
+          const double e1 = std::abs(arcs->centre_arc_m[pos] - s_second);
+          if (std::min(e0, e1) > reach) continue;  // a third strand on top, or a stray segment
+          ++votes[e0 < e1 ? 0 : 1];
         }
+        ev.top_votes_first = votes[0];
+        ev.top_votes_second = votes[1];
+        const int total = votes[0] + votes[1];
+        const int winner = votes[0] >= votes[1] ? 0 : 1;
+        if (total >= options.top_min_votes && votes[winner] >= options.top_vote_share * total) {
+          ev.from_top = ev.from_points = true;
+          ev.height_first_m = winner == 0 ? top_z : top_z - 0.5 * d;
+          ev.height_second_m = winner == 1 ? top_z : top_z - 0.5 * d;
+        }
+      }
+    }
+    if (ev.from_points) {
+      for (int k = 0; k < 2; ++k) {
+        const double z = k == 0 ? ev.height_first_m : ev.height_second_m;
+        // Two vertices just around the crossing carry the judged height, so that the
+        // height at the crossing itself is exactly the judged one.
+        const double len = (rope[piece[k] + 1].head<2>() - rope[piece[k]].head<2>()).norm();
+        const double dt = std::min(0.05 * d / std::max(len, 1e-9), 0.25);
+        lifts.push_back({piece[k], std::clamp(t[k] - dt, 1e-3, 1 - 1e-3), z});
+        lifts.push_back({piece[k], std::clamp(t[k] + dt, 1e-3, 1 - 1e-3), z});
       }
     }
     judged.push_back(ev);
@@ -191,6 +245,35 @@ knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>&
   return summary;
 }
 
+}  // namespace
+
+knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>& points, double d,
+                                     const CrossingJudgementOptions& options, std::vector<CrossingEvidence>* evidence) {
+  Validate(options);
+  return Judge(rope_W, points, d, options, nullptr, evidence);
+}
+
+knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>& points,
+                                     const perception::SegmentSet& segments, const Ordering& ordering,
+                                     const CrossingJudgementOptions& options, std::vector<CrossingEvidence>* evidence) {
+  Validate(options);
+  SegmentArcs arcs;
+  arcs.position_of_point.assign(points.size(), -1);
+  const Polyline3& rope = *rope_W;
+  TANGLED_CHECK(ordering.empty() || rope.size() == ordering.size() + 2,
+                "JudgeCrossings: the rope must be RopePolyline(segments, ordering)");
+  double arc = 0;
+  for (std::size_t k = 0; k < ordering.size(); ++k) {
+    arc += (rope[k + 1] - rope[k]).norm();  // vertex k + 1 is the centre of ordering[k]
+    const auto& seg = segments.segments.at(ordering[k].segment);
+    arcs.centre_arc_m.push_back(arc);
+    arcs.half_length_m.push_back(0.5 * seg.length_m);
+    for (int i : seg.point_indices)
+      if (i >= 0 && i < static_cast<int>(points.size())) arcs.position_of_point[i] = static_cast<int>(k);
+  }
+  return Judge(rope_W, points, segments.rope_diameter_m, options, &arcs, evidence);
+}
+
 InferResult InferRope(const io::PointCloud& cloud, const Model& model, const InferOptions& options) {
   Validate(options.filter);
   Validate(options.crossings);
@@ -209,7 +292,7 @@ InferResult InferRope(const io::PointCloud& cloud, const Model& model, const Inf
 
   t0 = Clock::now();
   result.rope_W = RopePolyline(segments, result.filter.best);
-  result.knot = JudgeCrossings(&result.rope_W, result.perception.rope_points_W, segments.rope_diameter_m,
+  result.knot = JudgeCrossings(&result.rope_W, result.perception.rope_points_W, segments, result.filter.best,
                                options.crossings, &result.evidence);
   // Which ordered segment each strand of a crossing is on: the nearest centre by arc length.
   std::vector<double> arc(result.rope_W.size(), 0);

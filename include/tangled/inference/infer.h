@@ -30,6 +30,23 @@ struct CrossingJudgementOptions {
   double height_quantile = 0.75;
   // Fewer points than this on a strand: keep the ordering's own heights.
   int min_points = 3;
+  // The over strand is the one seen at the crossing itself: the rope points within
+  // top_radius_diameters (times d) of the crossing that lie in the top height quantile
+  // top_quantile of those points vote for the strand whose ordered segment holds them
+  // (a segment never spans a height step of the over strand's drape, so the top points
+  // are the over strand's). When at least top_min_votes points vote and one strand gets a
+  // share >= top_vote_share, it is over; otherwise the heights beside the crossing
+  // (above) decide. The vote is asked only where those are ambiguous (below). In tight, piled knots (crossings 1-2 d apart) the windows beside a
+  // crossing reach the next crossings, where a third strand may lie on top
+  // (docs/PERCEPTION.md, "After the moves"). top_radius_diameters = 0 turns it off. Used
+  // only by the overload of JudgeCrossings that takes the segments and the ordering.
+  double top_radius_diameters = 1.3;
+  double top_quantile = 0.5;
+  int top_min_votes = 3;
+  double top_vote_share = 0.7;
+  // The vote decides only where the heights beside the crossing differ by less than this
+  // (times d), or could not be read.
+  double top_ambiguity_diameters = 0.3;
 };
 
 // Throws tangled::Error naming the field and value when an option is out of range.
@@ -48,6 +65,8 @@ struct CrossingEvidence {
   double height_second_m = 0;    // ... and of the one met second
   int points_first = 0, points_second = 0;
   bool from_points = false;      // false: too few points, the ordering's heights decided
+  bool from_top = false;         // the points at the crossing voted (top_radius_diameters)
+  int top_votes_first = 0, top_votes_second = 0;  // their votes for each strand
   int over_segment = -1;         // index into the segments of the over strand's ordered segment
   int under_segment = -1;
 };
@@ -80,6 +99,14 @@ knot::RopeKnotSummary AnalyzeInferredRope(const Polyline3& rope_W, int max_cross
 knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>& rope_points_W,
                                      double rope_diameter_m, const CrossingJudgementOptions& options,
                                      std::vector<CrossingEvidence>* evidence);
+
+// The same, with the over strand judged first by which strand's ordered segments hold the
+// top points at the crossing (CrossingJudgementOptions::top_radius_diameters), falling
+// back to the heights beside it. `rope_W` must be RopePolyline(segments, ordering) and
+// `points_W` the rope points the segments index into.
+knot::RopeKnotSummary JudgeCrossings(Polyline3* rope_W, const std::vector<Vec3>& points_W,
+                                     const perception::SegmentSet& segments, const Ordering& ordering,
+                                     const CrossingJudgementOptions& options, std::vector<CrossingEvidence>* evidence);
 
 // Runs everything on `cloud`. Scene outcomes (no table, no rope) are in
 // result.perception.status, with the later stages left empty. Throws tangled::Error for
