@@ -27,6 +27,8 @@ void Validate(const SegmentationOptions& o) {
     fail("min_component_extent_diameters", o.min_component_extent_diameters, ">= 0");
   if (!(o.height_noise_m >= 0 && o.height_noise_m < 0.05)) fail("height_noise_m", o.height_noise_m, "in [0, 0.05)");
   if (o.min_points < 2) fail("min_points", o.min_points, ">= 2");
+  if (!(o.pile_segment_length_diameters >= 0)) fail("pile_segment_length_diameters", o.pile_segment_length_diameters, ">= 0");
+  if (!(o.pile_height_diameters > 0)) fail("pile_height_diameters", o.pile_height_diameters, "> 0");
 }
 
 namespace {
@@ -224,6 +226,11 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
   std::vector<int> queue;
   std::size_t next_unvisited = 0;
   const double length_sq = length * length;
+  const double pile_length =
+      options.pile_segment_length_diameters > 0
+          ? std::min(length, std::max(options.pile_segment_length_diameters * d, 4 * result.point_spacing_m))
+          : length;
+  const double pile_length_sq = pile_length * pile_length, pile_height = options.pile_height_diameters * d;
   while (true) {
     int seed = -1;
     while (!seeds.empty() && seed < 0) {
@@ -239,13 +246,14 @@ SegmentSet SegmentRope(const std::vector<Vec3>& points, const SegmentationOption
     raw.emplace_back();
     queue.assign(1, seed);
     label[seed] = id;
+    const double grow_sq = points[seed].z() > pile_height ? pile_length_sq : length_sq;
     for (std::size_t q = 0; q < queue.size(); ++q) {
       const int i = queue[q];
       raw.back().push_back(i);
       for (int k = start[i]; k < start[i + 1]; ++k) {
         const int j = neighbours[k];
         if (label[j] >= 0) continue;
-        if ((points[j].head<2>() - points[seed].head<2>()).squaredNorm() > length_sq) {
+        if ((points[j].head<2>() - points[seed].head<2>()).squaredNorm() > grow_sq) {
           seeds.push_back(j);
           continue;
         }

@@ -214,5 +214,44 @@ TEST(SegmentRope, RejectsInvalidOptions) {
   EXPECT_THROW(SegmentRope({}, o), Error);
 }
 
+// Where the rope lies on other rope (higher than pile_height_diameters), segments are
+// grown shorter (pile_segment_length_diameters): a tube of 8 mm, 40 d long, half of it
+// on the table and half lying 1.2 d higher (on another strand), points every 1 mm.
+TEST(SegmentRope, SegmentsAreShorterWhereTheRopeLiesOnAPile) {
+  const double d = 0.008;
+  std::vector<Vec3> points;
+  for (double x = 0; x < 40 * d; x += 0.001)
+    for (double w = -0.45 * d; w <= 0.451 * d; w += 0.001) {
+      const double top = 0.5 * d + std::sqrt(0.25 * d * d - w * w);
+      points.emplace_back(x, w, top + (x > 20 * d ? 1.2 * d : 0.0));
+    }
+  auto mean_lengths = [&](const SegmentationOptions& o, double* table_m, double* pile_m) {
+    const auto set = SegmentRope(points, o);
+    double sum[2] = {0, 0};
+    int count[2] = {0, 0};
+    for (const auto& s : set.segments) {
+      if (std::abs(s.center_W.x() - 20 * d) < 3 * d) continue;  // the step between the two
+      const int k = s.center_W.x() > 20 * d ? 1 : 0;
+      sum[k] += s.length_m;
+      ++count[k];
+    }
+    ASSERT_GT(count[0], 3);
+    ASSERT_GT(count[1], 3);
+    *table_m = sum[0] / count[0];
+    *pile_m = sum[1] / count[1];
+  };
+  SegmentationOptions o;
+  o.rope_diameter_m = d;
+  double table_m = 0, pile_m = 0;
+  mean_lengths(o, &table_m, &pile_m);
+  EXPECT_LT(pile_m, 0.7 * table_m);
+  EXPECT_LT(pile_m, 1.5 * o.pile_segment_length_diameters * d);
+  o.pile_segment_length_diameters = 0;  // off: the same length everywhere
+  mean_lengths(o, &table_m, &pile_m);
+  EXPECT_NEAR(pile_m, table_m, 0.15 * table_m);
+  o.pile_height_diameters = 0;
+  EXPECT_THROW(SegmentRope(points, o), Error);
+}
+
 }  // namespace
 }  // namespace tangled::perception

@@ -59,6 +59,14 @@ struct SegmentationOptions {
   double max_width_diameters = 1.5;
   // Segments with fewer points are dropped (noise, specks).
   int min_points = 4;
+  // Where the rope lies on other rope (a segment's seed point higher than
+  // pile_height_diameters times d: a strand on top of another), segments are grown to
+  // pile_segment_length_diameters instead of segment_length_diameters: the tight knots the
+  // moves leave have crossings 1-2 d apart, which segments of 2.5 d cut across, so that
+  // even the true ordering's polyline misses crossings there (docs/PERCEPTION.md, "After
+  // the moves"). 0 = the same length everywhere.
+  double pile_segment_length_diameters = 1.2;
+  double pile_height_diameters = 1.5;
 };
 
 // Throws tangled::Error naming the field and value when an option is out of range.
