@@ -150,7 +150,7 @@ GraphMatch GraphOfOrdering(const LabelledScene& scene, const inference::Ordering
   }
   std::vector<inference::CrossingEvidence> evidence;
   const knot::RopeKnotSummary knot =
-      inference::JudgeCrossings(&rope_W, scene.perception.rope_points_W, segments.rope_diameter_m, crossings, &evidence);
+      inference::JudgeCrossings(&rope_W, scene.perception.rope_points_W, segments, ordering, crossings, &evidence);
   return MatchSceneGraph(scene, scene.perception.table.X_WC, rope_W, knot, match_tolerance_diameters);
 }
 

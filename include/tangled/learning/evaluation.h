@@ -68,8 +68,9 @@ GraphMatch MatchGraph(const Polyline3& rope_W, const knot::RopeKnotSummary& infe
                       double rope_diameter_m, double tolerance_m);
 
 // The intersection graph of the rope an ordering of `scene`'s segments walks, judged as
-// inference judges it (inference::RopePolyline, then inference::JudgeCrossings: each
-// crossing's over/under from the depth beside it), compared with the simulator's truth by
+// inference judges it (inference::RopePolyline, then inference::JudgeCrossings with the
+// segments and the ordering: each crossing's over/under from the rope points at and beside
+// it), compared with the simulator's truth by
 // MatchGraph. X_WC is the camera pose in the table frame W the segments are in (the
 // perception result's table). The one place where `tangled eval`'s Int. Graph and Nodes
 // of a scene and the training loss Δ_graph (GraphLoss, training.h) are computed.
