@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <sstream>
 
 #include <dlib/svm.h>
@@ -306,11 +307,49 @@ class CandidateBuilder {
         const double loop = std::abs(under.s_over_m - under.s_under_m);
         const auto& knots = options_.loop_over_end_first_knots;
         const bool knot_listed = std::find(knots.begin(), knots.end(), summary_.knot) != knots.end();
-        site.rank_class = knot_listed && end_piece >= options_.loop_over_end_first_ratio * loop ? 0 : 2;
+        const auto& any_ratio = options_.loop_over_end_first_any_ratio_knots;
+        const bool first =
+            (knot_listed && end_piece >= options_.loop_over_end_first_ratio * loop) ||
+            std::find(any_ratio.begin(), any_ratio.end(), summary_.knot) != any_ratio.end() ||
+            (end_piece >= options_.loop_over_end_first_factor_ratio * loop && RemovesListedFactor(removes_ids));
+        site.rank_class = first ? 0 : 2;
       }
       AddHold(tip_hold_s, &site);
       if (!site.holds.empty()) sites->push_back(site);
     }
+  }
+
+  // Whether deleting `removes_ids` takes one factor of CandidateOptions::
+  // loop_over_end_first_factors off a rope of two or more knots (names compared without
+  // the mirror's '*'); both knot types from the combinatorial closures of the diagrams.
+  bool RemovesListedFactor(const std::vector<int>& removes_ids) const {
+    const auto& listed = options_.loop_over_end_first_factors;
+    if (listed.empty()) return false;
+    knot::PlanOptions no_plan;
+    no_plan.max_states = 1;  // the knot types only
+    const std::vector<std::string> before = Factors(knot::AnalyzeOpenRope(code_, no_plan).closure_a.knot);
+    if (before.size() < 2) return false;
+    std::vector<std::string> after =
+        Factors(knot::AnalyzeOpenRope(knot::RemoveCrossings(code_, removes_ids), no_plan).closure_a.knot);
+    if (after.size() + 1 != before.size()) return false;
+    std::vector<std::string> removed;
+    std::set_difference(before.begin(), before.end(), after.begin(), after.end(), std::back_inserter(removed));
+    return removed.size() == 1 && std::find(listed.begin(), listed.end(), removed[0]) != listed.end();
+  }
+
+  // "3_1#4_1*" -> {"3_1", "4_1"}, sorted; {} for the unknot or an unidentified knot.
+  static std::vector<std::string> Factors(const std::string& knot_name) {
+    std::vector<std::string> factors;
+    if (knot_name.empty() || knot_name == "unknot" || knot_name == "unknown" ||
+        knot_name.find('|') != std::string::npos)
+      return factors;
+    std::stringstream in(knot_name);
+    for (std::string f; std::getline(in, f, '#');) {
+      if (!f.empty() && f.back() == '*') f.pop_back();
+      factors.push_back(f);
+    }
+    std::sort(factors.begin(), factors.end());
+    return factors;
   }
 
   Action MakeAction(const MoveSite& site, const MoveSite::Hold& hold, const Vec2& drop_xy, double on_plan) const {

@@ -1,1 +1,1 @@
-tangled_test(actions DEPS tangled::manipulation)
+tangled_test(actions DEPS tangled::manipulation tangled::sim)

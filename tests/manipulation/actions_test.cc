@@ -4,11 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <random>
 #include <set>
 
 #include "tangled/core/error.h"
+#include "tangled/knot/analysis.h"
+#include "tangled/knot/reidemeister.h"
+#include "tangled/sim/knot_library.h"
 #include "test_ropes.h"
 
 namespace tangled::manipulation {
@@ -225,6 +229,56 @@ TEST(CandidateActions, OverhandOffersTheLoopCarriedOverEitherHeldEnd) {
       }
     }
   EXPECT_TRUE(with_via);
+}
+
+// On a rope of two knots each end threads the knot nearest it. With the factor rule on
+// (CandidateOptions::loop_over_end_first_factors, off by default), the loop carried over
+// an end comes first at an end whose node deletion takes a trefoil factor off (the rope's
+// knot type loses that factor), whatever the end piece's length, and not at an end whose
+// deletion takes a figure-eight off. The ropes are the simulator's diagrams of
+// configurations 8-10 (granny, square, overhand then figure-eight) over a few seeds.
+TEST(CandidateActions, TwoKnotRopesCarryTheLoopOverTheEndOfTheirTrefoil) {
+  for (int id : {8, 9, 10}) {
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      sim::DiagramOptions diagram;
+      diagram.seed = seed;
+      diagram.rope_diameter_m = kDiameter;
+      const Polyline3 rope = sim::ConfigurationCurve(id, diagram);
+      const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+      SCOPED_TRACE("configuration " + std::to_string(id) + ", seed " + std::to_string(seed) + ": " + summary.knot);
+      ASSERT_NE(summary.knot.find('#'), std::string::npos);
+      const knot::GaussCode code = knot::LabelledGaussCode(summary);
+      knot::PlanOptions no_plan;
+      no_plan.max_states = 1;
+      // What each end's node deletion leaves.
+      std::map<char, std::string> left;
+      CandidateOptions on = Options();
+      on.loop_over_end_first_factors = {"3_1"};
+      for (const Action& a : CandidateActions(rope, summary, {}, on)) {
+        if (a.type != MoveType::kNodeDeletion || left.count(a.end)) continue;
+        std::vector<int> ids;
+        for (int label : a.removes) ids.push_back(label - 1);
+        left[a.end] = knot::AnalyzeOpenRope(knot::RemoveCrossings(code, ids), no_plan).closure_a.knot;
+      }
+      ASSERT_EQ(left.size(), 2u);
+      const std::vector<Action> actions = CandidateActions(rope, summary, {}, on);
+      ASSERT_TRUE(actions.front().feasible);
+      for (const Action& a : actions) {
+        if (!a.feasible || !a.loop_over_end) continue;
+        // A trefoil's end leaves the other factor: 3_1 (or its mirror) for 8 and 9, 4_1 for 10.
+        const bool trefoil_end = id == 10 ? left[a.end] == "4_1" : left[a.end].rfind("3_1", 0) == 0;
+        EXPECT_EQ(a.rank_class, trefoil_end ? 0 : 2) << "end " << a.end << " leaves " << left[a.end];
+      }
+      EXPECT_TRUE(actions.front().loop_over_end);
+      EXPECT_EQ(actions.front().rank_class, 0);
+      // Without the factor rule (the default) the loop over the end comes last on these ropes.
+      for (const Action& a : CandidateActions(rope, summary, {}, Options())) {
+        if (a.loop_over_end && a.feasible && a.end == actions.front().end) {
+          EXPECT_NE(a.rank_class, 0);
+        }
+      }
+    }
+  }
 }
 
 // When no full pull fits (here a workspace shrunk around the knot), shorter node-deletion

@@ -161,6 +161,22 @@ struct CandidateOptions {
   // truth-planned on dev seed 777, the loop carried first untied 14 of 15 overhands
   // (10 of 15 without it) but 6 of 10 figure-eights.
   std::vector<std::string> loop_over_end_first_knots = {"3_1"};
+  // ... and also, on a rope of two or more knots (a connected sum, "3_1#4_1"), at an end
+  // whose node deletion removes one of these factors (mirror images alike: "3_1" covers
+  // "3_1*"): the knot type of the diagram with the deletion's crossings removed is the
+  // rope's with that factor gone (each end threads the knot nearest it). Empty (the
+  // default): never. Truth-planned on dev seed 777 with {"3_1"}, ratio 0 and the
+  // cinquefoil below, configurations 7-10 of nylon and hose untied 0 of 8 against 1 of 8
+  // without: the loop carried over the end of a two-knot rope adds crossings instead
+  // (docs/EXPERIMENTS.md).
+  std::vector<std::string> loop_over_end_first_factors = {};
+  // The end-piece-to-loop ratio asked of those ends (the knots of a two-knot rope share
+  // its length: on dev seed 777 their end pieces are 0.6-0.8 of the loop at end A).
+  double loop_over_end_first_factor_ratio = 0.0;
+  // Knots on which the loop carried over the end comes first at either end whatever the
+  // ratio (the cinquefoil's end pieces are 0.55-0.9 of its loop). Empty (the default):
+  // none; {"5_1"} untied neither dev cinquefoil it was tried on.
+  std::vector<std::string> loop_over_end_first_any_ratio_knots = {};
   double loop_over_end_lift_m = 0.05;
   // Where the tip is held: this many rope diameters from the end.
   double loop_over_end_hold_diameters = 1.5;
