@@ -24,6 +24,14 @@ std::vector<int> Ids(const inference::Ordering& ordering) {
   return ids;
 }
 
+// Throws tangled::Error "`name` = value; must be > 0" unless `value` is positive and finite.
+void RequirePositive(const char* name, double value) {
+  if (value > 0 && std::isfinite(value)) return;
+  std::ostringstream m;
+  m << name << " = " << value << "; must be > 0";
+  throw Error(m.str());
+}
+
 Eigen::VectorXd ToEigen(const std::array<double, inference::kNumFeatures>& a) {
   Eigen::VectorXd v(inference::kNumFeatures);
   for (int k = 0; k < inference::kNumFeatures; ++k) v(k) = a[k];
@@ -97,14 +105,11 @@ class OrderingProblem : public StructuredProblem {
       // The answer inference itself gives under w (its full search, no loss term): the
       // mistakes that count at test time. The shorter loss-augmented search can miss them
       // (long jumps a weight made cheap), and then no constraint rules them out.
-      inference::ParticleFilterOptions plain = options_.inference_filter;
-      plain.seed = filter.seed ^ 0x9e3779b9u;
-      plain.score_bonus = nullptr;
-      const auto p = inference::RunParticleFilter(scorer, scene.perception.segments, plain);
-      const double loss = loss_of(p.best);
-      const double value = scorer.Score(p.best) + loss;
+      const inference::Ordering answer = InferenceAnswer(scene, scorer, filter.seed);
+      const double loss = loss_of(answer);
+      const double value = scorer.Score(answer) + loss;
       if (value > best_value) {
-        best = p.best;
+        best = answer;
         best_loss = loss;
         best_value = value;
       }
@@ -159,10 +164,7 @@ class OrderingProblem : public StructuredProblem {
     candidates.push_back(searched.best);
     // What inference answers under w (its full search with the polish, no loss term): the
     // mistakes that count at test time.
-    inference::ParticleFilterOptions plain = options_.inference_filter;
-    plain.seed = filter.seed ^ 0x9e3779b9u;
-    plain.score_bonus = nullptr;
-    candidates.push_back(inference::RunParticleFilter(scorer, scene.perception.segments, plain).best);
+    candidates.push_back(InferenceAnswer(scene, scorer, filter.seed));
     const auto& graph_loss = graph_losses_[sample];
     // y itself is the baseline: value w·φ(y), loss 0.
     double best_value = w_dot_truth(sample, scorer), best_loss = 0;
@@ -184,6 +186,17 @@ class OrderingProblem : public StructuredProblem {
     }
     *features = ToEigen(scorer.JointFeatures(*best));
     return best_loss;
+  }
+
+  // What inference answers for `scene` under the scorer's w: the full search of
+  // TrainOptions::inference_filter with no loss term, seeded apart from the oracle's own
+  // search (`oracle_seed`).
+  inference::Ordering InferenceAnswer(const LabelledScene& scene, const inference::Scorer& scorer,
+                                      std::uint32_t oracle_seed) const {
+    inference::ParticleFilterOptions plain = options_.inference_filter;
+    plain.seed = oracle_seed ^ 0x9e3779b9u;
+    plain.score_bonus = nullptr;
+    return inference::RunParticleFilter(scorer, scene.perception.segments, plain).best;
   }
 
   double w_dot_truth(int sample, const inference::Scorer& scorer) const {
@@ -211,11 +224,7 @@ long long StrandJumpLoss::LinkKey(int from, bool from_reversed, int to, bool to_
 }
 
 StrandJumpLoss::StrandJumpLoss(const LabelledScene& scene, double tolerance_diameters) {
-  if (!(tolerance_diameters > 0) || !std::isfinite(tolerance_diameters)) {
-    std::ostringstream m;
-    m << "StrandJumpLoss: tolerance_diameters = " << tolerance_diameters << "; must be > 0";
-    throw Error(m.str());
-  }
+  RequirePositive("StrandJumpLoss: tolerance_diameters", tolerance_diameters);
   tolerance_m_ = tolerance_diameters * scene.rope_diameter_m;
   const inference::Ordering& y = scene.truth.ordering;
   TANGLED_CHECK(scene.truth.arclength_m.size() == y.size(), "an arc length per segment of y");
@@ -271,11 +280,7 @@ double StrandJumpLoss::operator()(const inference::Ordering& inferred) const {
 GraphLoss::GraphLoss(const LabelledScene& scene, const inference::CrossingJudgementOptions& crossings,
                      double match_tolerance_diameters)
     : scene_(&scene), crossings_(crossings), tolerance_diameters_(match_tolerance_diameters) {
-  if (!(match_tolerance_diameters > 0) || !std::isfinite(match_tolerance_diameters)) {
-    std::ostringstream m;
-    m << "GraphLoss: match_tolerance_diameters = " << match_tolerance_diameters << "; must be > 0";
-    throw Error(m.str());
-  }
+  RequirePositive("GraphLoss: match_tolerance_diameters", match_tolerance_diameters);
   truth_error_ = GraphError(scene.truth.ordering);
 }
 
@@ -306,20 +311,12 @@ std::string TrainingLossName(TrainingLoss loss) {
 
 void Validate(const TrainOptions& options) {
   Validate(options.svm);
-  if (!(options.jump_tolerance_diameters > 0) || !std::isfinite(options.jump_tolerance_diameters)) {
-    std::ostringstream m;
-    m << "TrainOptions::jump_tolerance_diameters = " << options.jump_tolerance_diameters << "; must be > 0";
-    throw Error(m.str());
-  }
+  RequirePositive("TrainOptions::jump_tolerance_diameters", options.jump_tolerance_diameters);
   if (options.graph_surrogate == TrainingLoss::kGraph)
     throw Error("TrainOptions::graph_surrogate = graph; must be eq2 or jumps (a loss cheap enough for every ordering)");
   if (options.graph_finalists < 1)
     throw Error("TrainOptions::graph_finalists = " + std::to_string(options.graph_finalists) + "; must be >= 1");
-  if (!(options.match_tolerance_diameters > 0) || !std::isfinite(options.match_tolerance_diameters)) {
-    std::ostringstream m;
-    m << "TrainOptions::match_tolerance_diameters = " << options.match_tolerance_diameters << "; must be > 0";
-    throw Error(m.str());
-  }
+  RequirePositive("TrainOptions::match_tolerance_diameters", options.match_tolerance_diameters);
   inference::Validate(options.crossings);
   inference::Validate(options.filter);
   inference::Validate(options.inference_filter);
