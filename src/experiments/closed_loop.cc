@@ -94,7 +94,9 @@ std::string FieldError(const std::string& field, double value, const std::string
 
 void EpisodeOptions::Validate() const {
   if (max_moves < 0 || max_moves > 100) throw Error(FieldError("max_moves", max_moves, "in 0..100"));
-  if (max_attempts_per_move < 1) throw Error(FieldError("max_attempts_per_move", max_attempts_per_move, ">= 1"));
+  if (max_attempts_per_move < 0) {
+    throw Error(FieldError("max_attempts_per_move", max_attempts_per_move, ">= 0 (0: every feasible candidate)"));
+  }
   if (perception_retries < 0) throw Error(FieldError("perception_retries", perception_retries, ">= 0"));
   if (!(pile_height_diameters > 2) || !std::isfinite(pile_height_diameters))
     throw Error(FieldError("pile_height_diameters", pile_height_diameters, "> 2 (two strands crossing reach 2)"));
@@ -375,7 +377,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
                                     : PlanActions(r, rendered.cloud, actions, options.candidates);
       step.candidates = static_cast<int>(candidates.size());
       for (const manipulation::Action& a : candidates) {
-        if (!a.feasible || step.attempts >= options.max_attempts_per_move) break;
+        if (!a.feasible) break;
+        if (options.max_attempts_per_move > 0 && step.attempts >= options.max_attempts_per_move) break;
         ++step.attempts;
         sim::PickPlaceAction move = SimAction(a);
         step.pick_T = X_plan * a.pick_W;

@@ -153,6 +153,11 @@ TEST(EpisodeOptions, InvalidOptionsNameTheField) {
   o = {};
   o.pile_height_diameters = 2.0;  // any crossing's over strand would count as a pile
   EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.max_attempts_per_move = -1;
+  EXPECT_THROW(o.Validate(), Error);
+  o.max_attempts_per_move = 0;  // every feasible candidate
+  EXPECT_NO_THROW(o.Validate());
 }
 
 // With the truth in place of the perception, every move is planned on the true diagram

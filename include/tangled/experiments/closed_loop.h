@@ -40,8 +40,10 @@ struct EpisodeOptions {
   // (over-stretch, out of the workspace): a robot's motion planner refuses the same way.
   // Refusals cost nothing (checked before anything moves), and the best candidates are
   // often variants of one move that share the reason (6 attempts ended 8 of 50 episodes
-  // of seed 9301 with "no feasible action" while feasible moves were left).
-  int max_attempts_per_move = 40;
+  // of seed 9301 with "no feasible action" while feasible moves were left; 40 ended a
+  // hose cinquefoil of seed 9611 with all 40 refused as leaving the camera's view).
+  // 0 (the default): every feasible candidate, until one is executed.
+  int max_attempts_per_move = 0;
   // A perceived "untangled" is confirmed on a second frame (new sensor noise, new
   // search seed) before the loop stops: one missed crossing must not end an episode.
   bool confirm_untangled = true;
