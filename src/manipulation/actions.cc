@@ -80,7 +80,7 @@ class CandidateBuilder {
         for (double scale : site_scales)
           for (double angle : rotations)
             actions.push_back(MakeAction(site, hold, site.base_xy + Rotate(site.offset_xy, angle) * scale,
-                                         on_plan_site));
+                                         on_plan_site, angle));
     };
     for (std::size_t i = 0; i < sites.size(); ++i) add(sites[i], on_plan[i], options_.drop_scales);
     const bool any_feasible = std::any_of(actions.begin(), actions.end(), [](const Action& a) { return a.feasible; });
@@ -91,9 +91,14 @@ class CandidateBuilder {
           partial.scales.clear();
           add(partial, on_plan[i], options_.partial_pull_scales);
         }
-    std::stable_sort(actions.begin(), actions.end(), [](const Action& a, const Action& b) {
+    const bool straight_first = options_.loop_over_end_straight_first;
+    std::stable_sort(actions.begin(), actions.end(), [straight_first](const Action& a, const Action& b) {
       if (a.feasible != b.feasible) return a.feasible;
       if (a.feasible && a.rank_class != b.rank_class) return a.rank_class < b.rank_class;
+      if (a.feasible && straight_first && a.rank_class == 0) {
+        const bool sa = a.loop_over_end && a.drop_rotation_rad == 0, sb = b.loop_over_end && b.drop_rotation_rad == 0;
+        if (sa != sb) return sa;
+      }
       return a.score > b.score;
     });
     return actions;
@@ -294,7 +299,7 @@ class CandidateBuilder {
         site.base_xy = curve_.PointAt(site.pick_s).head<2>();
         site.offset_xy = chord + chord.normalized() * options_.loop_over_end_margin_m;
         site.scales = {1.0, 1.3};
-        site.rotations_rad = {-0.3, 0.0, 0.3};
+        site.rotations_rad = options_.loop_over_end_rotations_rad;
       }
       site.after_dir = (tip_xy - curve_.PointAt(site.pick_s).head<2>()).normalized();
       // The loop's rope near the pick is what moves.
@@ -352,7 +357,8 @@ class CandidateBuilder {
     return factors;
   }
 
-  Action MakeAction(const MoveSite& site, const MoveSite::Hold& hold, const Vec2& drop_xy, double on_plan) const {
+  Action MakeAction(const MoveSite& site, const MoveSite::Hold& hold, const Vec2& drop_xy, double on_plan,
+                    double rotation_rad) const {
     const double hold_s = hold.s;
     Action a;
     a.type = site.type;
@@ -367,6 +373,7 @@ class CandidateBuilder {
     a.hold_lift_m = hold.lift_m;
     a.loop_over_end = site.loop_over_end;
     a.rank_class = site.rank_class;
+    a.drop_rotation_rad = rotation_rad;
     a.via_xy_m = site.via_xy;
     a.moved_begin_s_m = site.moved_begin;
     a.moved_end_s_m = site.moved_end;
@@ -459,6 +466,7 @@ nlohmann::json ActionJson(const Action& a) {
                       {"chi", chi},
                       {"feasible", a.feasible},
                       {"loop_over_end", a.loop_over_end},
+                      {"drop_rotation_rad", a.drop_rotation_rad},
                       {"description", Describe(a)}};
   if (!a.via_xy_m.empty()) {
     nlohmann::json via = nlohmann::json::array();
@@ -505,6 +513,10 @@ void Validate(const CandidateOptions& o) {
   if (!(o.loop_over_end_first_ratio >= 0)) fail("loop_over_end_first_ratio", o.loop_over_end_first_ratio, ">= 0");
   if (!(o.loop_over_end_via_spacing_m >= 0.005 && o.loop_over_end_via_spacing_m <= 0.5))
     fail("loop_over_end_via_spacing_m", o.loop_over_end_via_spacing_m, "in [0.005, 0.5]");
+  if (o.loop_over_end_rotations_rad.empty())
+    throw Error("CandidateOptions::loop_over_end_rotations_rad is empty; give at least one");
+  for (double r : o.loop_over_end_rotations_rad)
+    if (!(std::abs(r) <= 1.6)) fail("loop_over_end_rotations_rad[]", r, "in [-1.6, 1.6]");
   if (!(o.loop_over_end_lift_m > 0 && o.loop_over_end_lift_m <= 0.25))
     fail("loop_over_end_lift_m", o.loop_over_end_lift_m, "in (0, 0.25]");
   if (!(o.loop_over_end_hold_diameters >= 0 && o.loop_over_end_hold_diameters <= 20))

@@ -206,6 +206,28 @@ TEST(CandidateActions, OverhandOffersTheLoopCarriedOverEitherHeldEnd) {
     EXPECT_GT((a.drop_xy_m - a.pick_W.head<2>()).norm(), (tip_xy - a.pick_W.head<2>()).norm() * 0.8);
   }
   EXPECT_EQ(ends, (std::set<char>{'A', 'B'}));
+  // With every end piece long enough (this rope's are shorter than their loops), the
+  // first feasible candidates are the loops carried straight along the chord (both sides
+  // of the over strand, both carry lengths), then the rotated ones.
+  CandidateOptions first = options;
+  first.loop_over_end_first_ratio = 0;
+  first.loop_over_end_first_knots = {summary.knot};  // this one may be the mirror image
+  const std::vector<Action> firsts = CandidateActions(rope, summary, {}, first);
+  ASSERT_EQ(firsts.front().rank_class, 0);
+  std::size_t straight = 0;
+  while (straight < firsts.size() && firsts[straight].rank_class == 0 && firsts[straight].drop_rotation_rad == 0) {
+    EXPECT_TRUE(firsts[straight].loop_over_end);
+    ++straight;
+  }
+  EXPECT_GE(straight, 2u);
+  std::size_t rotated = 0;
+  for (std::size_t i = straight; i < firsts.size() && firsts[i].rank_class == 0; ++i, ++rotated)
+    EXPECT_NE(firsts[i].drop_rotation_rad, 0.0);
+  EXPECT_GE(rotated, 2u);
+  first.loop_over_end_straight_first = false;  // without the rule, best Γ first within the class
+  const std::vector<Action> by_score = CandidateActions(rope, summary, {}, first);
+  for (std::size_t i = 1; i < by_score.size() && by_score[i].rank_class == 0; ++i)
+    EXPECT_GE(by_score[i - 1].score, by_score[i].score);
 
   CandidateOptions off = options;
   off.loop_over_end = false;
@@ -342,9 +364,15 @@ TEST(CandidateActions, RandomRopesGiveSortedFeasibleActionsThatRespectTheLimits)
     for (std::size_t i = 0; i < actions.size(); ++i) {
       const Action& a = actions[i];
       ASSERT_TRUE(std::isfinite(a.score));
+      // Within an order class best Γ first; in the first class the loops carried straight
+      // (CandidateOptions::loop_over_end_straight_first) before the rotated ones.
+      auto straight = [](const Action& x) { return x.rank_class == 0 && x.loop_over_end && x.drop_rotation_rad == 0; };
       if (i > 0 && actions[i - 1].feasible == a.feasible &&
-          (!a.feasible || actions[i - 1].rank_class == a.rank_class)) {
+          (!a.feasible || (actions[i - 1].rank_class == a.rank_class && straight(actions[i - 1]) == straight(a)))) {
         EXPECT_GE(actions[i - 1].score, a.score);
+      }
+      if (i > 0 && a.feasible && actions[i - 1].rank_class == a.rank_class) {
+        EXPECT_TRUE(straight(actions[i - 1]) || !straight(a));
       }
       if (i > 0) {
         EXPECT_TRUE(actions[i - 1].feasible || !a.feasible);
@@ -369,6 +397,18 @@ TEST(CandidateActions, InvalidOptionsNameTheField) {
     CandidateOptions o = Options();
     o.partial_pull_scales = {1.2};  // not shorter than the full pull
     EXPECT_THROW(Validate(o), Error);
+  }
+  {
+    CandidateOptions o = Options();
+    o.loop_over_end_rotations_rad = {};
+    EXPECT_THROW(Validate(o), Error);
+    o.loop_over_end_rotations_rad = {0.0, 2.0};
+    try {
+      Validate(o);
+      FAIL() << "expected tangled::Error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("loop_over_end_rotations_rad"), std::string::npos) << e.what();
+    }
   }
   CandidateOptions options = Options();
   options.max_stretch = 1.5;

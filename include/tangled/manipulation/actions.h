@@ -91,6 +91,9 @@ struct Action {
   // Order class of the candidate among the feasible ones (CandidateOptions::
   // loop_over_end_first): 0 first, 1 the usual, 2 last.
   int rank_class = 1;
+  // Rotation of the drop offset from the move's natural direction (radians; 0 for a
+  // loop carried straight along the end piece's chord).
+  double drop_rotation_rad = 0;
   // Waypoints of the carry between pick and drop (table plane; empty: straight): a loop
   // carried over the end follows the end piece to its tip.
   std::vector<Vec2> via_xy_m;
@@ -157,6 +160,14 @@ struct CandidateOptions {
   // only fits when the loop is longer; the loop carried over the end always fits.
   bool loop_over_end_first = true;
   double loop_over_end_first_ratio = 1.0;
+  // Within the first class, the loops carried straight along the chord (rotation 0) come
+  // before the rotated ones (then best Γ first). Truth-planned one-move trials on dev
+  // seeds 705 and 711 (loose overhands, every loop-over-end candidate executed on a fresh
+  // copy of the scene): carried straight over the long end piece the loop untied the knot
+  // in one move 10 times in 15, rotated by ±0.3 rad 0 times in 31 (docs/EXPERIMENTS.md).
+  bool loop_over_end_straight_first = true;
+  // Rotations of the loop's carry tried (radians, about the picked point).
+  std::vector<double> loop_over_end_rotations_rad = {-0.3, 0.0, 0.3};
   // ... and only on ropes whose knot type (knot::RopeKnotSummary::knot) is one of these:
   // truth-planned on dev seed 777, the loop carried first untied 14 of 15 overhands
   // (10 of 15 without it) but 6 of 10 figure-eights.
