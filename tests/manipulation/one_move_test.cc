@@ -1,0 +1,73 @@
+// The first move on an overhand, planned on the simulator's true rope and executed: the
+// loop carried straight over the long end piece should untie the knot outright (the true
+// rope rigorously untangled after one move), so that no tangle is left for perception.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <utility>
+#include <vector>
+
+#include "tangled/experiments/closed_loop.h"
+#include "tangled/manipulation/actions.h"
+#include "tangled/sim/scene.h"
+
+namespace tangled::manipulation {
+namespace {
+
+struct FirstMove {
+  bool executed = false;
+  bool loop_over_end = false;
+  bool untangled = false;
+};
+
+// The loop's first move on the truth: the best-ranked feasible candidate the simulator
+// accepts (the candidates' workspace is the table the camera sees, as the loop's).
+FirstMove RunFirstMove(sim::RopeType rope, int configuration, std::uint64_t seed) {
+  sim::SceneSpec spec;
+  spec.rope = rope;
+  spec.configuration = configuration;
+  spec.seed = sim::CellSeed(seed, rope, configuration, 0);
+  sim::Scene scene(spec);
+  const sim::RenderedFrame frame = scene.Render(0);
+  const sim::SceneTruth truth = scene.Truth();
+  CandidateOptions o;
+  o.rope_diameter_m = scene.rope().diameter_m;
+  EXPECT_TRUE(experiments::TableWorkspace(frame.cloud, Eigen::Isometry3d(frame.camera.X_WC), 1.0, 0.03,
+                                          &o.workspace_min_m, &o.workspace_max_m));
+  FirstMove result;
+  for (const Action& a : CandidateActions(truth.centerline_W, truth.knot, {}, o)) {
+    if (!a.feasible) break;
+    if (scene.Execute(experiments::SimAction(a)).status == sim::ActionStatus::kRefused) continue;
+    result.executed = true;
+    result.loop_over_end = a.loop_over_end;
+    break;
+  }
+  result.untangled = scene.Truth().knot.untangled_rigorous == knot::Verdict::kYes;
+  return result;
+}
+
+// Dev seeds 723, 735 and 747 (configurations 1-3, five ropes each): the first move untied
+// 0 of 45 overhands with the best-Γ carry first (rotated ±0.3 rad off the chord), 39 of 45
+// with the straight carry first. Here scenes of a seed no development looked at.
+TEST(ManipulationOneMove, LoopCarriedStraightOverTheLongEndUntiesMostOverhands) {
+#ifdef __SANITIZE_ADDRESS__
+  // The simulator runs ~5x slower under the sanitizers.
+  const std::vector<std::pair<sim::RopeType, int>> scenes = {{sim::RopeType::kNylon, 1}, {sim::RopeType::kPoly, 3}};
+#else
+  const std::vector<std::pair<sim::RopeType, int>> scenes = {
+      {sim::RopeType::kNylon, 1}, {sim::RopeType::kPoly, 1}, {sim::RopeType::kManila, 3}};
+#endif
+  const int need = static_cast<int>(scenes.size()) - 1;  // most: all but one
+  int untangled = 0, loops = 0;
+  for (const auto& [rope, configuration] : scenes) {
+    const FirstMove m = RunFirstMove(rope, configuration, 4646);
+    EXPECT_TRUE(m.executed);
+    loops += m.loop_over_end;
+    untangled += m.untangled;
+  }
+  EXPECT_EQ(loops, static_cast<int>(scenes.size()));
+  EXPECT_GE(untangled, need) << "of " << scenes.size() << " overhands untied by the first move";
+}
+
+}  // namespace
+}  // namespace tangled::manipulation
