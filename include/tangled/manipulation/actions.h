@@ -157,9 +157,13 @@ struct CandidateOptions {
   // passages) are offered before every other feasible candidate; the other
   // loop-over-end candidates after every other feasible one (best Γ first within each
   // group). A pull drags the pick the end piece's length away from the loop held, which
-  // only fits when the loop is longer; the loop carried over the end always fits.
+  // only fits when the loop is longer; the loop carried over the end always fits. 0.85:
+  // the long end piece of an overhand with a twist loop (configuration 2) is 0.94-0.99 of
+  // its loop on some dev scenes (carried straight over it, the loop untied 4 of 4 of them
+  // in one move, the pulls offered first instead 0 of 4); the short end pieces of
+  // configurations 1 and 3 are at most 0.75 of theirs (dev seeds 705-771).
   bool loop_over_end_first = true;
-  double loop_over_end_first_ratio = 1.0;
+  double loop_over_end_first_ratio = 0.85;
   // Within the first class, the loops carried straight along the chord (rotation 0) come
   // before the rotated ones (then best Γ first). Truth-planned one-move trials on dev
   // seeds 705 and 711 (loose overhands, every loop-over-end candidate executed on a fresh
