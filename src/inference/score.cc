@@ -11,11 +11,16 @@ namespace tangled::inference {
 
 namespace {
 
-const char* const kFeatureNames[kNumFeatures] = {"phi1", "phi2", "phi3", "phi4", "phi5",
-                                                 "phi6", "phi7", "phi8", "phi9"};
-// Weights a model file may leave out, and their value then: phi9 came after the first
-// model files (trained on phi1..phi8), which keep scoring as they were trained.
-bool Optional(int k) { return k == 8; }
+const char* const kFeatureNames[kNumFeatures] = {"phi1", "phi2", "phi3", "phi4", "phi5", "phi6",
+                                                 "phi7", "phi8", "phi9", "phi10", "phi11"};
+// Weights a model file may leave out, and their value then (0): phi9..phi11 came after the
+// first model files (trained on phi1..phi8), which keep scoring as they were trained.
+bool Optional(int k) { return k >= 8; }
+// phi10: an end point whose nearest continuation lies this far (rope diameters) or farther
+// counts 0. Consecutive segments of the true rope are 0.1-0.5 d apart, up to 3 d where the
+// under strand hides at a crossing; the true rope ends of the dev failures had none closer
+// than 4.6 d.
+constexpr double kFreeEndRadiusDiameters = 3.0;
 
 // A node's part of the sums (its turn, phi4), added (sign +1) or taken away (-1).
 inline void AccumulateNode(double turn, double sign, FeatureSums* sums) {
@@ -26,8 +31,9 @@ inline void AccumulateNode(double turn, double sign, FeatureSums* sums) {
 
 // An edge's part: its gap (`link`: exit of one segment to the entry of the next, in rope
 // diameters), the height step along it and the change of turn.
-inline void AccumulateEdge(const Vec3& link, double change, double sign, FeatureSums* sums) {
+inline void AccumulateEdge(const Vec3& link, double change, double against, double sign, FeatureSums* sums) {
   const double gap = link.norm(), step = link.z() * link.z();
+  sums->phi11 += sign * against;
   sums->phi9 += sign * step;
   sums->phi2 += sign * gap;
   sums->phi3 += sign * gap * gap;
@@ -94,6 +100,7 @@ FeatureSums& FeatureSums::operator+=(const FeatureSums& o) {
   phi6 += o.phi6;
   phi7 += o.phi7;
   phi9 += o.phi9;
+  phi11 += o.phi11;
   return *this;
 }
 FeatureSums& FeatureSums::operator-=(const FeatureSums& o) {
@@ -105,6 +112,7 @@ FeatureSums& FeatureSums::operator-=(const FeatureSums& o) {
   phi6 -= o.phi6;
   phi7 -= o.phi7;
   phi9 -= o.phi9;
+  phi11 -= o.phi11;
   return *this;
 }
 
@@ -133,7 +141,7 @@ Model ParseModel(std::string_view text, const std::string& name) {
   const auto& w = j["weights"];
   for (const auto& [key, value] : w.items())
     if (std::find(std::begin(kFeatureNames), std::end(kFeatureNames), key) == std::end(kFeatureNames))
-      throw Error(name + ": unknown weight \"" + key + "\" (expected phi1..phi9)");
+      throw Error(name + ": unknown weight \"" + key + "\" (expected phi1..phi11)");
   for (int k = 0; k < kNumFeatures; ++k) {
     if (Optional(k) && !w.contains(kFeatureNames[k])) {
       model.w[k] = 0;
@@ -165,7 +173,7 @@ std::string ModelToJson(const Model& model) {
 Model DefaultModel() {
   Model m;
   // Keep in step with data/models/default.json (a test compares them).
-  m.w = {4.0, -0.8, -0.08, 1.0, 0.5, -0.5, -0.5, 0.0, -2.0};
+  m.w = {4.0, -0.8, -0.08, 1.0, 0.5, -0.5, -0.5, 0.0, -2.0, 0.0, 0.0};
   m.description = "hand-set weights (tangled default)";
   return m;
 }
@@ -201,6 +209,21 @@ Scorer::Scorer(const perception::SegmentSet& segments, const Model& model) : mod
     std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(k), by_distance.end());
     for (std::size_t m = 0; m < k; ++m) neighbours_[i].push_back(by_distance[m].second);
   }
+  // phi10's term of each end point: how close the nearest end point of a segment beyond it
+  // lies (beyond: the other segment's centre is on the outer side of this end).
+  free_end_.assign(2 * n, 0.0);
+  const double radius_m = kFreeEndRadiusDiameters * segments.rope_diameter_m;
+  for (int i = 0; i < n; ++i)
+    for (int e = 0; e < 2; ++e) {
+      const Vec3& p = entry_[2 * i + e];
+      const Vec2 outward = (p - entry_[2 * i + 1 - e]).head<2>();
+      double nearest = radius_m;
+      for (int j = 0; j < n; ++j) {
+        if (j == i || (center_[j] - p.head<2>()).dot(outward) <= 0) continue;
+        nearest = std::min({nearest, (entry_[2 * j] - p).norm(), (entry_[2 * j + 1] - p).norm()});
+      }
+      free_end_[2 * i + e] = 1.0 - nearest / radius_m;
+    }
 }
 
 template <class View>
@@ -235,7 +258,8 @@ void Scorer::AddEdge(const View& view, int k, double sign, FeatureSums* sums) co
 
 void Scorer::AddLink(const OrderedSegment& from, const OrderedSegment& to, double turn_from, double turn_to,
                      double sign, FeatureSums* sums) const {
-  AccumulateEdge((Entry(to) - Exit(from)) * inverse_diameter_, std::abs(turn_to - turn_from), sign, sums);
+  AccumulateEdge((Entry(to) - Exit(from)) * inverse_diameter_, std::abs(turn_to - turn_from),
+                 0.5 * (1.0 - Direction(from).dot(Direction(to))), sign, sums);
 }
 
 void Scorer::TakeOutAround(const Ordering& base, const std::vector<double>& phi4, int place, FeatureSums* sums,
@@ -253,14 +277,15 @@ FeatureSums Scorer::Sums(const Ordering& ordering) const {
   const int n = view.size();
   for (int k = 0; k < n; ++k) AddNode(view, k, +1, &sums);
   for (int k = 0; k + 1 < n; ++k) AddEdge(view, k, +1, &sums);
+  if (n > 0) sums.phi10 = EndsFeature(ordering.front(), ordering.back());
   return sums;
 }
 
 std::array<double, kNumFeatures> Scorer::JointFeatures(const FeatureSums& s) const {
   const double inv_v = 1.0 / std::max(1, num_segments());
   const double inv_e = s.included > 1 ? 1.0 / (s.included - 1) : 0.0;
-  return {s.included * inv_v, s.phi2 * inv_e, s.phi3 * inv_e, s.phi4 * inv_v,
-          s.phi5 * inv_v,     s.phi6 * inv_e, s.phi7 * inv_e, 1.0, s.phi9 * inv_e};
+  return {s.included * inv_v, s.phi2 * inv_e, s.phi3 * inv_e, s.phi4 * inv_v, s.phi5 * inv_v,  s.phi6 * inv_e,
+          s.phi7 * inv_e,     1.0,            s.phi9 * inv_e, s.phi10,         s.phi11 * inv_e};
 }
 
 std::array<double, kNumFeatures> Scorer::JointFeatures(const Ordering& ordering) const {
@@ -318,6 +343,7 @@ FeatureSums Scorer::SumsAfterInsert(const Ordering& base, const FeatureSums& bas
     AccumulateNode(turns[i], +1, &sums);
   }
   for (int i = 0; i + 1 < count; ++i) AddLink(items[i], items[i + 1], turns[i], turns[i + 1], +1, &sums);
+  sums.phi10 = EndsFeature(place == 0 ? s : base.front(), place == m ? s : base.back());
   return sums;
 }
 
@@ -385,6 +411,7 @@ FeatureSums Scorer::SumsAfterInsertRun(const Ordering& rest, const FeatureSums& 
   }
   for (int k = place; k <= hi; ++k) window[count++] = {rest[k], phi4[k], k > place};
   score_window(window.data(), count);
+  sums.phi10 = EndsFeature(place == 0 ? run_item(0) : rest.front(), place == m ? run_item(len - 1) : rest.back());
   return sums;
 }
 
@@ -463,6 +490,7 @@ FeatureSums Scorer::SumsAfter(const Ordering& base, const FeatureSums& base_sums
     if (!a.next_adjacent || (a.known && b.known)) continue;
     AddLink(a.s, b.s, a.turn, b.turn, +1, &sums);
   }
+  sums.phi10 = count > 0 ? EndsFeature(items[0].s, items.back().s) : 0.0;
   return sums;
 }
 

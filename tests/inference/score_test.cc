@@ -29,6 +29,8 @@ void ExpectSumsNear(const FeatureSums& a, const FeatureSums& b, const std::strin
   EXPECT_NEAR(a.phi6, b.phi6, tol * (1 + std::abs(b.phi6))) << what;
   EXPECT_NEAR(a.phi7, b.phi7, tol * (1 + std::abs(b.phi7))) << what;
   EXPECT_NEAR(a.phi9, b.phi9, tol * (1 + std::abs(b.phi9))) << what;
+  EXPECT_NEAR(a.phi10, b.phi10, tol * (1 + std::abs(b.phi10))) << what;
+  EXPECT_NEAR(a.phi11, b.phi11, tol * (1 + std::abs(b.phi11))) << what;
 }
 
 // A random segment set: scattered short segments, so that every feature takes varied values.
@@ -78,8 +80,8 @@ TEST(Model, BadFilesAreRefusedWithTheirProblem) {
   EXPECT_NE(message("{").find("not valid JSON"), std::string::npos);
   EXPECT_NE(message("[]").find("object"), std::string::npos);
   std::string missing = good;
-  missing.replace(missing.find("\"phi3\""), 6, "\"phi10\"");
-  EXPECT_NE(message(missing).find("phi10"), std::string::npos);
+  missing.replace(missing.find("\"phi3\""), 6, "\"phi12\"");
+  EXPECT_NE(message(missing).find("phi12"), std::string::npos);
   std::string wrong_format = good;
   wrong_format.replace(wrong_format.find("tangled-inference-model"), 7, "another");
   EXPECT_NE(message(wrong_format).find("format"), std::string::npos);
@@ -88,16 +90,76 @@ TEST(Model, BadFilesAreRefusedWithTheirProblem) {
   EXPECT_THROW(ReadModel("/nonexistent/model.json"), Error);
 }
 
-// phi9 came after the first model files: one without it scores as before (w9 = 0).
-TEST(Model, FilesWithoutPhi9ReadWithItsWeightZero) {
+// phi9, phi10 and phi11 came after the first model files: one without them scores as
+// before (their weights 0), and so does one from before phi10 and phi11.
+TEST(Model, FilesWithoutPhi9ToPhi11ReadWithTheirWeightsZero) {
   const Model m = ParseModel(R"({"format":"tangled-inference-model","version":1,"weights":
       {"phi1":4,"phi2":-0.8,"phi3":-0.08,"phi4":1,"phi5":0.5,"phi6":-0.5,"phi7":-0.5,"phi8":0}})",
                              "old.json");
   EXPECT_EQ(m.w[8], 0.0);
+  EXPECT_EQ(m.w[9], 0.0);
+  EXPECT_EQ(m.w[10], 0.0);
   EXPECT_EQ(m.w[0], 4.0);
+  const Model nine = ParseModel(R"({"format":"tangled-inference-model","version":1,"weights":
+      {"phi1":4,"phi2":-0.8,"phi3":-0.08,"phi4":1,"phi5":0.5,"phi6":-0.5,"phi7":-0.5,"phi8":0,"phi9":-2}})",
+                                "phi9.json");
+  EXPECT_EQ(nine.w, DefaultModel().w);  // the shipped weights, from before phi10 and phi11
   Model with = m;
   with.w[8] = -2.5;
-  EXPECT_EQ(ParseModel(ModelToJson(with), "new.json").w[8], -2.5);
+  with.w[9] = -0.7;
+  with.w[10] = -1.5;
+  EXPECT_EQ(ParseModel(ModelToJson(with), "new.json").w, with.w);
+}
+
+// phi10 counts the ends of an ordering that stop beside a segment that continues them:
+// the whole line ends at the line's ends (0); stopping inside it, beside the next segment
+// (2 mm = 1/3 d away), costs 1 - (1/3)/3 per such end.
+TEST(Scorer, Phi10CountsEndsThatStopInsideTheRope) {
+  const auto set = Line(10, 2);
+  const Scorer scorer(set, DefaultModel());
+  const double inner = 1.0 - (0.002 / 0.006) / 3.0;
+  EXPECT_NEAR(scorer.JointFeatures(Identity(10))[9], 0.0, 1e-12);
+  EXPECT_NEAR(scorer.JointFeatures(testing::Reversed(Identity(10)))[9], 0.0, 1e-12);
+  EXPECT_NEAR(scorer.JointFeatures(Forward({0, 1, 2, 3, 4, 5, 6, 7, 8}))[9], inner, 1e-12);
+  EXPECT_NEAR(scorer.JointFeatures(Forward({3, 4, 5, 6}))[9], 2 * inner, 1e-12);
+  // The first segment walked backwards: its free end is now its b end, beside segment 1.
+  Ordering flipped = Identity(10);
+  flipped[0].reversed = true;
+  EXPECT_NEAR(scorer.JointFeatures(flipped)[9], inner, 1e-12);
+  // The outliers, 15 cm from the line, end free.
+  EXPECT_NEAR(scorer.JointFeatures(Forward({10, 11}))[9], 0.0, 1e-12);
+  // A strand alongside the last segment (8 mm = 1.3 d off its axis, its centre behind the
+  // line's end) is not a continuation of it.
+  auto alongside = Line(10);
+  perception::Segment side = alongside.segments[9];
+  for (Vec3* p : {&side.a_W, &side.b_W, &side.center_W}) p->y() += 0.008;
+  alongside.segments.push_back(side);
+  EXPECT_NEAR(Scorer(alongside, DefaultModel()).JointFeatures(Identity(10))[9], 0.0, 1e-12);
+  // The filter, which now may score ends, still finds the whole line with a penalty on them.
+  Model ends = DefaultModel();
+  ends.w[9] = -1.0;
+  const Scorer penalised(set, ends);
+  EXPECT_GT(penalised.Score(Identity(10)), penalised.Score(Forward({0, 1, 2, 3, 4, 5, 6, 7, 8})));
+}
+
+// phi11 is the mean over the links of (1 - cos) / 2 of the angle between the two segments'
+// axes as walked: 0 along the line, 1 for a link into a segment walked backwards.
+TEST(Scorer, Phi11IsTheMeanAxisReversalOfTheLinks) {
+  const auto set = Line(5);
+  const Scorer scorer(set, DefaultModel());
+  EXPECT_NEAR(scorer.JointFeatures(Identity(5))[10], 0.0, 1e-12);
+  Ordering flipped = Identity(5);
+  flipped[2].reversed = true;  // links 1->2 and 2->3 go against its axis: (0 + 1 + 1 + 0) / 4
+  EXPECT_NEAR(scorer.JointFeatures(flipped)[10], 0.5, 1e-12);
+  // A turn by a right angle: segment 5 goes up the y axis from the end of the line.
+  auto corner = Line(5);
+  perception::Segment up = corner.segments[4];
+  up.a_W = Vec3(0.05, 0.002, 0.006);
+  up.b_W = Vec3(0.05, 0.010, 0.006);
+  up.center_W = (up.a_W + up.b_W) / 2;
+  up.direction_W = Vec3(0, 1, 0);
+  corner.segments.push_back(up);
+  EXPECT_NEAR(Scorer(corner, DefaultModel()).JointFeatures(Identity(6))[10], 0.5 / 5, 1e-12);
 }
 
 // phi9 is the mean squared height step of the links, in diameters: a rope that climbs
@@ -248,7 +310,10 @@ TEST(Scorer, RunInsertionSumsEqualFullRescoring) {
 TEST(Scorer, IncrementalScoreEqualsFullScoreOverManyRandomMoves) {
   std::mt19937 rng(23);
   const auto set = RandomSegments(35, rng);
-  const Scorer scorer(set, DefaultModel());
+  Model model = DefaultModel();  // with weights on phi10 and phi11, so that they steer the moves
+  model.w[9] = -0.5;
+  model.w[10] = -1.0;
+  const Scorer scorer(set, model);
   ParticleFilterOptions options;
   int applied = 0;
   for (int t = 0; t < 300; ++t) {

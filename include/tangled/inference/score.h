@@ -1,7 +1,7 @@
 // Orderings of segments, the features of Table I and the score of §IV of the Tangled
-// paper: Psi = (1/|V|) sum_v w_v . phi_v + (1/|E|) sum_e w_e . phi_e (+ w8 phi8), with
-// node features phi_v = (phi1, phi4, phi5) and edge features phi_e = (phi2, phi3, phi6, phi7,
-// phi9); phi9 is ours, not the paper's.
+// paper: Psi = (1/|V|) sum_v w_v . phi_v + (1/|E|) sum_e w_e . phi_e (+ w8 phi8 + w10 phi10),
+// with node features phi_v = (phi1, phi4, phi5) and edge features phi_e = (phi2, phi3, phi6,
+// phi7, phi9, phi11); phi9, phi10 and phi11 are ours, not the paper's.
 //
 // The features, made precise (docs/PERCEPTION.md, "Features"):
 //  - V is the set of all segments (|V| = N, included or not); E the links between
@@ -22,6 +22,20 @@
 //    that turns from one strand of a crossing onto the other instead of passing through
 //    (docs/PERCEPTION.md, "bounce"), which the gap alone (phi2, phi3) does not tell from
 //    the under strand's hidden gap of 2-5 d.
+//  - phi10 = sum over the ordering's two free ends (the entry of its first segment, the
+//    exit of its last) of max(0, 1 - g / (3 d)), g the distance from that end to the
+//    nearest end point of another segment lying beyond it (its centre on the outer side
+//    of the end, along the end segment's axis): 0 at a true rope end, where no rope lies
+//    beyond, and near 1 where the ordering stops in the middle of the rope, beside the
+//    segment that continues it. Not divided by |V| or |E| (an ordering has two ends).
+//    In 16 of the hand-set weights' 26 wrong graphs over 500 dev scenes an end of the
+//    ordering was such a false end (g = 0.3-1.9 d), against g >= 4.6 d at every end of
+//    the true orderings of those scenes (docs/LEARNING.md, "phi10 and phi11").
+//  - phi11(e) = (1 - u . u') / 2, u and u' the axes of the link's two segments as
+//    traversed (seen from above): 0 when the rope goes on in the direction it came, 1
+//    when the next segment is walked against it (a piece walked backwards, a turn onto
+//    the other strand of a crossing), which the turn at the centres (phi4) does not see.
+//    Higher in the wrong ordering than in the true one in 22 of those 26 scenes.
 #pragma once
 
 #include <array>
@@ -46,9 +60,9 @@ struct OrderedSegment {
 // The rope from end A to end B as a sequence of distinct segments (a label y of §IV-B).
 using Ordering = std::vector<OrderedSegment>;
 
-inline constexpr int kNumFeatures = 9;
+inline constexpr int kNumFeatures = 11;
 
-// Weights w1..w9 of the features phi1..phi9 (w[0] is w1).
+// Weights w1..w11 of the features phi1..phi11 (w[0] is w1).
 struct Model {
   std::array<double, kNumFeatures> w = {};
   std::string description;
@@ -56,10 +70,10 @@ struct Model {
 
 // The model file (JSON, docs/PERCEPTION.md "Model file"):
 //   {"format": "tangled-inference-model", "version": 1, "description": "...",
-//    "weights": {"phi1": 4.0, "phi2": -0.6, ..., "phi8": 0.0, "phi9": -2.0}}
-// phi1..phi8 are required, phi9 is optional (0 when absent: model files from before phi9,
-// trained on phi1..phi8, score as they were trained); all finite; unknown keys are refused. Throws
-// tangled::Error naming `name` and the problem.
+//    "weights": {"phi1": 4.0, "phi2": -0.6, ..., "phi8": 0.0, "phi9": -2.0, "phi10": 0.0, "phi11": 0.0}}
+// phi1..phi8 are required, phi9..phi11 are optional (0 when absent: model files from before
+// them, trained without them, score as they were trained); all finite; unknown keys are
+// refused. Throws tangled::Error naming `name` and the problem.
 Model ParseModel(std::string_view json_text, const std::string& name);
 Model ReadModel(const std::filesystem::path& path);
 std::string ModelToJson(const Model& model);
@@ -69,7 +83,10 @@ Model DefaultModel();
 // Sums over an ordering of the node and edge features, from which Psi follows in O(1).
 struct FeatureSums {
   int included = 0;          // n, also the sum of phi1
-  double phi2 = 0, phi3 = 0, phi4 = 0, phi5 = 0, phi6 = 0, phi7 = 0, phi9 = 0;
+  double phi2 = 0, phi3 = 0, phi4 = 0, phi5 = 0, phi6 = 0, phi7 = 0, phi9 = 0, phi11 = 0;
+  // phi10 of the ordering's two ends (not a sum over nodes or edges: each function that
+  // makes sums sets it from the new ordering's first and last segments; += and -= leave it).
+  double phi10 = 0;
   FeatureSums& operator+=(const FeatureSums& o);
   FeatureSums& operator-=(const FeatureSums& o);
 };
@@ -106,6 +123,8 @@ class Scorer {
     psi += model_.w[6] * (sums.phi7 * inv_e);
     psi += model_.w[7] * 1.0;
     psi += model_.w[8] * (sums.phi9 * inv_e);
+    psi += model_.w[9] * sums.phi10;
+    psi += model_.w[10] * (sums.phi11 * inv_e);
     return psi;
   }
   double Score(const Ordering& ordering) const { return Score(Sums(ordering)); }
@@ -170,6 +189,12 @@ class Scorer {
   const Vec3& Entry(const OrderedSegment& s) const { return entry_[2 * s.segment + s.reversed]; }
   const Vec3& Exit(const OrderedSegment& s) const { return entry_[2 * s.segment + !s.reversed]; }
   const Vec2& Center(int segment) const { return center_[segment]; }
+  // phi10's term of the free end point `end` (0: a_W, 1: b_W) of `segment`.
+  double FreeEnd(int segment, int end) const { return free_end_[2 * segment + end]; }
+  // phi10 of an ordering whose first and last segments are `first` and `last`.
+  double EndsFeature(const OrderedSegment& first, const OrderedSegment& last) const {
+    return free_end_[2 * first.segment + first.reversed] + free_end_[2 * last.segment + !last.reversed];
+  }
   Vec2 Direction(const OrderedSegment& s) const { return s.reversed ? Vec2(-dir_[s.segment]) : dir_[s.segment]; }
   // The segments nearest to `segment` (by the closest pair of their end points), nearest
   // first: where a move looks for places to put it.
@@ -200,6 +225,7 @@ class Scorer {
   Model model_;
   double inverse_diameter_ = 1;
   std::vector<Vec3> entry_;  // a_W, b_W of each segment, interleaved
+  std::vector<double> free_end_;  // phi10's term of each end point, interleaved as entry_
   std::vector<Vec2> center_, dir_;
   std::vector<std::vector<int>> neighbours_;
 };
