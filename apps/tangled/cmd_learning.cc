@@ -34,6 +34,7 @@ struct LearningCliOptions {
   std::string surrogate = "jumps";  // --loss graph: the search's loss
   int finalists = 8;                // --loss graph: orderings judged by the graph per oracle call
   std::string prior;  // model file, "default" for the shipped model; empty = none
+  std::string weight_scale;  // "phi10=5,phi11=5": TrainOptions::weight_scale; empty = all 1
   bool json = false;
 };
 
@@ -71,6 +72,31 @@ learning::TrainOptions TrainOptionsFrom(const LearningCliOptions& o) {
   t.graph_finalists = o.finalists;
   if (!o.prior.empty()) t.prior = o.prior == "default" ? inference::DefaultModel() : inference::ReadModel(o.prior);
   if (t.prior && t.prior->description.empty()) t.prior->description = o.prior;
+  // --weight-scale phiK=S[,phiK=S...]
+  std::size_t at = 0;
+  while (at < o.weight_scale.size()) {
+    std::size_t end = o.weight_scale.find(',', at);
+    if (end == std::string::npos) end = o.weight_scale.size();
+    const std::string item = o.weight_scale.substr(at, end - at);
+    at = end + 1;
+    const std::size_t eq = item.find('=');
+    const std::string name = item.substr(0, eq);
+    int k = 0;
+    for (; k < inference::kNumFeatures; ++k)
+      if (name == "phi" + std::to_string(k + 1)) break;
+    double scale = 0;
+    try {
+      std::size_t used = 0;
+      if (eq != std::string::npos) scale = std::stod(item.substr(eq + 1), &used);
+      if (eq == std::string::npos || used != item.size() - eq - 1) scale = 0;
+    } catch (const std::exception&) {
+      scale = 0;
+    }
+    if (k == inference::kNumFeatures || !(scale > 0) || !std::isfinite(scale))
+      throw Error("--weight-scale: '" + item + "'; must be phiK=S with K in 1.." +
+                  std::to_string(inference::kNumFeatures) + " and S > 0");
+    t.weight_scale[k] = scale;
+  }
   return t;
 }
 
@@ -136,6 +162,7 @@ int RunEval(const LearningCliOptions& o) {
                              {"c", o.c},
                              {"loss", o.loss},
                              {"prior", o.prior.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.prior)},
+                             {"weight_scale", o.weight_scale},
                              {"fold_scenes", cv.folds},
                              {"fold_weights", models},
                              {"train_seconds", cv.train_seconds}};
@@ -182,6 +209,9 @@ void AddLossOptions(CLI::App* cmd, LearningCliOptions* o) {
                   "Regularise towards these weights (a model file, or 'default' for the shipped "
                   "model) instead of towards 0")
       ->capture_default_str();
+  cmd->add_option("--weight-scale", o->weight_scale,
+                  "phiK=S[,phiK=S...]: let training move weight K S times as far for the same cost "
+                  "(regulariser ((w_K - prior_K) / S)^2; e.g. phi10=5,phi11=5 for the new features)");
 }
 
 }  // namespace

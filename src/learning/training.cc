@@ -76,16 +76,18 @@ class OrderingProblem : public StructuredProblem {
         });
       }
       const inference::Scorer scorer(s->perception.segments, inference::Model{});
-      truth_features_.push_back(ToEigen(scorer.JointFeatures(s->truth.ordering)));
+      truth_features_.push_back(Scaled(scorer.JointFeatures(s->truth.ordering)));
     }
   }
   int num_dimensions() const override { return inference::kNumFeatures; }
   int num_samples() const override { return static_cast<int>(scenes_.size()); }
   Eigen::VectorXd TruthFeatures(int sample) const override { return truth_features_[sample]; }
 
-  double SeparationOracle(int sample, const Eigen::VectorXd& w, Eigen::VectorXd* features) const override {
+  // The solver works on v = w / s with the features s φ (TrainOptions::weight_scale), so
+  // v · (s φ) = w · φ: the oracle scores with w, and every feature vector it returns is s φ.
+  double SeparationOracle(int sample, const Eigen::VectorXd& v, Eigen::VectorXd* features) const override {
     inference::Model model;
-    for (int k = 0; k < inference::kNumFeatures; ++k) model.w[k] = w(k);
+    for (int k = 0; k < inference::kNumFeatures; ++k) model.w[k] = v(k) * options_.weight_scale[k];
     const LabelledScene& scene = *scenes_[sample];
     const inference::Scorer scorer(scene.perception.segments, model);
     inference::ParticleFilterOptions filter = options_.filter;
@@ -116,15 +118,21 @@ class OrderingProblem : public StructuredProblem {
     }
     // An approximate search may return a label less violated than y itself (loss 0): then
     // y is the most violated label found, and the constraint is not given a wrong slope.
-    if (best_value < w.dot(truth_features_[sample])) {
+    if (best_value < v.dot(truth_features_[sample])) {  // v · s φ(y) = Ψ(y)
       *features = truth_features_[sample];
       return 0.0;
     }
-    *features = ToEigen(scorer.JointFeatures(best));
+    *features = Scaled(scorer.JointFeatures(best));
     return best_loss;
   }
 
  private:
+  Eigen::VectorXd Scaled(const std::array<double, inference::kNumFeatures>& phi) const {
+    Eigen::VectorXd v = ToEigen(phi);
+    for (int k = 0; k < inference::kNumFeatures; ++k) v(k) *= options_.weight_scale[k];
+    return v;
+  }
+
   using LossFn = std::function<double(const inference::Ordering&)>;
 
   LossFn OrderLoss(const LabelledScene& s, TrainingLoss kind) const {
@@ -184,7 +192,7 @@ class OrderingProblem : public StructuredProblem {
       *features = truth_features_[sample];
       return 0.0;
     }
-    *features = ToEigen(scorer.JointFeatures(*best));
+    *features = Scaled(scorer.JointFeatures(*best));
     return best_loss;
   }
 
@@ -317,6 +325,8 @@ void Validate(const TrainOptions& options) {
   if (options.graph_finalists < 1)
     throw Error("TrainOptions::graph_finalists = " + std::to_string(options.graph_finalists) + "; must be >= 1");
   RequirePositive("TrainOptions::match_tolerance_diameters", options.match_tolerance_diameters);
+  for (int k = 0; k < inference::kNumFeatures; ++k)
+    RequirePositive(("TrainOptions::weight_scale[phi" + std::to_string(k + 1) + "]").c_str(), options.weight_scale[k]);
   inference::Validate(options.crossings);
   inference::Validate(options.filter);
   inference::Validate(options.inference_filter);
@@ -334,9 +344,12 @@ TrainResult TrainModel(const std::vector<const LabelledScene*>& scenes, const Tr
   const OrderingProblem problem(usable, options);
   TrainResult result;
   Eigen::VectorXd prior;
-  if (options.prior) prior = ToEigen(options.prior->w);
+  if (options.prior) {
+    prior = ToEigen(options.prior->w);
+    for (int k = 0; k < inference::kNumFeatures; ++k) prior(k) /= options.weight_scale[k];
+  }
   result.svm = TrainStructuralSvm(problem, options.svm, options.prior ? &prior : nullptr);
-  for (int k = 0; k < inference::kNumFeatures; ++k) result.model.w[k] = result.svm.w(k);
+  for (int k = 0; k < inference::kNumFeatures; ++k) result.model.w[k] = result.svm.w(k) * options.weight_scale[k];
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::ostringstream d;
   d << "structural SVM (Eq. 3) on " << usable.size() << " scenes, C = " << options.svm.c
@@ -345,6 +358,8 @@ TrainResult TrainModel(const std::vector<const LabelledScene*>& scenes, const Tr
                                                                           : options.prior->description)
                       : std::string())
     << ", seed " << options.seed;
+  for (int k = 0; k < inference::kNumFeatures; ++k)
+    if (options.weight_scale[k] != 1.0) d << ", scale phi" << k + 1 << " " << options.weight_scale[k];
   result.model.description = d.str();
   return result;
 }

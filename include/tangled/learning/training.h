@@ -3,6 +3,7 @@
 // is the particle filter of §IV-A maximising w . phi(y^) + Delta(y, y^).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -133,6 +134,17 @@ struct TrainOptions {
   int graph_finalists = 8;
   inference::CrossingJudgementOptions crossings;  // as inference judges them (tangled infer's)
   double match_tolerance_diameters = 3.0;         // as `tangled eval` matches nodes
+  // Per weight, how far training may move it for the same cost: the regulariser is
+  // ½ Σ_k ((w_k − w_prior,k) / s_k)² (w_prior = 0 without a prior), solved as the standard
+  // one on the features s_k φ_k. 1 for every weight is Eq. (3); a larger s_k for a new
+  // feature whose prior weight is a guess (phi10, phi11 against the hand-set weights tuned
+  // on hundreds of scenes) lets the training scenes set it without moving the others as
+  // much. All > 0.
+  std::array<double, inference::kNumFeatures> weight_scale = [] {
+    std::array<double, inference::kNumFeatures> s;
+    s.fill(1.0);
+    return s;
+  }();
   // Seed of the oracle's random choices (same seed and scenes, same weights).
   std::uint32_t seed = 1;
 };
