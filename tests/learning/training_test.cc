@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <optional>
 
 #include "../inference/hand_segments.h"
@@ -146,6 +148,41 @@ TEST(TrainModel, APriorHoldsTheWeightsNearItWhenCIsSmall) {
     EXPECT_NEAR(r.model.w[k], options.prior->w[k], 0.01) << "w" << k + 1;
   EXPECT_NO_THROW(ParseTrainingLoss("jumps"));
   EXPECT_THROW(ParseTrainingLoss("hinge"), Error);
+}
+
+// A weight scale s_k makes moving w_k s_k² times cheaper: from the bad prior with a C too
+// small for the unscaled weights to leave it, scaling the two link weights (phi2, phi3) lets
+// them alone fix the orderings, and the other weights stay nearer the prior than without.
+TEST(TrainModel, AWeightScaleLetsThatWeightMoveAndHoldsTheOthers) {
+  inference::Model bad;
+  bad.w[1] = 1.0;
+  bad.w[2] = 1.0;
+  std::vector<LabelledScene> training = {LineScene(10, 2), LineScene(14, 3), LineScene(8, 1), LineScene(12, 4)};
+  std::vector<const LabelledScene*> pointers;
+  for (const auto& s : training) pointers.push_back(&s);
+  TrainOptions options;
+  options.svm.c = 0.1;
+  options.loss = TrainingLoss::kStrandJumps;
+  options.prior = bad;
+  const TrainResult plain = TrainModel(pointers, options);
+  options.weight_scale[1] = options.weight_scale[2] = 10;
+  const TrainResult scaled = TrainModel(pointers, options);
+  auto moved_others = [&bad](const inference::Model& m) {
+    double sq = 0;
+    for (int k = 0; k < inference::kNumFeatures; ++k)
+      if (k != 1 && k != 2) sq += (m.w[k] - bad.w[k]) * (m.w[k] - bad.w[k]);
+    return std::sqrt(sq);
+  };
+  std::printf("plain: %d exact, others moved %.3f, w2 %.3f; scaled: %d exact, others moved %.3f, w2 %.3f\n",
+              ExactHeldOut(plain.model), moved_others(plain.model), plain.model.w[1], ExactHeldOut(scaled.model),
+              moved_others(scaled.model), scaled.model.w[1]);
+  EXPECT_EQ(ExactHeldOut(plain.model), 0);  // C = 0.1 holds the unscaled weights at the bad prior
+  EXPECT_EQ(ExactHeldOut(scaled.model), 4);
+  EXPECT_LT(moved_others(scaled.model), moved_others(plain.model));
+  EXPECT_LT(scaled.model.w[1], plain.model.w[1]);
+  TrainOptions bad_scale;
+  bad_scale.weight_scale[9] = 0;
+  EXPECT_THROW(TrainModel({&training[0]}, bad_scale), Error);
 }
 
 TEST(TrainModel, RefusesNoLabelledSceneAndBadOptions) {
