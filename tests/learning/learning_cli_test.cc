@@ -74,6 +74,11 @@ TEST(LearningCli, BadOptionsAreRefused) {
   r = RunCli("eval " + dir.string() + " --folds 2 --prior " + (dir / "no_model.json").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no_model.json"), std::string::npos) << r.err;
+  for (const char* scale : {"phi12=3", "phi10=0", "phi10=x", "phi10", "phi10=5,phi11=-1"}) {
+    r = RunCli("eval " + dir.string() + " --folds 2 --weight-scale " + scale);
+    EXPECT_EQ(r.exit_code, 1) << scale;
+    EXPECT_NE(r.err.find("--weight-scale"), std::string::npos) << r.err;
+  }
   r = RunCli("train " + dir.string() + " --out " + (dir / "no_folder" / "m.json").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
