@@ -114,6 +114,7 @@ struct UntangleCliOptions {
   bool json = false;
   bool oracle = false;
   bool robust_untangled = true;
+  bool trust_after_untying = true;
 };
 
 // One progress line per step, on stderr.
@@ -147,6 +148,7 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
   options.max_moves = o.max_moves;
   options.oracle_perception = o.oracle;
   options.robust_untangled = o.robust_untangled;
+  options.trust_after_untying_move = o.trust_after_untying;
   options.keep_figures = !o.out.empty();
   if (!o.frames.empty()) {
     CreateFolder(o.frames, "frames");
@@ -191,6 +193,7 @@ struct ExperimentCliOptions {
   bool json = false;
   bool oracle = false;
   bool robust_untangled = true;
+  bool trust_after_untying = true;
 };
 
 int RunExperiment(const ExperimentCliOptions& o) {
@@ -206,6 +209,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
   options.frames_dir = o.frames;
   options.oracle_perception = o.oracle;
   options.robust_untangled = o.robust_untangled;
+  options.trust_after_untying_move = o.trust_after_untying;
   std::vector<experiments::EpisodeResult> episodes(cells.size());
   ParallelFor(cells.size(), o.jobs, "experiment", true, [&](std::size_t i) {
     experiments::EpisodeOptions episode = options;
@@ -221,6 +225,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
   table["max_moves"] = o.max_moves;
   table["oracle_perception"] = o.oracle;
   table["robust_untangled"] = o.robust_untangled;
+  table["trust_after_untying_move"] = o.trust_after_untying;
   const std::string markdown =
       std::string(o.oracle ? "Moves decided and planned on the true rope (--oracle-perception).\n\n" : "") +
       experiments::Table3Markdown(episodes);
@@ -389,7 +394,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->callback([o, &action] { action = [o] { return RunPlan(*o); }; });
   }
   // The closed loop's decision flags, the same on `untangle` and `experiment`.
-  auto add_loop_flags = [](CLI::App* cmd, bool* oracle, bool* robust_untangled) {
+  auto add_loop_flags = [](CLI::App* cmd, bool* oracle, bool* robust_untangled, bool* trust_after_untying) {
     cmd->add_flag("--oracle-perception", *oracle,
                   "ablation: decide and plan on the simulator's true rope instead of the perceived one "
                   "(perception is still run and judged)");
@@ -397,6 +402,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "(the default) believe a perceived untangled rope with 3 or more crossings only if it stays "
                   "untangled with any one crossing switched, otherwise act on its crossings; "
                   "--trust-untangled believes every perceived untangled rope");
+    cmd->add_flag("--trust-after-untying,!--always-doubt", *trust_after_untying,
+                  "(the default) right after a move planned to untie the knot seen before it, believe a "
+                  "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");
   };
   auto add_episode_options = [](CLI::App* cmd, UntangleCliOptions* o) {
     cmd->add_option("--rope", o->rope, "nylon | hose | manila | poly | power");
@@ -415,7 +423,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     auto* curve = cmd->add_option("--curve", o->curve, "a rope curve: CSV of x,y,z rows in meters, end A to end B");
     knot->excludes(curve);
     add_episode_options(cmd, o.get());
-    add_loop_flags(cmd, &o->oracle, &o->robust_untangled);
+    add_loop_flags(cmd, &o->oracle, &o->robust_untangled, &o->trust_after_untying);
     cmd->add_option("--out", o->out, "write the HTML report (report.html + images) and episode.json here");
     cmd->add_flag("--json", o->json, "print the episode as one JSON object");
     cmd->callback([o, &action] { action = [o] { return RunUntangle(*o, false); }; });
@@ -431,7 +439,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--frames", o->frames,
                     "also write every perceived frame with its truth here, as a `tangled dataset` folder "
                     "(~6 MB per frame) for `tangled eval`");
-    add_loop_flags(cmd, &o->oracle, &o->robust_untangled);
+    add_loop_flags(cmd, &o->oracle, &o->robust_untangled, &o->trust_after_untying);
     cmd->add_flag("--json", o->json, "print Table III as JSON");
     cmd->callback([o, &action] { action = [o] { return RunExperiment(*o); }; });
   }

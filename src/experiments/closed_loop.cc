@@ -157,6 +157,19 @@ bool UntangledDespiteOneSwitch(const knot::RopeKnotSummary& seen) {
   return true;
 }
 
+bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::Action& move) {
+  if (seen.untangled_rigorous == knot::Verdict::kYes || move.removes.empty()) return false;
+  const knot::GaussCode code = knot::LabelledGaussCode(seen);
+  std::vector<int> ids;
+  for (int label : move.removes) {
+    if (label < 1 || label > code.NumCrossings()) return false;
+    ids.push_back(label - 1);
+  }
+  knot::PlanOptions no_plan;
+  no_plan.max_states = 1;  // the verdict only, not the optimal plan
+  return knot::AnalyzeOpenRope(knot::RemoveCrossings(code, ids), no_plan).untangled_rigorous == knot::Verdict::kYes;
+}
+
 int PiledPoints(const perception::PerceptionResult& perceived, double height_diameters) {
   const double above_m = height_diameters * perceived.segments.rope_diameter_m;
   int count = 0;
@@ -274,6 +287,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   sim::RenderedFrame rendered;
   int frame = 0, failures = 0;
   bool confirming = false;
+  // The last executed move was planned to untie the knot seen before it.
+  bool expect_untangled = false;
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
   try {
     while (true) {
@@ -353,7 +368,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       const bool seen_unknot = seen.untangled_rigorous == knot::Verdict::kYes;
       // Seen untangled but one switched crossing from a knot: act on the crossings first.
       const bool doubtful = options.robust_untangled && !options.oracle_perception && seen_unknot &&
-                            !piled && !UntangledDespiteOneSwitch(seen);
+                            !piled && !expect_untangled && !UntangledDespiteOneSwitch(seen);
       const bool seen_untangled = seen_unknot && (options.oracle_perception || !piled) && !doubtful;
       if (seen_untangled) {
         if (options.confirm_untangled && !confirming && !options.oracle_perception) {
@@ -404,6 +419,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           continue;
         }
         step.action = a;
+        expect_untangled = options.trust_after_untying_move && MoveUntiesSeenKnot(seen, a);
         step.move_judgement = JudgeMove(a, seen, X_plan, truth, tolerance_m);
         step.move_correct = step.move_judgement == "correct";
         break;

@@ -68,6 +68,8 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   // The off-switch of the default --robust-untangled parses (exit 1 is the --seeds check, 2 a parse error).
   EXPECT_EQ(RunCli("experiment --trust-untangled --seeds 0").exit_code, 1);
   EXPECT_EQ(RunCli("untangle --trust-untangled").exit_code, 1);
+  EXPECT_EQ(RunCli("experiment --always-doubt --seeds 0").exit_code, 1);
+  EXPECT_EQ(RunCli("untangle --always-doubt").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --ropes silk").exit_code, 1);
 }
 
@@ -113,6 +115,7 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["episodes"], 1);
   EXPECT_EQ(j["robust_untangled"], true);  // the default; --trust-untangled turns it off
+  EXPECT_EQ(j["trust_after_untying_move"], true);  // the default; --always-doubt turns it off
   EXPECT_TRUE(j["by_rope"].contains("power"));
   for (const char* key : {"node_inference", "rope_inference", "move_inference", "move_execution", "untangled"})
     EXPECT_TRUE(j["average"].contains(key)) << key;

@@ -264,6 +264,36 @@ TEST(RobustUntangled, AnUnknotOneSwitchFromATrefoilIsDoubtedThreeKinksAreNot) {
   EXPECT_TRUE(UntangledDespiteOneSwitch(kinks));
 }
 
+// A move is "planned to untie" the knot seen when the diagram without its crossings is
+// untangled: taking a trefoil's crossings off a trefoil with a kink beyond it is; taking
+// the kink off is not; nothing is on a rope seen untangled or with labels it lacks.
+TEST(TrustAfterUntying, AMoveUntiesTheSeenKnotOnlyWhenWhatItLeavesIsUntangled) {
+  knot::RopeKnotSummary seen;  // O1 U2 O3 U1 O2 U3, then a kink O4 U4
+  const double over[4] = {0.1, 0.5, 0.3, 0.8}, under[4] = {0.4, 0.2, 0.6, 0.9};
+  for (int k = 0; k < 4; ++k) {
+    knot::RopeCrossing x;
+    x.label = k + 1;
+    x.s_over_m = over[k];
+    x.s_under_m = under[k];
+    x.sign = 1;
+    seen.crossings.push_back(x);
+  }
+  seen.untangled_rigorous = knot::AnalyzeOpenRope(knot::LabelledGaussCode(seen)).untangled_rigorous;
+  ASSERT_EQ(seen.untangled_rigorous, knot::Verdict::kNo);
+  manipulation::Action move;
+  move.removes = {1, 2, 3};
+  EXPECT_TRUE(MoveUntiesSeenKnot(seen, move));
+  move.removes = {4};
+  EXPECT_FALSE(MoveUntiesSeenKnot(seen, move));  // the trefoil is left
+  move.removes = {};
+  EXPECT_FALSE(MoveUntiesSeenKnot(seen, move));
+  move.removes = {1, 5};
+  EXPECT_FALSE(MoveUntiesSeenKnot(seen, move));  // no crossing 5
+  move.removes = {1, 2, 3};
+  seen.untangled_rigorous = knot::Verdict::kYes;
+  EXPECT_FALSE(MoveUntiesSeenKnot(seen, move));  // nothing to untie
+}
+
 TEST(PiledPoints, CountsRopePointsAboveTheHeightInRopeDiameters) {
   perception::PerceptionResult p;
   p.segments.rope_diameter_m = 0.01;

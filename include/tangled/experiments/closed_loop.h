@@ -33,6 +33,12 @@ bool TableWorkspace(const io::PointCloud& cloud, const Eigen::Isometry3d& X_WC, 
 // crossing's over/under switched (EpisodeOptions::robust_untangled).
 bool UntangledDespiteOneSwitch(const knot::RopeKnotSummary& seen);
 
+// True when `seen` is not untangled (rigorous test: no or undecided) and the diagram left
+// by removing the crossings `move` removes (its `removes` labels) is: the move was planned
+// to untie the knot seen (EpisodeOptions::trust_after_untying_move). False for a move
+// without crossings or with labels `seen` does not have.
+bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::Action& move);
+
 struct EpisodeOptions {
   // Moves executed at most (the paper's experiment allowed 5).
   int max_moves = 5;
@@ -65,6 +71,14 @@ struct EpisodeOptions {
   // wrong "untangled" stops 17 -> 4 of 50 (docs/RESULTS.md); false restores the plain
   // rule (the CLI's --trust-untangled).
   bool robust_untangled = true;
+  // ... except on the frames right after a move planned to untie the knot seen before it
+  // (MoveUntiesSeenKnot): the rope is then expected untangled, and a seen untangled rope is
+  // believed (still confirmed on a second frame and refused when piled). The loop carried
+  // straight over the end unties most overhands in one move, and the tangle it leaves
+  // (6-10 crossings, untangled on the truth) was doubted and acted on until it was knotted
+  // again; a two-knot rope, whose one move leaves a knot, keeps the doubt (held-out seed
+  // 9701, docs/RESULTS.md). false: the doubt everywhere (the CLI's --always-doubt).
+  bool trust_after_untying_move = true;
   // An ablation: decide on the simulator's truth instead of the perception (whether the
   // rope is untangled, and the candidate moves, planned on the true rope), so that the
   // moves are measured without perception's errors. Every frame is still perceived and
