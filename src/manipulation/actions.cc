@@ -91,6 +91,9 @@ class CandidateBuilder {
           partial.scales.clear();
           add(partial, on_plan[i], options_.partial_pull_scales);
         }
+    if (options_.reidemeister_first_on_unknot && summary_.knot == "unknot")
+      for (Action& a : actions)
+        if (a.type == MoveType::kNodeDeletion) a.rank_class = 2;
     const bool straight_first = options_.loop_over_end_straight_first;
     std::stable_sort(actions.begin(), actions.end(), [straight_first](const Action& a, const Action& b) {
       if (a.feasible != b.feasible) return a.feasible;

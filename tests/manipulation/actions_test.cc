@@ -67,6 +67,38 @@ TEST(CandidateActions, CurlGetsAReidemeisterIThatRemovesItsCrossing) {
   EXPECT_LT(apex.dot(drop), 0.0);
 }
 
+// On an unknot's diagram, with CandidateOptions::reidemeister_first_on_unknot, the moves
+// that drag an end or carry a loop over it (node deletions) come after the Reidemeister
+// moves, which cannot tie a knot; off, Γ orders them together.
+TEST(CandidateActions, ReidemeisterMovesFirstOnAnUnknotWhenAsked) {
+  const Polyline3 rope = BigonRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  ASSERT_EQ(summary.knot, "unknot");
+  CandidateOptions options = Options();
+  options.reidemeister_first_on_unknot = true;
+  const std::vector<Action> actions = CandidateActions(rope, summary, {}, options);
+  bool deletion_seen = false;
+  int reidemeister = 0, deletions = 0;
+  for (const Action& a : actions) {
+    if (!a.feasible) break;
+    if (a.type == MoveType::kNodeDeletion) {
+      deletion_seen = true;
+      ++deletions;
+      EXPECT_EQ(a.rank_class, 2);
+    } else {
+      EXPECT_FALSE(deletion_seen) << "a Reidemeister move after a node deletion";
+      ++reidemeister;
+    }
+  }
+  EXPECT_GT(reidemeister, 0);
+  EXPECT_GT(deletions, 0);
+  options.reidemeister_first_on_unknot = false;
+  for (const Action& a : CandidateActions(rope, summary, {}, options))
+    if (a.type == MoveType::kNodeDeletion && !a.loop_over_end) {
+      EXPECT_EQ(a.rank_class, 1);
+    }
+}
+
 TEST(CandidateActions, BigonGetsReidemeisterIIMovesOfEitherStrand) {
   const Polyline3 rope = BigonRope();
   const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);

@@ -192,6 +192,12 @@ struct CandidateOptions {
   // ratio (the cinquefoil's end pieces are 0.55-0.9 of its loop). Empty (the default):
   // none; {"5_1"} untied neither dev cinquefoil it was tried on.
   std::vector<std::string> loop_over_end_first_any_ratio_knots = {};
+  // On a rope whose knot type is the unknot (the closed loop acts on one when it doubts a
+  // seen unknot, EpisodeOptions::robust_untangled), the node deletions (pulls and loops
+  // carried over an end) come after the Reidemeister moves (rank_class 2): a move that
+  // drags an end or carries a loop over it can tie the knot again, as the moves after
+  // an untying first move did on held-out seed 9701 (docs/EXPERIMENTS.md). Off by default.
+  bool reidemeister_first_on_unknot = false;
   double loop_over_end_lift_m = 0.05;
   // Where the tip is held: this many rope diameters from the end.
   double loop_over_end_hold_diameters = 1.5;
