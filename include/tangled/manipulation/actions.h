@@ -196,7 +196,8 @@ struct CandidateOptions {
   // seen unknot, EpisodeOptions::robust_untangled), the node deletions (pulls and loops
   // carried over an end) come after the Reidemeister moves (rank_class 2): a move that
   // drags an end or carries a loop over it can tie the knot again, as the moves after
-  // an untying first move did on held-out seed 9701 (docs/EXPERIMENTS.md). Off by default.
+  // an untying first move did on held-out seed 9701 (docs/EXPERIMENTS.md). Off by default:
+  // perceiving on dev seed 759 (configurations 1-3) it untangled 10 of 15 against 12 of 15.
   bool reidemeister_first_on_unknot = false;
   double loop_over_end_lift_m = 0.05;
   // Where the tip is held: this many rope diameters from the end.
