@@ -141,18 +141,28 @@ bool TableWorkspace(const io::PointCloud& cloud, const Eigen::Isometry3d& X_WC, 
   return ((*hi - *lo).array() > 0.05).all();
 }
 
+namespace {
+
+// The rigorous test's verdict on an open rope's code is yes (the verdict only, not the
+// optimal plan).
+bool RigorouslyUntangled(const knot::GaussCode& code) {
+  knot::PlanOptions no_plan;
+  no_plan.max_states = 1;
+  return knot::AnalyzeOpenRope(code, no_plan).untangled_rigorous == knot::Verdict::kYes;
+}
+
+}  // namespace
+
 bool UntangledDespiteOneSwitch(const knot::RopeKnotSummary& seen) {
   if (seen.untangled_rigorous != knot::Verdict::kYes) return false;
   const knot::GaussCode code = knot::LabelledGaussCode(seen);
   if (code.NumCrossings() < 3) return true;  // no knot has fewer than three crossings
-  knot::PlanOptions no_plan;
-  no_plan.max_states = 1;  // the verdict only, not the optimal plan
   for (int c = 0; c < code.NumCrossings(); ++c) {
     knot::GaussCode switched = code;
     for (knot::Visit& v : switched.visits)
       if (v.crossing == c) v.over = !v.over;
     switched.signs[c] = -switched.signs[c];
-    if (knot::AnalyzeOpenRope(switched, no_plan).untangled_rigorous != knot::Verdict::kYes) return false;
+    if (!RigorouslyUntangled(switched)) return false;
   }
   return true;
 }
@@ -165,9 +175,7 @@ bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::A
     if (label < 1 || label > code.NumCrossings()) return false;
     ids.push_back(label - 1);
   }
-  knot::PlanOptions no_plan;
-  no_plan.max_states = 1;  // the verdict only, not the optimal plan
-  return knot::AnalyzeOpenRope(knot::RemoveCrossings(code, ids), no_plan).untangled_rigorous == knot::Verdict::kYes;
+  return RigorouslyUntangled(knot::RemoveCrossings(code, ids));
 }
 
 int PiledPoints(const perception::PerceptionResult& perceived, double height_diameters) {
