@@ -112,9 +112,8 @@ struct UntangleCliOptions {
   std::uint64_t seed = 0;
   int max_moves = 5;
   bool json = false;
-  bool oracle = false;
-  bool robust_untangled = true;
-  bool trust_after_untying = true;
+  // The loop's decision flags (add_loop_flags) bind here; the defaults are the library's.
+  experiments::EpisodeOptions loop;
 };
 
 // One progress line per step, on stderr.
@@ -144,11 +143,8 @@ sim::SceneSpec SpecOf(const UntangleCliOptions& o) {
 int RunUntangle(const UntangleCliOptions& o, bool demo) {
   const sim::SceneSpec spec = SpecOf(o);
   const Models models = LoadModels(o.model);
-  experiments::EpisodeOptions options;
+  experiments::EpisodeOptions options = o.loop;
   options.max_moves = o.max_moves;
-  options.oracle_perception = o.oracle;
-  options.robust_untangled = o.robust_untangled;
-  options.trust_after_untying_move = o.trust_after_untying;
   options.keep_figures = !o.out.empty();
   if (!o.frames.empty()) {
     CreateFolder(o.frames, "frames");
@@ -191,9 +187,8 @@ struct ExperimentCliOptions {
   int jobs = 2;
   int max_moves = 5;
   bool json = false;
-  bool oracle = false;
-  bool robust_untangled = true;
-  bool trust_after_untying = true;
+  // The loop's decision flags (add_loop_flags) bind here; the defaults are the library's.
+  experiments::EpisodeOptions loop;
 };
 
 int RunExperiment(const ExperimentCliOptions& o) {
@@ -204,12 +199,9 @@ int RunExperiment(const ExperimentCliOptions& o) {
   if (!o.out.empty()) CreateFolder(o.out, "output");
   if (!o.frames.empty()) CreateFolder(o.frames, "frames");
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
-  experiments::EpisodeOptions options;
+  experiments::EpisodeOptions options = o.loop;
   options.max_moves = o.max_moves;
   options.frames_dir = o.frames;
-  options.oracle_perception = o.oracle;
-  options.robust_untangled = o.robust_untangled;
-  options.trust_after_untying_move = o.trust_after_untying;
   std::vector<experiments::EpisodeResult> episodes(cells.size());
   ParallelFor(cells.size(), o.jobs, "experiment", true, [&](std::size_t i) {
     experiments::EpisodeOptions episode = options;
@@ -223,11 +215,11 @@ int RunExperiment(const ExperimentCliOptions& o) {
   table["seed"] = o.seed;
   table["seeds_per_cell"] = o.seeds;
   table["max_moves"] = o.max_moves;
-  table["oracle_perception"] = o.oracle;
-  table["robust_untangled"] = o.robust_untangled;
-  table["trust_after_untying_move"] = o.trust_after_untying;
+  table["oracle_perception"] = o.loop.oracle_perception;
+  table["robust_untangled"] = o.loop.robust_untangled;
+  table["trust_after_untying_move"] = o.loop.trust_after_untying_move;
   const std::string markdown =
-      std::string(o.oracle ? "Moves decided and planned on the true rope (--oracle-perception).\n\n" : "") +
+      std::string(o.loop.oracle_perception ? "Moves decided and planned on the true rope (--oracle-perception).\n\n" : "") +
       experiments::Table3Markdown(episodes);
   if (!o.out.empty()) {
     const std::filesystem::path out = o.out;
@@ -394,15 +386,15 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->callback([o, &action] { action = [o] { return RunPlan(*o); }; });
   }
   // The closed loop's decision flags, the same on `untangle` and `experiment`.
-  auto add_loop_flags = [](CLI::App* cmd, bool* oracle, bool* robust_untangled, bool* trust_after_untying) {
-    cmd->add_flag("--oracle-perception", *oracle,
+  auto add_loop_flags = [](CLI::App* cmd, experiments::EpisodeOptions* loop) {
+    cmd->add_flag("--oracle-perception", loop->oracle_perception,
                   "ablation: decide and plan on the simulator's true rope instead of the perceived one "
                   "(perception is still run and judged)");
-    cmd->add_flag("--robust-untangled,!--trust-untangled", *robust_untangled,
+    cmd->add_flag("--robust-untangled,!--trust-untangled", loop->robust_untangled,
                   "(the default) believe a perceived untangled rope with 3 or more crossings only if it stays "
                   "untangled with any one crossing switched, otherwise act on its crossings; "
                   "--trust-untangled believes every perceived untangled rope");
-    cmd->add_flag("--trust-after-untying,!--always-doubt", *trust_after_untying,
+    cmd->add_flag("--trust-after-untying,!--always-doubt", loop->trust_after_untying_move,
                   "(the default) right after a move planned to untie the knot seen before it, believe a "
                   "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");
   };
@@ -423,7 +415,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     auto* curve = cmd->add_option("--curve", o->curve, "a rope curve: CSV of x,y,z rows in meters, end A to end B");
     knot->excludes(curve);
     add_episode_options(cmd, o.get());
-    add_loop_flags(cmd, &o->oracle, &o->robust_untangled, &o->trust_after_untying);
+    add_loop_flags(cmd, &o->loop);
     cmd->add_option("--out", o->out, "write the HTML report (report.html + images) and episode.json here");
     cmd->add_flag("--json", o->json, "print the episode as one JSON object");
     cmd->callback([o, &action] { action = [o] { return RunUntangle(*o, false); }; });
@@ -439,7 +431,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--frames", o->frames,
                     "also write every perceived frame with its truth here, as a `tangled dataset` folder "
                     "(~6 MB per frame) for `tangled eval`");
-    add_loop_flags(cmd, &o->oracle, &o->robust_untangled, &o->trust_after_untying);
+    add_loop_flags(cmd, &o->loop);
     cmd->add_flag("--json", o->json, "print Table III as JSON");
     cmd->callback([o, &action] { action = [o] { return RunExperiment(*o); }; });
   }
