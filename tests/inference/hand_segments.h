@@ -7,22 +7,25 @@
 
 namespace tangled::inference::testing {
 
+// A straight segment from a to b, its heights all the centre's.
+inline perception::Segment SegmentBetween(const Vec3& a, const Vec3& b) {
+  perception::Segment s;
+  s.a_W = a;
+  s.b_W = b;
+  s.center_W = (a + b) / 2;
+  s.direction_W = (b - a).normalized();
+  s.length_m = (b - a).norm();
+  s.height_m = s.height_a_m = s.height_b_m = s.center_W.z();
+  return s;
+}
+
 // `count` segments along the x axis: segment i spans [i cm, i cm + 8 mm], 2 mm gaps,
 // rope diameter 6 mm. Outliers (if any) follow, far off the line.
 inline perception::SegmentSet Line(int count, int outliers = 0) {
   perception::SegmentSet set;
   set.rope_diameter_m = 0.006;
   set.segment_length_m = 0.008;
-  auto add = [&](const Vec3& a, const Vec3& b) {
-    perception::Segment s;
-    s.a_W = a;
-    s.b_W = b;
-    s.center_W = (a + b) / 2;
-    s.direction_W = (b - a).normalized();
-    s.length_m = (b - a).norm();
-    s.height_m = s.height_a_m = s.height_b_m = a.z();
-    set.segments.push_back(s);
-  };
+  auto add = [&](const Vec3& a, const Vec3& b) { set.segments.push_back(SegmentBetween(a, b)); };
   for (int i = 0; i < count; ++i) add(Vec3(0.01 * i, 0, 0.006), Vec3(0.01 * i + 0.008, 0, 0.006));
   for (int k = 0; k < outliers; ++k)
     add(Vec3(0.02 * k, 0.15, 0.006), Vec3(0.02 * k + 0.005, 0.153, 0.006));

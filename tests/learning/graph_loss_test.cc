@@ -41,16 +41,7 @@ LabelledScene PathScene(const std::vector<Vec2>& corners, Height height_m, int o
   auto& set = scene.perception.segments;
   set.rope_diameter_m = 0.006;
   set.segment_length_m = 0.008;
-  auto add = [&set](const Vec3& a, const Vec3& b) {
-    perception::Segment seg;
-    seg.a_W = a;
-    seg.b_W = b;
-    seg.center_W = (a + b) / 2;
-    seg.direction_W = (b - a).normalized();
-    seg.length_m = (b - a).norm();
-    seg.height_m = seg.height_a_m = seg.height_b_m = seg.center_W.z();
-    set.segments.push_back(seg);
-  };
+  auto add = [&set](const Vec3& a, const Vec3& b) { set.segments.push_back(inference::testing::SegmentBetween(a, b)); };
   const int pieces = static_cast<int>(std::floor(arc.back() / 0.01 + 1e-9));
   for (int i = 0; i < pieces; ++i) {
     add(at(0.01 * i), at(0.01 * i + 0.008));
