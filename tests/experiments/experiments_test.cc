@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <set>
+#include <tuple>
 
 #include "tangled/core/error.h"
 #include "tangled/experiments/closed_loop.h"
@@ -136,6 +137,57 @@ TEST(Table3, PoolsStepsAndEpisodesAsThePaperDefinesThem) {
   EXPECT_TRUE(j["by_rope"].contains("hose"));
   EXPECT_TRUE(j["paper"].contains("average"));
   EXPECT_NE(Table3Markdown(episodes).find("| hose | 1 |"), std::string::npos);
+}
+
+TEST(Table3, WilsonIntervalMatchesTheClosedForm) {
+  // 27 of 50: p = 0.54, the interval (p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n).
+  auto [low, high] = WilsonInterval95(27, 50);
+  EXPECT_NEAR(low, 0.4040, 5e-4);
+  EXPECT_NEAR(high, 0.6703, 5e-4);
+  // All or none of 5 still leaves a wide interval, never outside [0, 1].
+  std::tie(low, high) = WilsonInterval95(0, 5);
+  EXPECT_DOUBLE_EQ(low, 0.0);
+  EXPECT_NEAR(high, 0.4345, 5e-4);
+  std::tie(low, high) = WilsonInterval95(5, 5);
+  EXPECT_NEAR(low, 0.5655, 5e-4);
+  EXPECT_DOUBLE_EQ(high, 1.0);
+  std::tie(low, high) = WilsonInterval95(0, 0);
+  EXPECT_DOUBLE_EQ(low, 0.0);
+  EXPECT_DOUBLE_EQ(high, 1.0);
+}
+
+TEST(Table3, BreaksTheEpisodesDownByConfigurationAndCountsWrongStops) {
+  std::vector<EpisodeResult> episodes = {
+      Episode("nylon", true, 1, 1, {{5, 5}, {2, 2}}, 1, 1),
+      Episode("hose", false, 2, 2, {{4, 6}, {3, 4}, {2, 2}}, 1, 2),
+      Episode("hose", true, 3, 2, {{6, 6}, {4, 6}, {4, 4}, {2, 2}}, 3, 2),
+  };
+  for (EpisodeResult& e : episodes) e.configuration = 8, e.configuration_name = "granny";
+  episodes[0].configuration = 1, episodes[0].configuration_name = "loose overhand";
+  episodes[1].perceived_untangled = true;  // stopped as untangled, but the true rope is not
+  const std::vector<Table3Row> rows = Table3ByConfiguration(episodes);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].name, "1 loose overhand");
+  EXPECT_EQ(rows[0].configuration, 1);
+  EXPECT_EQ(rows[1].name, "8 granny");
+  EXPECT_EQ(rows[1].episodes, 2);
+  EXPECT_EQ(rows[1].untangled_episodes, 1);
+  EXPECT_EQ(rows[1].wrong_untangled_stops, 1);
+  EXPECT_NEAR(rows[1].steps, 3.0, 1e-12);
+  EXPECT_EQ(rows[2].name, "average");
+  EXPECT_EQ(rows[2].wrong_untangled_stops, 1);
+  EXPECT_EQ(Table3(episodes).back().wrong_untangled_stops, 1);
+  const auto [low, high] = WilsonInterval95(2, 3);
+  EXPECT_DOUBLE_EQ(rows[2].untangled_ci95_low, low);
+  EXPECT_DOUBLE_EQ(rows[2].untangled_ci95_high, high);
+  const nlohmann::json j = Table3Json(episodes);
+  EXPECT_EQ(j["by_configuration"]["8"]["name"], "8 granny");
+  EXPECT_EQ(j["by_configuration"]["8"]["episodes"], 2);
+  EXPECT_EQ(j["average"]["wrong_untangled_stops"], 1);
+  EXPECT_DOUBLE_EQ(j["average"]["untangled_ci95"][0].get<double>(), low);
+  const std::string markdown = Table3Markdown(episodes);
+  EXPECT_NE(markdown.find("Untangled 2 of 3"), std::string::npos);
+  EXPECT_NE(markdown.find("| 8 granny | 2 | 1 (50.0 %) |"), std::string::npos);
 }
 
 TEST(EpisodeOptions, InvalidOptionsNameTheField) {
