@@ -1,10 +1,12 @@
 // plan, untangle, experiment and demo: choosing untangling actions for a cloud, and the
 // closed loop (perceive -> choose -> execute in the simulator -> repeat) of the paper's
 // §VII-B, one episode or the whole Table III.
+#include <algorithm>
 #include <array>
 #include <map>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -13,6 +15,7 @@
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
 #include "tangled/core/parallel.h"
+#include "tangled/core/version.h"
 #include "tangled/experiments/action_trials.h"
 #include "tangled/experiments/closed_loop.h"
 #include "tangled/experiments/report.h"
@@ -187,26 +190,105 @@ struct ExperimentCliOptions {
   int jobs = 2;
   int max_moves = 5;
   bool json = false;
+  bool resume = false;
   // The loop's decision flags (add_loop_flags) bind here; the defaults are the library's.
   experiments::EpisodeOptions loop;
 };
+
+// What decides an episode's outcome besides its cell: a run is resumed only with the same.
+nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
+  return {{"version", Version()},
+          {"seed", o.seed},
+          {"max_moves", o.max_moves},
+          {"model", o.model.empty() ? std::string("built in") : o.model},
+          {"model_hash", o.model.empty() ? std::string() : std::to_string(std::hash<std::string>{}(ReadFile(o.model)))},
+          {"oracle_perception", o.loop.oracle_perception},
+          {"robust_untangled", o.loop.robust_untangled},
+          {"trust_after_untying_move", o.loop.trust_after_untying_move}};
+}
+
+// OUT/episodes/<rope>-<NN-knot>-<k>.json: each episode as soon as it has finished.
+std::filesystem::path EpisodeFile(const std::string& out, const GridCell& cell) {
+  std::string name = cell.Folder();
+  for (char& c : name)
+    if (c == '/') c = '-';
+  return std::filesystem::path(out) / "episodes" / (name + ".json");
+}
+
+// The episodes of `cells` already finished in o.out by a run with the same fingerprint
+// (--resume); throws tangled::Error when there is no such run or a file does not fit.
+std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vector<GridCell>& cells,
+                                 std::vector<experiments::EpisodeResult>* episodes) {
+  const std::filesystem::path run_file = std::filesystem::path(o.out) / "run.json";
+  if (!std::filesystem::exists(run_file))
+    throw Error("--resume: " + run_file.string() + " does not exist (no experiment was started with --out there)");
+  nlohmann::json run;
+  try {
+    run = nlohmann::json::parse(ReadFile(run_file));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(run_file.string() + ": not valid JSON (" + e.what() + ")");
+  }
+  const nlohmann::json fingerprint = RunFingerprint(o);
+  for (const auto& [key, value] : fingerprint.items()) {
+    if (!run.contains(key) || run[key] != value)
+      throw Error("--resume: " + o.out + " was run with " + key + " = " + (run.contains(key) ? run[key].dump() : "?") +
+                  ", this run has " + value.dump());
+  }
+  std::vector<bool> done(cells.size(), false);
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const std::filesystem::path file = EpisodeFile(o.out, cells[i]);
+    if (!std::filesystem::exists(file)) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(ReadFile(file));
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
+    }
+    experiments::EpisodeResult e = experiments::EpisodeFromJson(j, file.string());
+    const sim::SceneSpec spec = cells[i].Spec(o.seed);
+    if (e.rope != sim::ToString(spec.rope) || e.configuration != spec.configuration || e.seed != spec.seed)
+      throw Error(file.string() + ": holds another episode (" + e.rope + ", configuration " +
+                  std::to_string(e.configuration) + ", seed " + std::to_string(e.seed) + ") than its cell");
+    (*episodes)[i] = std::move(e);
+    done[i] = true;
+  }
+  return done;
+}
 
 int RunExperiment(const ExperimentCliOptions& o) {
   if (o.seeds < 1 || o.seeds > 1000) throw Error("--seeds " + std::to_string(o.seeds) + " must be in 1..1000");
   if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
   if (o.max_moves < 0 || o.max_moves > 100) throw Error("--max-moves " + std::to_string(o.max_moves) + " must be in 0..100");
+  if (o.resume && o.out.empty()) throw Error("--resume needs --out DIR, the folder of the run to resume");
   const Models models = LoadModels(o.model);
-  if (!o.out.empty()) CreateFolder(o.out, "output");
-  if (!o.frames.empty()) CreateFolder(o.frames, "frames");
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
+  std::vector<experiments::EpisodeResult> episodes(cells.size());
+  std::vector<bool> done(cells.size(), false);
+  if (o.resume) {
+    done = ResumeEpisodes(o, cells, &episodes);
+    std::cerr << "resuming " << o.out << ": " << std::count(done.begin(), done.end(), true) << " of " << cells.size()
+              << " episodes already finished\n";
+  } else if (!o.out.empty()) {
+    CreateFolder(o.out, "output");
+    std::filesystem::remove_all(std::filesystem::path(o.out) / "episodes");  // a new run's episodes only
+    WriteFileAtomically(std::filesystem::path(o.out) / "run.json", RunFingerprint(o).dump(1) + "\n");
+  }
+  if (!o.out.empty()) CreateFolder((std::filesystem::path(o.out) / "episodes").string(), "episodes");
+  if (!o.frames.empty()) CreateFolder(o.frames, "frames");
   experiments::EpisodeOptions options = o.loop;
   options.max_moves = o.max_moves;
   options.frames_dir = o.frames;
-  std::vector<experiments::EpisodeResult> episodes(cells.size());
-  ParallelFor(cells.size(), o.jobs, "experiment", true, [&](std::size_t i) {
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < cells.size(); ++i)
+    if (!done[i]) todo.push_back(i);
+  ParallelFor(todo.size(), o.jobs, "experiment", true, [&](std::size_t k) {
+    const std::size_t i = todo[k];
     experiments::EpisodeOptions episode = options;
     episode.frames_prefix = cells[i].Folder();
     episodes[i] = experiments::RunEpisode(cells[i].Spec(o.seed), models.inference, models.actions, episode);
+    // Saved at once, so that an interrupted run loses at most the episodes in progress.
+    if (!o.out.empty())
+      WriteFileAtomically(EpisodeFile(o.out, cells[i]), experiments::EpisodeJson(episodes[i]).dump(1) + "\n");
     return episodes[i].rope + " " + std::to_string(episodes[i].configuration) +
            (episodes[i].untangled ? " untangled" : " not untangled");
   });
@@ -427,7 +509,12 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     AddGridOptions(cmd, &o->seeds, &o->seed, &o->ropes, &o->knots, &o->jobs);
     cmd->add_option("--max-moves", o->max_moves, "moves allowed per episode (default 5)");
     cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
-    cmd->add_option("--out", o->out, "write table3.md, table3.json and episodes.json here");
+    cmd->add_option("--out", o->out,
+                    "write table3.md, table3.json and episodes.json here (and, as each finishes, "
+                    "episodes/<rope>-<NN-knot>-<k>.json; a run without --resume starts them afresh)");
+    cmd->add_flag("--resume", o->resume,
+                  "continue the interrupted run in --out: keep its finished episodes, run the rest "
+                  "(refused unless seed, max moves, model and loop flags are the same)");
     cmd->add_option("--frames", o->frames,
                     "also write every perceived frame with its truth here, as a `tangled dataset` folder "
                     "(~6 MB per frame) for `tangled eval`");

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <set>
 #include <sstream>
+#include <type_traits>
+#include <utility>
 
 #include "tangled/core/error.h"
 #include "tangled/core/polyline.h"
@@ -556,6 +558,120 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
           {"stop_reason", e.stop_reason},
           {"wall_s", e.wall_s},
           {"steps", steps}};
+}
+
+namespace {
+
+// Typed access to the fields of a saved episode; every failure names `where` and the key.
+class JsonReader {
+ public:
+  JsonReader(const nlohmann::json& j, std::string where) : j_(j), where_(std::move(where)) {
+    if (!j_.is_object()) throw Error(where_ + " is not a JSON object");
+  }
+  const nlohmann::json& Get(const char* key) const {
+    if (!j_.contains(key)) throw Error(where_ + ": no \"" + std::string(key) + "\"");
+    return j_[key];
+  }
+  template <typename T>
+  T As(const char* key) const {
+    const nlohmann::json& v = Get(key);
+    const bool ok = std::is_same_v<T, bool>          ? v.is_boolean()
+                    : std::is_same_v<T, std::string> ? v.is_string()
+                    : std::is_integral_v<T>          ? v.is_number_integer()
+                                                     : v.is_number();
+    if (!ok) throw Error(where_ + ": \"" + std::string(key) + "\" has the wrong type");
+    return v.get<T>();
+  }
+  JsonReader Object(const char* key) const { return JsonReader(Get(key), where_ + "." + key); }
+  knot::Verdict Verdict(const char* key) const {
+    const std::string v = As<std::string>(key);
+    for (knot::Verdict k : {knot::Verdict::kYes, knot::Verdict::kNo, knot::Verdict::kUndecided})
+      if (v == knot::ToString(k)) return k;
+    throw Error(where_ + ": \"" + std::string(key) + "\" is '" + v + "', not yes, no or undecided");
+  }
+  const std::string& where() const { return where_; }
+  bool Has(const char* key) const { return j_.contains(key); }
+
+ private:
+  const nlohmann::json& j_;
+  std::string where_;
+};
+
+StepRecord StepFromJson(const JsonReader& r) {
+  StepRecord s;
+  s.index = r.As<int>("index");
+  s.frame = r.As<int>("frame");
+  s.move = r.As<int>("move");
+  s.perception_status = r.As<std::string>("perception");
+  const JsonReader perceived = r.Object("perceived"), truth = r.Object("true");
+  s.perceived_crossings = perceived.As<int>("crossings");
+  s.perceived_gauss_code = perceived.As<std::string>("gauss_code");
+  s.perceived_knot = perceived.As<std::string>("knot");
+  s.perceived_untangled = perceived.Verdict("untangled");
+  s.true_crossings = truth.As<int>("crossings");
+  s.true_gauss_code = truth.As<std::string>("gauss_code");
+  s.true_knot = truth.As<std::string>("knot");
+  s.true_untangled = truth.Verdict("untangled");
+  s.match.nodes_right = r.As<int>("nodes_right");
+  s.match.nodes_total = r.As<int>("nodes_total");
+  s.match.int_graph = r.As<bool>("int_graph");
+  s.infer_ms = r.As<double>("infer_ms");
+  s.piled_points = r.As<int>("piled_points");
+  s.frame_folder = r.As<std::string>("frame_folder");
+  s.decision = r.As<std::string>("decision");
+  s.candidates = r.As<int>("candidates");
+  s.attempts = r.As<int>("attempts");
+  s.refusals = r.As<int>("refusals");
+  if (r.Has("first_refusal")) s.first_refusal = r.As<std::string>("first_refusal");
+  if (r.Has("action")) {
+    s.action = manipulation::ActionFromJson(r.Get("action"), r.where() + ".action");
+    s.move_correct = r.As<bool>("move_correct");
+    s.move_judgement = r.As<std::string>("move_judgement");
+    s.execution_ok = r.As<bool>("executed_ok");
+    s.true_crossings_after = r.As<int>("true_crossings_after");
+    const JsonReader outcome = r.Object("outcome");
+    const std::string status = outcome.As<std::string>("status");
+    bool known = false;
+    for (sim::ActionStatus k : {sim::ActionStatus::kNotRun, sim::ActionStatus::kRefused, sim::ActionStatus::kExecuted})
+      if (status == sim::ToString(k)) s.outcome.status = k, known = true;
+    if (!known) throw Error(outcome.where() + ": \"status\" '" + status + "' is unknown");
+    s.outcome.grasp_slipped = outcome.As<bool>("grasp_slipped");
+    s.outcome.target_reached = outcome.As<bool>("target_reached");
+    s.outcome.drop_error_m = outcome.As<double>("drop_error_m");
+    s.outcome.rope_in_view = outcome.As<bool>("rope_in_view");
+    s.outcome.settled = outcome.As<bool>("settled");
+  }
+  return s;
+}
+
+}  // namespace
+
+EpisodeResult EpisodeFromJson(const nlohmann::json& json, const std::string& where) {
+  const JsonReader r(json, where);
+  EpisodeResult e;
+  e.rope = r.As<std::string>("rope");
+  e.configuration = r.As<int>("configuration");
+  e.configuration_name = r.As<std::string>("configuration_name");
+  e.difficulty = r.As<std::string>("difficulty");
+  e.seed = r.As<std::uint64_t>("seed");
+  const JsonReader initial = r.Object("initial"), final_state = r.Object("final");
+  e.initial_knot = initial.As<std::string>("knot");
+  e.initial_gauss_code = initial.As<std::string>("gauss_code");
+  e.initial_crossings = initial.As<int>("crossings");
+  e.optimal_moves = r.As<int>("optimal_moves");
+  e.moves = r.As<int>("moves");
+  e.untangled = r.As<bool>("untangled");
+  e.untangled_paper = r.As<bool>("untangled_paper");
+  e.perceived_untangled = r.As<bool>("perceived_untangled");
+  e.final_knot = final_state.As<std::string>("knot");
+  e.final_gauss_code = final_state.As<std::string>("gauss_code");
+  e.stop_reason = r.As<std::string>("stop_reason");
+  e.wall_s = r.As<double>("wall_s");
+  const nlohmann::json& steps = r.Get("steps");
+  if (!steps.is_array()) throw Error(where + ": \"steps\" is not a list");
+  for (std::size_t i = 0; i < steps.size(); ++i)
+    e.steps.push_back(StepFromJson(JsonReader(steps[i], where + ".steps[" + std::to_string(i) + "]")));
+  return e;
 }
 
 }  // namespace tangled::experiments

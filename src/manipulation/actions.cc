@@ -622,4 +622,73 @@ std::vector<Action> CandidateActions(const Polyline3& rope_W, const knot::RopeKn
   return CandidateBuilder(rope_W, summary, model, options).Build();
 }
 
+Action ActionFromJson(const nlohmann::json& j, const std::string& where) {
+  auto field = [&](const char* key) -> const nlohmann::json& {
+    if (!j.is_object() || !j.contains(key)) throw Error(where + ": the action has no \"" + std::string(key) + "\"");
+    return j[key];
+  };
+  auto number = [&](const char* key) {
+    const nlohmann::json& v = field(key);
+    if (!v.is_number() || !std::isfinite(v.get<double>()))
+      throw Error(where + ": the action's \"" + std::string(key) + "\" is not a finite number");
+    return v.get<double>();
+  };
+  auto point = [&](const char* key, int size) {
+    const nlohmann::json& v = field(key);
+    if (!v.is_array() || static_cast<int>(v.size()) != size)
+      throw Error(where + ": the action's \"" + std::string(key) + "\" is not " + std::to_string(size) + " numbers");
+    Eigen::VectorXd out(size);
+    for (int i = 0; i < size; ++i) {
+      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
+        throw Error(where + ": the action's \"" + std::string(key) + "\" is not " + std::to_string(size) + " numbers");
+      out[i] = v[i].get<double>();
+    }
+    return out;
+  };
+  Action a;
+  const nlohmann::json& type = field("type");
+  bool known = false;
+  for (MoveType t : {MoveType::kReidemeisterI, MoveType::kReidemeisterII, MoveType::kNodeDeletion})
+    if (type.is_string() && type.get<std::string>() == ToString(t)) a.type = t, known = true;
+  if (!known) throw Error(where + ": the action's \"type\" is not reidemeister_1, reidemeister_2 or node_deletion");
+  const nlohmann::json& removes = field("removes");
+  if (!removes.is_array()) throw Error(where + ": the action's \"removes\" is not a list of crossing labels");
+  for (const auto& label : removes) {
+    if (!label.is_number_integer()) throw Error(where + ": the action's \"removes\" is not a list of crossing labels");
+    a.removes.push_back(label.get<int>());
+  }
+  a.pick_W = point("pick_m", 3);
+  a.hold_W = point("hold_m", 3);
+  a.drop_xy_m = point("drop_m", 2);
+  a.pick_s_m = number("pick_s_m");
+  a.hold_s_m = number("hold_s_m");
+  a.lift_height_m = number("lift_m");
+  a.hold_lift_m = number("hold_lift_m");
+  a.score = number("score");
+  const Eigen::VectorXd chi_values = point("chi", kNumActionFeatures);
+  for (int i = 0; i < kNumActionFeatures; ++i) a.chi[i] = chi_values[i];
+  if (!field("feasible").is_boolean() || !field("loop_over_end").is_boolean())
+    throw Error(where + ": the action's \"feasible\" and \"loop_over_end\" must be true or false");
+  a.feasible = j["feasible"].get<bool>();
+  a.loop_over_end = j["loop_over_end"].get<bool>();
+  a.drop_rotation_rad = number("drop_rotation_rad");
+  if (j.contains("via_m")) {
+    if (!j["via_m"].is_array()) throw Error(where + ": the action's \"via_m\" is not a list of points");
+    for (const auto& v : j["via_m"]) {
+      if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
+        throw Error(where + ": the action's \"via_m\" is not a list of points");
+      a.via_xy_m.emplace_back(v[0].get<double>(), v[1].get<double>());
+    }
+  }
+  if (j.contains("end")) {
+    const nlohmann::json& end = j["end"];
+    if (!end.is_string() || (end.get<std::string>() != "A" && end.get<std::string>() != "B"))
+      throw Error(where + ": the action's \"end\" is not \"A\" or \"B\"");
+    a.end = end.get<std::string>()[0];
+  }
+  if (j.contains("infeasible_reason") && j["infeasible_reason"].is_string())
+    a.infeasible_reason = j["infeasible_reason"].get<std::string>();
+  return a;
+}
+
 }  // namespace tangled::manipulation

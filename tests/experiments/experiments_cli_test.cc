@@ -119,7 +119,21 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   EXPECT_TRUE(j["by_rope"].contains("power"));
   for (const char* key : {"node_inference", "rope_inference", "move_inference", "move_execution", "untangled"})
     EXPECT_TRUE(j["average"].contains(key)) << key;
-  EXPECT_EQ(CountFiles(dir), 3);  // table3.md, table3.json, episodes.json; no temporaries
+  // table3.md, table3.json, episodes.json, run.json and episodes/ (one file per finished
+  // episode); no temporaries.
+  EXPECT_EQ(CountFiles(dir), 5);
+  EXPECT_EQ(CountFiles(dir / "episodes"), 1);
+  EXPECT_TRUE(std::filesystem::exists(dir / "episodes" / "power-04-figure-eight-0.json"));
+
+  // Resumed, the finished episode is read back, not run again: the same table.
+  const auto resumed = RunCli("experiment --ropes power --knots 4 --max-moves 1 --json --resume --out " + dir.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("1 of 1 episodes already finished"), std::string::npos) << resumed.err;
+  EXPECT_EQ(nlohmann::json::parse(resumed.out), j);
+  // A run with other options is not resumed into it.
+  const auto other = RunCli("experiment --ropes power --knots 4 --max-moves 2 --resume --out " + dir.string());
+  EXPECT_EQ(other.exit_code, 1);
+  EXPECT_NE(other.err.find("max_moves = 1, this run has 2"), std::string::npos) << other.err;
 
   // Every perceived frame was written as a dataset scene that `tangled eval` reads.
   const nlohmann::json episodes = nlohmann::json::parse(ReadFile(dir / "episodes.json"));

@@ -190,6 +190,62 @@ TEST(Table3, BreaksTheEpisodesDownByConfigurationAndCountsWrongStops) {
   EXPECT_NE(markdown.find("| 8 granny | 2 | 1 (50.0 %) |"), std::string::npos);
 }
 
+TEST(EpisodeJson, ReadsBackWhatItWrites) {
+  EpisodeResult e = Episode("manila", false, 2, 2, {{4, 6}, {3, 4}, {2, 2}}, 1, 2);
+  e.configuration = 8;
+  e.configuration_name = "granny";
+  e.difficulty = "hard";
+  e.seed = 18446744073709551557ull;  // a derived cell seed uses all 64 bits
+  e.initial_knot = "3_1#3_1";
+  e.final_knot = "3_1";
+  e.stop_reason = "move limit";
+  e.perceived_untangled = true;
+  e.steps[0].perceived_untangled = knot::Verdict::kNo;
+  e.steps[1].true_untangled = knot::Verdict::kYes;
+  e.steps[1].decision = "confirm untangled";
+  Action& a = *e.steps[0].action;
+  a.type = MoveType::kReidemeisterII;
+  a.removes = {2, 3};
+  a.pick_W = Vec3(0.1, -0.2, 0.01);
+  a.drop_xy_m = Vec2(0.3, 0.4);
+  a.via_xy_m = {Vec2(0.2, 0.1)};
+  a.chi[2] = 0.75;
+  Action& b = *e.steps[1].action;
+  b.end = 'B';
+  b.loop_over_end = true;
+  b.feasible = false;
+  b.infeasible_reason = "stretch";
+  e.steps[1].outcome.status = sim::ActionStatus::kExecuted;
+  e.steps[1].outcome.drop_error_m = 0.012;
+  const nlohmann::json written = EpisodeJson(e);
+  const EpisodeResult read = EpisodeFromJson(written, "test");
+  EXPECT_EQ(EpisodeJson(read), written);
+  EXPECT_EQ(read.seed, e.seed);
+  ASSERT_TRUE(read.steps[0].action.has_value());
+  EXPECT_EQ(read.steps[0].action->via_xy_m.size(), 1u);
+  EXPECT_EQ(read.steps[1].action->end, 'B');
+  EXPECT_FALSE(read.steps[2].action.has_value());
+  EXPECT_EQ(Table3Json({read}), Table3Json({e}));
+
+  // A missing or mistyped field is named with where it is.
+  nlohmann::json broken = written;
+  broken["steps"][1].erase("nodes_total");
+  try {
+    EpisodeFromJson(broken, "run/episodes/x.json");
+    FAIL() << "a step without nodes_total was read";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("run/episodes/x.json.steps[1]: no \"nodes_total\""), std::string::npos)
+        << error.what();
+  }
+  broken = written;
+  broken["untangled"] = "yes";
+  EXPECT_THROW(EpisodeFromJson(broken, "x"), Error);
+  broken = written;
+  broken["steps"][0]["action"]["type"] = "pull";
+  EXPECT_THROW(EpisodeFromJson(broken, "x"), Error);
+  EXPECT_THROW(EpisodeFromJson(nlohmann::json::array(), "x"), Error);
+}
+
 TEST(EpisodeOptions, InvalidOptionsNameTheField) {
   EpisodeOptions o;
   o.max_moves = -1;

@@ -234,5 +234,10 @@ nlohmann::json FramesIndexJson(const std::vector<EpisodeResult>& episodes);
 
 // One episode as JSON (docs/EXPERIMENTS.md): untangled, moves, optimal_moves, steps, ...
 nlohmann::json EpisodeJson(const EpisodeResult& episode);
+// The inverse of EpisodeJson for the fields it writes (the steps' figures and their points
+// in the simulator's frame are not written and stay empty), so that saved episodes can be
+// tabulated again or an interrupted experiment resumed. Throws tangled::Error naming
+// `where` and the field that is missing or malformed.
+EpisodeResult EpisodeFromJson(const nlohmann::json& json, const std::string& where);
 
 }  // namespace tangled::experiments

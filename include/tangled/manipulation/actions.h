@@ -221,6 +221,10 @@ void Validate(const CandidateOptions& options);
 // chi, feasible (+ infeasible_reason), loop_over_end, via_m (when the carry has
 // waypoints) and description (Describe).
 nlohmann::json ActionJson(const Action& action);
+// The inverse of ActionJson for the fields it writes (rank_class and the moved interval are
+// not written and keep their defaults; description is ignored). Throws tangled::Error naming
+// `where` and the field that is missing or malformed.
+Action ActionFromJson(const nlohmann::json& json, const std::string& where);
 
 // "node_deletion at end B (crossings 3)", "reidemeister_2 (crossings 2 3), held strand
 // lifted 7 cm".
