@@ -222,12 +222,7 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
   const std::filesystem::path run_file = std::filesystem::path(o.out) / "run.json";
   if (!std::filesystem::exists(run_file))
     throw Error("--resume: " + run_file.string() + " does not exist (no experiment was started with --out there)");
-  nlohmann::json run;
-  try {
-    run = nlohmann::json::parse(ReadFile(run_file));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(run_file.string() + ": not valid JSON (" + e.what() + ")");
-  }
+  const nlohmann::json run = ReadJsonFile(run_file.string());
   const nlohmann::json fingerprint = RunFingerprint(o);
   for (const auto& [key, value] : fingerprint.items()) {
     if (!run.contains(key) || run[key] != value)
@@ -238,13 +233,7 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const std::filesystem::path file = EpisodeFile(o.out, cells[i]);
     if (!std::filesystem::exists(file)) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(ReadFile(file));
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
-    }
-    experiments::EpisodeResult e = experiments::EpisodeFromJson(j, file.string());
+    experiments::EpisodeResult e = experiments::EpisodeFromJson(ReadJsonFile(file.string()), file.string());
     const sim::SceneSpec spec = cells[i].Spec(o.seed);
     if (e.rope != sim::ToString(spec.rope) || e.configuration != spec.configuration || e.seed != spec.seed)
       throw Error(file.string() + ": holds another episode (" + e.rope + ", configuration " +
@@ -324,6 +313,56 @@ int RunExperiment(const ExperimentCliOptions& o) {
   return 0;
 }
 
+// ---- table3 ---------------------------------------------------------------------------
+
+struct Table3CliOptions {
+  std::vector<std::string> inputs;
+  bool json = false;
+};
+
+// The episodes in `path`: an episodes.json (a list), one episode's file, a folder written
+// by `experiment --out` (its episodes/ files, so a run still going is read as far as it
+// got) or by `untangle --out` (its episode.json).
+std::vector<experiments::EpisodeResult> ReadEpisodes(const std::string& path) {
+  std::vector<experiments::EpisodeResult> episodes;
+  if (std::filesystem::is_directory(path)) {
+    const std::filesystem::path folder = std::filesystem::path(path) / "episodes";
+    const std::filesystem::path single = std::filesystem::path(path) / "episode.json";  // untangle --out
+    if (!std::filesystem::is_directory(folder) && std::filesystem::exists(single))
+      return {experiments::EpisodeFromJson(ReadJsonFile(single.string()), single.string())};
+    if (!std::filesystem::is_directory(folder))
+      throw Error(path + ": no episodes/ folder or episode.json (not written by `tangled experiment --out` or "
+                         "`tangled untangle --out`)");
+    std::vector<std::filesystem::path> files;
+    for (const auto& entry : std::filesystem::directory_iterator(folder))
+      if (entry.path().extension() == ".json") files.push_back(entry.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& file : files)
+      episodes.push_back(experiments::EpisodeFromJson(ReadJsonFile(file.string()), file.string()));
+    return episodes;
+  }
+  const nlohmann::json j = ReadJsonFile(path);
+  if (!j.is_array()) return {experiments::EpisodeFromJson(j, path)};
+  for (std::size_t i = 0; i < j.size(); ++i)
+    episodes.push_back(experiments::EpisodeFromJson(j[i], path + " episode " + std::to_string(i)));
+  return episodes;
+}
+
+int RunTable3(const Table3CliOptions& o) {
+  std::vector<experiments::EpisodeResult> episodes;
+  for (const std::string& input : o.inputs) {
+    std::vector<experiments::EpisodeResult> more = ReadEpisodes(input);
+    if (more.empty()) throw Error(input + ": holds no episodes");
+    for (auto& e : more) episodes.push_back(std::move(e));
+  }
+  if (o.json) {
+    PrintJson(experiments::Table3Json(episodes));
+  } else {
+    std::cout << experiments::Table3Markdown(episodes);
+  }
+  return 0;
+}
+
 // ---- action-trials ------------------------------------------------------------------------
 
 struct TrialsCliOptions {
@@ -395,12 +434,7 @@ int RunTrainActions(const TrainActionsCliOptions& o) {
   // Trials of one scene form one ranking group: good (closer to untangled) above bad.
   std::map<std::string, std::vector<manipulation::LabelledAction>> groups;
   for (const std::string& path : o.trials) {
-    nlohmann::json all;
-    try {
-      all = nlohmann::json::parse(ReadFile(path));
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
-    }
+    const nlohmann::json all = ReadJsonFile(path);
     if (!all.is_array()) throw Error(path + ": expected the JSON array `tangled action-trials --out` writes");
     for (std::size_t i = 0; i < all.size(); ++i) {
       const nlohmann::json& t = all[i];
@@ -521,6 +555,15 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     add_loop_flags(cmd, &o->loop);
     cmd->add_flag("--json", o->json, "print Table III as JSON");
     cmd->callback([o, &action] { action = [o] { return RunExperiment(*o); }; });
+  }
+  {
+    auto o = std::make_shared<Table3CliOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "table3", "Table III of saved episodes: of `experiment --out` folders (also while they run), their "
+                  "episodes.json, or `untangle --out`'s episode.json; several are pooled");
+    cmd->add_option("INPUT", o->inputs, "experiment --out folders, episodes.json or episode.json files")->required();
+    cmd->add_flag("--json", o->json, "print Table III as JSON");
+    cmd->callback([o, &action] { action = [o] { return RunTable3(*o); }; });
   }
   {
     auto o = std::make_shared<TrialsCliOptions>();

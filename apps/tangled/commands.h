@@ -20,7 +20,7 @@ void AddSimCommands(CLI::App& app, Action& action);    // cmd_sim.cc: simulate, 
 void AddInferCommands(CLI::App& app, Action& action);  // cmd_infer.cc: infer
 void AddKnotCommands(CLI::App& app, Action& action);   // cmd_knot.cc: knot
 void AddLearningCommands(CLI::App& app, Action& action);  // cmd_learning.cc: train, eval
-void AddExperimentCommands(CLI::App& app, Action& action);  // cmd_experiments.cc: plan, untangle, experiment, demo
+void AddExperimentCommands(CLI::App& app, Action& action);  // cmd_experiments.cc: plan, untangle, experiment, table3, action-trials, train-actions, demo
 
 // Prints `document` as indented JSON to stdout, with a final newline.
 void PrintJson(const nlohmann::json& document);
@@ -28,5 +28,9 @@ void PrintJson(const nlohmann::json& document);
 // Creates folder `path` (and its parents) unless it exists; throws tangled::Error
 // "cannot create <what> folder '<path>'" when it cannot.
 void CreateFolder(const std::string& path, const std::string& what);
+
+// The JSON document in file `path`. Throws tangled::Error naming the file when it is
+// missing, unreadable or not valid JSON.
+nlohmann::json ReadJsonFile(const std::string& path);
 
 }  // namespace tangled::cli

@@ -563,6 +563,8 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
 namespace {
 
 // Typed access to the fields of a saved episode; every failure names `where` and the key.
+// What Table III and the loop's record need is required; bookkeeping fields added over
+// time (piled points, refusals, frame folders, times) default when an older file lacks them.
 class JsonReader {
  public:
   JsonReader(const nlohmann::json& j, std::string where) : j_(j), where_(std::move(where)) {
@@ -581,6 +583,11 @@ class JsonReader {
                                                      : v.is_number();
     if (!ok) throw Error(where_ + ": \"" + std::string(key) + "\" has the wrong type");
     return v.get<T>();
+  }
+  // A field written only since a later version: `fallback` when absent.
+  template <typename T>
+  T Or(const char* key, T fallback) const {
+    return j_.contains(key) ? As<T>(key) : fallback;
   }
   JsonReader Object(const char* key) const { return JsonReader(Get(key), where_ + "." + key); }
   knot::Verdict Verdict(const char* key) const {
@@ -615,20 +622,20 @@ StepRecord StepFromJson(const JsonReader& r) {
   s.match.nodes_right = r.As<int>("nodes_right");
   s.match.nodes_total = r.As<int>("nodes_total");
   s.match.int_graph = r.As<bool>("int_graph");
-  s.infer_ms = r.As<double>("infer_ms");
-  s.piled_points = r.As<int>("piled_points");
-  s.frame_folder = r.As<std::string>("frame_folder");
+  s.infer_ms = r.Or<double>("infer_ms", 0);
+  s.piled_points = r.Or<int>("piled_points", 0);
+  s.frame_folder = r.Or<std::string>("frame_folder", "");
   s.decision = r.As<std::string>("decision");
-  s.candidates = r.As<int>("candidates");
-  s.attempts = r.As<int>("attempts");
-  s.refusals = r.As<int>("refusals");
+  s.candidates = r.Or<int>("candidates", 0);
+  s.attempts = r.Or<int>("attempts", 0);
+  s.refusals = r.Or<int>("refusals", 0);
   if (r.Has("first_refusal")) s.first_refusal = r.As<std::string>("first_refusal");
   if (r.Has("action")) {
     s.action = manipulation::ActionFromJson(r.Get("action"), r.where() + ".action");
     s.move_correct = r.As<bool>("move_correct");
     s.move_judgement = r.As<std::string>("move_judgement");
     s.execution_ok = r.As<bool>("executed_ok");
-    s.true_crossings_after = r.As<int>("true_crossings_after");
+    s.true_crossings_after = r.Or<int>("true_crossings_after", 0);
     const JsonReader outcome = r.Object("outcome");
     const std::string status = outcome.As<std::string>("status");
     bool known = false;
@@ -666,7 +673,7 @@ EpisodeResult EpisodeFromJson(const nlohmann::json& json, const std::string& whe
   e.final_knot = final_state.As<std::string>("knot");
   e.final_gauss_code = final_state.As<std::string>("gauss_code");
   e.stop_reason = r.As<std::string>("stop_reason");
-  e.wall_s = r.As<double>("wall_s");
+  e.wall_s = r.Or<double>("wall_s", 0);
   const nlohmann::json& steps = r.Get("steps");
   if (!steps.is_array()) throw Error(where + ": \"steps\" is not a list");
   for (std::size_t i = 0; i < steps.size(); ++i)

@@ -667,11 +667,12 @@ Action ActionFromJson(const nlohmann::json& j, const std::string& where) {
   a.score = number("score");
   const Eigen::VectorXd chi_values = point("chi", kNumActionFeatures);
   for (int i = 0; i < kNumActionFeatures; ++i) a.chi[i] = chi_values[i];
-  if (!field("feasible").is_boolean() || !field("loop_over_end").is_boolean())
+  if (!field("feasible").is_boolean() || (j.contains("loop_over_end") && !j["loop_over_end"].is_boolean()))
     throw Error(where + ": the action's \"feasible\" and \"loop_over_end\" must be true or false");
   a.feasible = j["feasible"].get<bool>();
-  a.loop_over_end = j["loop_over_end"].get<bool>();
-  a.drop_rotation_rad = number("drop_rotation_rad");
+  a.loop_over_end = j.value("loop_over_end", false);  // absent in files older than that move
+  // Written since the loop carried straight over the end; older files mean 0.
+  if (j.contains("drop_rotation_rad")) a.drop_rotation_rad = number("drop_rotation_rad");
   if (j.contains("via_m")) {
     if (!j["via_m"].is_array()) throw Error(where + ": the action's \"via_m\" is not a list of points");
     for (const auto& v : j["via_m"]) {

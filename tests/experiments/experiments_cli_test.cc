@@ -130,6 +130,18 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_NE(resumed.err.find("1 of 1 episodes already finished"), std::string::npos) << resumed.err;
   EXPECT_EQ(nlohmann::json::parse(resumed.out), j);
+  // `table3` tabulates the saved episodes again: the folder (its episodes/ files) and
+  // episodes.json give the same table; a file that holds no episode is refused.
+  for (const std::string& input : {dir.string(), (dir / "episodes.json").string()}) {
+    const auto table = RunCli("table3 --json " + input);
+    ASSERT_EQ(table.exit_code, 0) << table.err;
+    const nlohmann::json t = nlohmann::json::parse(table.out);
+    EXPECT_EQ(t["average"], j["average"]) << input;
+    EXPECT_EQ(t["by_configuration"], j["by_configuration"]) << input;
+  }
+  const auto not_episodes = RunCli("table3 " + (dir / "table3.json").string());
+  EXPECT_EQ(not_episodes.exit_code, 1);
+  EXPECT_NE(not_episodes.err.find("table3.json: no \"rope\""), std::string::npos) << not_episodes.err;
   // A run with other options is not resumed into it.
   const auto other = RunCli("experiment --ropes power --knots 4 --max-moves 2 --resume --out " + dir.string());
   EXPECT_EQ(other.exit_code, 1);
