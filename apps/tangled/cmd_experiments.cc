@@ -9,6 +9,7 @@
 #include <functional>
 #include <iostream>
 #include <sstream>
+#include <tuple>
 
 #include "commands.h"
 #include "grid.h"
@@ -195,16 +196,44 @@ struct ExperimentCliOptions {
   experiments::EpisodeOptions loop;
 };
 
-// What decides an episode's outcome besides its cell: a run is resumed only with the same.
+// FNV-1a (64 bits) of `text` in hex: a content hash that is the same on every platform.
+std::string ContentHash(const std::string& text) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+// The keys of a run's fingerprint (run.json) that must agree for --resume, and the option
+// that sets each, for the refusal's message. ("model" is the path, for information only:
+// the same model may be named another way.)
+struct FingerprintKey {
+  const char* key;
+  const char* option;
+};
+constexpr FingerprintKey kFingerprintKeys[] = {
+    {"version", "tangled version"},
+    {"seed", "--seed"},
+    {"max_moves", "--max-moves"},
+    {"model_hash", "--model (its content)"},
+    {"oracle_perception", "--oracle-perception"},
+    {"robust_untangled", "--robust-untangled/--trust-untangled"},
+    {"trust_after_untying_move", "--trust-after-untying/--always-doubt"},
+    {"frames", "--frames"},
+};
+
+// What decides an episode's outcome besides its cell, and where its frames go.
 nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   return {{"version", Version()},
           {"seed", o.seed},
           {"max_moves", o.max_moves},
           {"model", o.model.empty() ? std::string("built in") : o.model},
-          {"model_hash", o.model.empty() ? std::string() : std::to_string(std::hash<std::string>{}(ReadFile(o.model)))},
+          {"model_hash", o.model.empty() ? std::string("built in") : ContentHash(ReadFile(o.model))},
           {"oracle_perception", o.loop.oracle_perception},
           {"robust_untangled", o.loop.robust_untangled},
-          {"trust_after_untying_move", o.loop.trust_after_untying_move}};
+          {"trust_after_untying_move", o.loop.trust_after_untying_move},
+          {"frames", o.frames.empty() ? std::string() : std::filesystem::absolute(o.frames).lexically_normal().string()}};
 }
 
 // OUT/episodes/<rope>-<NN-knot>-<k>.json: each episode as soon as it has finished.
@@ -215,8 +244,21 @@ std::filesystem::path EpisodeFile(const std::string& out, const GridCell& cell) 
   return std::filesystem::path(out) / "episodes" / (name + ".json");
 }
 
+// The saved episode files in OUT/episodes (none when the folder does not exist).
+std::vector<std::filesystem::path> SavedEpisodeFiles(const std::filesystem::path& out) {
+  std::vector<std::filesystem::path> files;
+  const std::filesystem::path folder = out / "episodes";
+  if (!std::filesystem::is_directory(folder)) return files;
+  for (const auto& entry : std::filesystem::directory_iterator(folder))
+    if (entry.is_regular_file() && entry.path().extension() == ".json") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
 // The episodes of `cells` already finished in o.out by a run with the same fingerprint
 // (--resume); throws tangled::Error when there is no such run or a file does not fit.
+// A cell's scene depends only on the seed and the cell, so a resumed run may also add
+// cells (more --seeds, other --ropes or --knots).
 std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vector<GridCell>& cells,
                                  std::vector<experiments::EpisodeResult>* episodes) {
   const std::filesystem::path run_file = std::filesystem::path(o.out) / "run.json";
@@ -224,10 +266,11 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
     throw Error("--resume: " + run_file.string() + " does not exist (no experiment was started with --out there)");
   const nlohmann::json run = ReadJsonFile(run_file.string());
   const nlohmann::json fingerprint = RunFingerprint(o);
-  for (const auto& [key, value] : fingerprint.items()) {
-    if (!run.contains(key) || run[key] != value)
-      throw Error("--resume: " + o.out + " was run with " + key + " = " + (run.contains(key) ? run[key].dump() : "?") +
-                  ", this run has " + value.dump());
+  for (const FingerprintKey& k : kFingerprintKeys) {
+    if (!run.is_object() || !run.contains(k.key) || run[k.key] != fingerprint[k.key])
+      throw Error("--resume: " + o.out + " was run with " + k.option + " " +
+                  (run.is_object() && run.contains(k.key) ? run[k.key].dump() : "unknown") + ", this run has " +
+                  fingerprint[k.key].dump() + " (resume with the same options, or give another --out)");
   }
   std::vector<bool> done(cells.size(), false);
   for (std::size_t i = 0; i < cells.size(); ++i) {
@@ -244,6 +287,24 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
   return done;
 }
 
+// Before a run that is not resumed: never overwrite another run's finished episodes, and
+// clear the tables a previous run left, so the folder never shows a table of other options.
+void StartRun(const ExperimentCliOptions& o) {
+  const std::filesystem::path out = o.out;
+  CreateFolder(o.out, "output");
+  const std::size_t saved = SavedEpisodeFiles(out).size();
+  if (saved > 0)
+    throw Error(o.out + " holds " + std::to_string(saved) +
+                " finished episodes of an earlier run: add --resume to continue it, or give another --out");
+  for (const char* stale : {"table3.md", "table3.json", "episodes.json"}) std::filesystem::remove(out / stale);
+  WriteFileAtomically(out / "run.json", RunFingerprint(o).dump(1) + "\n");
+}
+
+std::string TableMarkdown(const std::vector<experiments::EpisodeResult>& episodes, bool oracle_perception) {
+  return std::string(oracle_perception ? "Moves decided and planned on the true rope (--oracle-perception).\n\n" : "") +
+         experiments::Table3Markdown(episodes);
+}
+
 int RunExperiment(const ExperimentCliOptions& o) {
   if (o.seeds < 1 || o.seeds > 1000) throw Error("--seeds " + std::to_string(o.seeds) + " must be in 1..1000");
   if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
@@ -258,9 +319,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
     std::cerr << "resuming " << o.out << ": " << std::count(done.begin(), done.end(), true) << " of " << cells.size()
               << " episodes already finished\n";
   } else if (!o.out.empty()) {
-    CreateFolder(o.out, "output");
-    std::filesystem::remove_all(std::filesystem::path(o.out) / "episodes");  // a new run's episodes only
-    WriteFileAtomically(std::filesystem::path(o.out) / "run.json", RunFingerprint(o).dump(1) + "\n");
+    StartRun(o);
   }
   if (!o.out.empty()) CreateFolder((std::filesystem::path(o.out) / "episodes").string(), "episodes");
   if (!o.frames.empty()) CreateFolder(o.frames, "frames");
@@ -283,15 +342,9 @@ int RunExperiment(const ExperimentCliOptions& o) {
   });
 
   nlohmann::json table = experiments::Table3Json(episodes);
-  table["seed"] = o.seed;
+  table.update(RunFingerprint(o));
   table["seeds_per_cell"] = o.seeds;
-  table["max_moves"] = o.max_moves;
-  table["oracle_perception"] = o.loop.oracle_perception;
-  table["robust_untangled"] = o.loop.robust_untangled;
-  table["trust_after_untying_move"] = o.loop.trust_after_untying_move;
-  const std::string markdown =
-      std::string(o.loop.oracle_perception ? "Moves decided and planned on the true rope (--oracle-perception).\n\n" : "") +
-      experiments::Table3Markdown(episodes);
+  const std::string markdown = TableMarkdown(episodes, o.loop.oracle_perception);
   if (!o.out.empty()) {
     const std::filesystem::path out = o.out;
     nlohmann::json all = nlohmann::json::array();
@@ -320,45 +373,91 @@ struct Table3CliOptions {
   bool json = false;
 };
 
-// The episodes in `path`: an episodes.json (a list), one episode's file, a folder written
-// by `experiment --out` (its episodes/ files, so a run still going is read as far as it
-// got) or by `untangle --out` (its episode.json).
-std::vector<experiments::EpisodeResult> ReadEpisodes(const std::string& path) {
+// Saved episodes, each with where it was read from, and the fingerprint (run.json) of the
+// run that wrote them when there is one.
+struct SavedEpisodes {
   std::vector<experiments::EpisodeResult> episodes;
-  if (std::filesystem::is_directory(path)) {
-    const std::filesystem::path folder = std::filesystem::path(path) / "episodes";
-    const std::filesystem::path single = std::filesystem::path(path) / "episode.json";  // untangle --out
-    if (!std::filesystem::is_directory(folder) && std::filesystem::exists(single))
-      return {experiments::EpisodeFromJson(ReadJsonFile(single.string()), single.string())};
-    if (!std::filesystem::is_directory(folder))
+  std::vector<std::string> sources;
+  nlohmann::json fingerprint;  // null: unknown (no run.json beside them)
+};
+
+// The episodes in `path`: a folder written by `experiment --out` (its episodes/ files, so
+// a run still going is read as far as it got) or by `untangle --out` (its episode.json),
+// an episodes.json (a list) or one episode's file. An experiment's run.json, in the folder
+// or beside the file, gives the fingerprint.
+SavedEpisodes ReadEpisodes(const std::string& path) {
+  SavedEpisodes saved;
+  auto add = [&saved](const nlohmann::json& j, const std::string& where) {
+    if (j.is_object() && !j.contains("rope") && (j.contains("by_rope") || j.contains("average")))
+      throw Error(where + ": a Table III, not episodes (give an experiment --out folder, its episodes.json or an "
+                          "episode.json)");
+    saved.episodes.push_back(experiments::EpisodeFromJson(j, where));
+    saved.sources.push_back(where);
+  };
+  const bool folder = std::filesystem::is_directory(path);
+  const std::filesystem::path base = folder ? std::filesystem::path(path) : std::filesystem::path(path).parent_path();
+  if (std::filesystem::is_regular_file(base / "run.json")) saved.fingerprint = ReadJsonFile((base / "run.json").string());
+  if (folder) {
+    const std::filesystem::path single = base / "episode.json";  // untangle --out
+    if (!std::filesystem::is_directory(base / "episodes") && std::filesystem::exists(single)) {
+      add(ReadJsonFile(single.string()), single.string());
+      return saved;
+    }
+    if (!std::filesystem::is_directory(base / "episodes"))
       throw Error(path + ": no episodes/ folder or episode.json (not written by `tangled experiment --out` or "
                          "`tangled untangle --out`)");
-    std::vector<std::filesystem::path> files;
-    for (const auto& entry : std::filesystem::directory_iterator(folder))
-      if (entry.path().extension() == ".json") files.push_back(entry.path());
-    std::sort(files.begin(), files.end());
-    for (const auto& file : files)
-      episodes.push_back(experiments::EpisodeFromJson(ReadJsonFile(file.string()), file.string()));
-    return episodes;
+    for (const auto& file : SavedEpisodeFiles(base)) add(ReadJsonFile(file.string()), file.string());
+    return saved;
   }
   const nlohmann::json j = ReadJsonFile(path);
-  if (!j.is_array()) return {experiments::EpisodeFromJson(j, path)};
-  for (std::size_t i = 0; i < j.size(); ++i)
-    episodes.push_back(experiments::EpisodeFromJson(j[i], path + " episode " + std::to_string(i)));
-  return episodes;
+  if (!j.is_array()) {
+    add(j, path);
+  } else {
+    for (std::size_t i = 0; i < j.size(); ++i) add(j[i], path + " episode " + std::to_string(i));
+  }
+  return saved;
 }
 
 int RunTable3(const Table3CliOptions& o) {
   std::vector<experiments::EpisodeResult> episodes;
+  std::map<std::tuple<std::string, int, std::uint64_t>, std::string> seen;  // (rope, configuration, seed) -> source
+  nlohmann::json fingerprint;
+  std::string fingerprint_source;
+  bool fingerprints_known = true;
   for (const std::string& input : o.inputs) {
-    std::vector<experiments::EpisodeResult> more = ReadEpisodes(input);
-    if (more.empty()) throw Error(input + ": holds no episodes");
-    for (auto& e : more) episodes.push_back(std::move(e));
+    SavedEpisodes saved = ReadEpisodes(input);
+    if (saved.episodes.empty()) throw Error(input + ": holds no episodes");
+    // Episodes of runs with other options (moves allowed, oracle, model, ...) are not pooled.
+    if (saved.fingerprint.is_null()) {
+      fingerprints_known = false;
+    } else if (fingerprint.is_null()) {
+      fingerprint = saved.fingerprint;
+      fingerprint_source = input;
+    } else {
+      for (const FingerprintKey& k : kFingerprintKeys) {
+        if (k.key == std::string("frames")) continue;  // where frames went does not change a result
+        if (saved.fingerprint.value(k.key, nlohmann::json()) != fingerprint.value(k.key, nlohmann::json()))
+          throw Error(input + " was run with " + k.option + " " + saved.fingerprint.value(k.key, nlohmann::json()).dump() +
+                      ", " + fingerprint_source + " with " + fingerprint.value(k.key, nlohmann::json()).dump() +
+                      ": not pooled into one table");
+      }
+    }
+    for (std::size_t i = 0; i < saved.episodes.size(); ++i) {
+      experiments::EpisodeResult& e = saved.episodes[i];
+      const auto [it, fresh] = seen.insert({{e.rope, e.configuration, e.seed}, saved.sources[i]});
+      if (!fresh)
+        throw Error(saved.sources[i] + " and " + it->second + " hold the same episode (" + e.rope + ", configuration " +
+                    std::to_string(e.configuration) + ", seed " + std::to_string(e.seed) + "); give each episode once");
+      episodes.push_back(std::move(e));
+    }
   }
+  const bool oracle = fingerprints_known && fingerprint.value("oracle_perception", false);
   if (o.json) {
-    PrintJson(experiments::Table3Json(episodes));
+    nlohmann::json table = experiments::Table3Json(episodes);
+    if (fingerprints_known) table.update(fingerprint);
+    PrintJson(table);
   } else {
-    std::cout << experiments::Table3Markdown(episodes);
+    std::cout << TableMarkdown(episodes, oracle);
   }
   return 0;
 }

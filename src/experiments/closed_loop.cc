@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <type_traits>
@@ -577,11 +578,20 @@ class JsonReader {
   template <typename T>
   T As(const char* key) const {
     const nlohmann::json& v = Get(key);
-    const bool ok = std::is_same_v<T, bool>          ? v.is_boolean()
-                    : std::is_same_v<T, std::string> ? v.is_string()
-                    : std::is_integral_v<T>          ? v.is_number_integer()
-                                                     : v.is_number();
-    if (!ok) throw Error(where_ + ": \"" + std::string(key) + "\" has the wrong type");
+    bool ok = false;
+    if constexpr (std::is_same_v<T, bool>) {
+      ok = v.is_boolean();
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      ok = v.is_string();
+    } else if constexpr (std::is_same_v<T, std::uint64_t>) {
+      ok = v.is_number_unsigned();
+    } else if constexpr (std::is_integral_v<T>) {
+      ok = v.is_number_integer() && v.get<std::int64_t>() >= std::numeric_limits<T>::min() &&
+           v.get<std::int64_t>() <= std::numeric_limits<T>::max();
+    } else {
+      ok = v.is_number() && std::isfinite(v.get<double>());
+    }
+    if (!ok) throw Error(where_ + ": \"" + std::string(key) + "\" has the wrong type or is out of range");
     return v.get<T>();
   }
   // A field written only since a later version: `fallback` when absent.

@@ -123,7 +123,8 @@ std::pair<double, double> WilsonInterval95(int successes, int trials) {
   const double n = trials, p = successes / n, z2 = z * z;
   const double centre = (p + z2 / (2 * n)) / (1 + z2 / n);
   const double half = z * std::sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n);
-  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+  // Exact at the ends (the closed form leaves rounding noise of ~1e-17 there).
+  return {successes == 0 ? 0.0 : std::max(0.0, centre - half), successes == trials ? 1.0 : std::min(1.0, centre + half)};
 }
 
 std::vector<Table3Row> Table3ByConfiguration(const std::vector<EpisodeResult>& episodes) {

@@ -667,10 +667,14 @@ Action ActionFromJson(const nlohmann::json& j, const std::string& where) {
   a.score = number("score");
   const Eigen::VectorXd chi_values = point("chi", kNumActionFeatures);
   for (int i = 0; i < kNumActionFeatures; ++i) a.chi[i] = chi_values[i];
-  if (!field("feasible").is_boolean() || (j.contains("loop_over_end") && !j["loop_over_end"].is_boolean()))
-    throw Error(where + ": the action's \"feasible\" and \"loop_over_end\" must be true or false");
-  a.feasible = j["feasible"].get<bool>();
-  a.loop_over_end = j.value("loop_over_end", false);  // absent in files older than that move
+  auto flag = [&](const char* key, bool fallback) {
+    if (!j.contains(key)) return fallback;
+    if (!j[key].is_boolean()) throw Error(where + ": the action's \"" + std::string(key) + "\" is not true or false");
+    return j[key].get<bool>();
+  };
+  field("feasible");
+  a.feasible = flag("feasible", true);
+  a.loop_over_end = flag("loop_over_end", false);  // absent in files older than that move
   // Written since the loop carried straight over the end; older files mean 0.
   if (j.contains("drop_rotation_rad")) a.drop_rotation_rad = number("drop_rotation_rad");
   if (j.contains("via_m")) {
@@ -687,8 +691,10 @@ Action ActionFromJson(const nlohmann::json& j, const std::string& where) {
       throw Error(where + ": the action's \"end\" is not \"A\" or \"B\"");
     a.end = end.get<std::string>()[0];
   }
-  if (j.contains("infeasible_reason") && j["infeasible_reason"].is_string())
+  if (j.contains("infeasible_reason")) {
+    if (!j["infeasible_reason"].is_string()) throw Error(where + ": the action's \"infeasible_reason\" is not text");
     a.infeasible_reason = j["infeasible_reason"].get<std::string>();
+  }
   return a;
 }
 

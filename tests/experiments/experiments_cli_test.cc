@@ -126,7 +126,8 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   EXPECT_TRUE(std::filesystem::exists(dir / "episodes" / "power-04-figure-eight-0.json"));
 
   // Resumed, the finished episode is read back, not run again: the same table.
-  const auto resumed = RunCli("experiment --ropes power --knots 4 --max-moves 1 --json --resume --out " + dir.string());
+  const auto resumed = RunCli("experiment --ropes power --knots 4 --max-moves 1 --json --resume --out " + dir.string() +
+                              " --frames " + frames.string());
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_NE(resumed.err.find("1 of 1 episodes already finished"), std::string::npos) << resumed.err;
   EXPECT_EQ(nlohmann::json::parse(resumed.out), j);
@@ -139,13 +140,45 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
     EXPECT_EQ(t["average"], j["average"]) << input;
     EXPECT_EQ(t["by_configuration"], j["by_configuration"]) << input;
   }
+  EXPECT_EQ(nlohmann::json::parse(RunCli("table3 --json " + dir.string()).out)["max_moves"], 1);  // run.json's
   const auto not_episodes = RunCli("table3 " + (dir / "table3.json").string());
   EXPECT_EQ(not_episodes.exit_code, 1);
-  EXPECT_NE(not_episodes.err.find("table3.json: no \"rope\""), std::string::npos) << not_episodes.err;
+  EXPECT_NE(not_episodes.err.find("table3.json: a Table III, not episodes"), std::string::npos) << not_episodes.err;
+  const auto twice = RunCli("table3 " + dir.string() + " " + (dir / "episodes.json").string());
+  EXPECT_EQ(twice.exit_code, 1);
+  EXPECT_NE(twice.err.find("hold the same episode"), std::string::npos) << twice.err;
+
+  // A new run into the folder would overwrite the finished episodes: refused.
+  const auto again = RunCli("experiment --ropes power --knots 4 --max-moves 1 --out " + dir.string());
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.err.find("holds 1 finished episodes of an earlier run: add --resume"), std::string::npos)
+      << again.err;
+  // An episode file that is not one is named.
+  const auto episode_file = dir / "episodes" / "power-04-figure-eight-0.json";
+  const std::string saved = ReadFile(episode_file);
+  WriteFileAtomically(episode_file, "{\"rope\": ");
+  const auto corrupt = RunCli("experiment --ropes power --knots 4 --max-moves 1 --resume --out " + dir.string() +
+                              " --frames " + frames.string());
+  EXPECT_EQ(corrupt.exit_code, 1);
+  EXPECT_NE(corrupt.err.find("power-04-figure-eight-0.json: not valid JSON"), std::string::npos) << corrupt.err;
+  // An interrupted run (its episode file missing) is resumed by running the episode again:
+  // the same episode, the same table.
+  std::filesystem::remove(episode_file);
+  const auto rerun = RunCli("experiment --ropes power --knots 4 --max-moves 1 --json --resume --out " + dir.string() +
+                            " --frames " + frames.string());
+  ASSERT_EQ(rerun.exit_code, 0) << rerun.err;
+  EXPECT_NE(rerun.err.find("0 of 1 episodes already finished"), std::string::npos) << rerun.err;
+  EXPECT_EQ(nlohmann::json::parse(rerun.out)["average"], j["average"]);
+  auto steps_without_times = [](const std::string& text) {
+    nlohmann::json steps = nlohmann::json::parse(text)["steps"];
+    for (auto& step : steps) step.erase("infer_ms");
+    return steps;
+  };
+  EXPECT_EQ(steps_without_times(ReadFile(episode_file)), steps_without_times(saved));
   // A run with other options is not resumed into it.
   const auto other = RunCli("experiment --ropes power --knots 4 --max-moves 2 --resume --out " + dir.string());
   EXPECT_EQ(other.exit_code, 1);
-  EXPECT_NE(other.err.find("max_moves = 1, this run has 2"), std::string::npos) << other.err;
+  EXPECT_NE(other.err.find("was run with --max-moves 1, this run has 2"), std::string::npos) << other.err;
 
   // Every perceived frame was written as a dataset scene that `tangled eval` reads.
   const nlohmann::json episodes = nlohmann::json::parse(ReadFile(dir / "episodes.json"));

@@ -140,7 +140,8 @@ TEST(Table3, PoolsStepsAndEpisodesAsThePaperDefinesThem) {
 }
 
 TEST(Table3, WilsonIntervalMatchesTheClosedForm) {
-  // 27 of 50: p = 0.54, the interval (p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n).
+  // 27 of 50: p = 0.54, the interval (p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n);
+  // the reference values are rounded to 4 decimals, hence the tolerance of half a unit.
   auto [low, high] = WilsonInterval95(27, 50);
   EXPECT_NEAR(low, 0.4040, 5e-4);
   EXPECT_NEAR(high, 0.6703, 5e-4);
@@ -151,6 +152,10 @@ TEST(Table3, WilsonIntervalMatchesTheClosedForm) {
   std::tie(low, high) = WilsonInterval95(5, 5);
   EXPECT_NEAR(low, 0.5655, 5e-4);
   EXPECT_DOUBLE_EQ(high, 1.0);
+  // Exactly 0 and 1 at the ends, however many trials (the closed form leaves ~1e-17).
+  EXPECT_EQ(WilsonInterval95(0, 50).first, 0.0);
+  EXPECT_EQ(WilsonInterval95(10, 10).second, 1.0);
+  EXPECT_EQ(WilsonInterval95(0, 7).first, 0.0);
   std::tie(low, high) = WilsonInterval95(0, 0);
   EXPECT_DOUBLE_EQ(low, 0.0);
   EXPECT_DOUBLE_EQ(high, 1.0);

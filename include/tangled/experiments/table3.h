@@ -11,7 +11,8 @@
 //   #steps           mean moves of the untangled episodes; optimal #steps is the knot
 //                    planner's count on their initial true diagrams (and over all episodes)
 // With K = 1 Table III has 50 episodes, so the untangled share carries a binomial
-// uncertainty of several points; each row also gives its 95 % Wilson score interval, and
+// uncertainty of several points; each row (and its JSON) also carries its 95 % Wilson score
+// interval (the markdown prints it for the pooled count and per configuration), and
 // a second table breaks the episodes down by knot configuration.
 #pragma once
 
