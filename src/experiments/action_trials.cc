@@ -71,7 +71,16 @@ nlohmann::json TrialJson(const ActionTrial& t) {
           {"knot", {t.knot_before, t.knot_after}},
           {"removed", t.removed},
           {"progress", t.progress},
-          {"untangled_after", t.untangled_after}};
+          {"untangled_after", t.untangled_after},
+          {"end", t.action.end ? std::string(1, t.action.end) : std::string()},
+          {"loop_over_end", t.action.loop_over_end},
+          {"drop_rotation_rad", t.action.drop_rotation_rad},
+          {"hold_lift_m", t.action.hold_lift_m},
+          {"rank_class", t.action.rank_class},
+          {"pick_s_m", t.action.pick_s_m},
+          {"hold_s_m", t.action.hold_s_m},
+          {"drag_m", (t.action.drop_xy_m - t.action.pick_W.head<2>()).norm()},
+          {"description", manipulation::Describe(t.action)}};
 }
 
 }  // namespace tangled::experiments

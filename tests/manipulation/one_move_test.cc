@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "tangled/experiments/action_trials.h"
 #include "tangled/experiments/closed_loop.h"
 #include "tangled/manipulation/actions.h"
 #include "tangled/sim/scene.h"
@@ -67,6 +68,34 @@ TEST(ManipulationOneMove, LoopCarriedStraightOverTheLongEndUntiesMostOverhands) 
   }
   EXPECT_EQ(loops, static_cast<int>(scenes.size()));
   EXPECT_GE(untangled, need) << "of " << scenes.size() << " overhands untied by the first move";
+}
+
+// A trial's JSON names the move family it executed (which end, the loop carried over it or
+// a pull, straight or rotated, the held strand's lift), so that trials can be counted per
+// family (docs/EXPERIMENTS.md, configurations 7-10).
+TEST(ManipulationOneMove, TrialJsonNamesTheMoveFamily) {
+  experiments::ActionTrial t;
+  t.action.type = MoveType::kNodeDeletion;
+  t.action.end = 'B';
+  t.action.loop_over_end = true;
+  t.action.drop_rotation_rad = 0.3;
+  t.action.hold_lift_m = 0.06;
+  t.action.rank_class = 2;
+  t.action.pick_W = Vec3(0.1, 0.0, 0.003);
+  t.action.drop_xy_m = Vec2(0.1, 0.25);
+  t.knot_before = "3_1#3_1";
+  t.knot_after = "3_1";
+  const nlohmann::json j = experiments::TrialJson(t);
+  EXPECT_EQ(j.at("end"), "B");
+  EXPECT_TRUE(j.at("loop_over_end").get<bool>());
+  EXPECT_DOUBLE_EQ(j.at("drop_rotation_rad").get<double>(), 0.3);
+  EXPECT_DOUBLE_EQ(j.at("hold_lift_m").get<double>(), 0.06);
+  EXPECT_EQ(j.at("rank_class"), 2);
+  EXPECT_NEAR(j.at("drag_m").get<double>(), 0.25, 1e-12);
+  EXPECT_EQ(j.at("knot"), nlohmann::json({"3_1#3_1", "3_1"}));
+  t.action.type = MoveType::kReidemeisterI;
+  t.action.end = 0;
+  EXPECT_EQ(experiments::TrialJson(t).at("end"), "");
 }
 
 }  // namespace
