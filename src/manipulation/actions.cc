@@ -319,7 +319,10 @@ class CandidateBuilder {
         const bool first =
             (knot_listed && end_piece >= options_.loop_over_end_first_ratio * loop) ||
             std::find(any_ratio.begin(), any_ratio.end(), summary_.knot) != any_ratio.end() ||
-            (end_piece >= options_.loop_over_end_first_factor_ratio * loop && RemovesListedFactor(removes_ids));
+            (end_piece >= options_.loop_over_end_first_factor_ratio * loop &&
+             (options_.loop_over_end_first_factor_max_ratio <= 0 ||
+              end_piece <= options_.loop_over_end_first_factor_max_ratio * loop) &&
+             RemovesListedFactor(removes_ids));
         site.rank_class = first ? 0 : 2;
       }
       AddHold(tip_hold_s, &site);
@@ -514,6 +517,8 @@ void Validate(const CandidateOptions& o) {
   if (!(o.loop_over_end_margin_m >= 0 && o.loop_over_end_margin_m <= 0.3))
     fail("loop_over_end_margin_m", o.loop_over_end_margin_m, "in [0, 0.3]");
   if (!(o.loop_over_end_first_ratio >= 0)) fail("loop_over_end_first_ratio", o.loop_over_end_first_ratio, ">= 0");
+  if (!(o.loop_over_end_first_factor_max_ratio >= 0))
+    fail("loop_over_end_first_factor_max_ratio", o.loop_over_end_first_factor_max_ratio, ">= 0");
   if (!(o.loop_over_end_via_spacing_m >= 0.005 && o.loop_over_end_via_spacing_m <= 0.5))
     fail("loop_over_end_via_spacing_m", o.loop_over_end_via_spacing_m, "in [0.005, 0.5]");
   if (o.loop_over_end_rotations_rad.empty())

@@ -335,6 +335,52 @@ TEST(CandidateActions, TwoKnotRopesCarryTheLoopOverTheEndOfTheirTrefoil) {
   }
 }
 
+// The factor rule can be kept to short end pieces (loop_over_end_first_factor_max_ratio):
+// then a loop carried over an end comes first only where that end piece is at most the
+// given share of the loop it passes through (one-move trials: over the long end piece of a
+// two-knot rope the loop never took a factor off).
+TEST(CandidateActions, FactorRuleKeptToShortEndPieces) {
+  int first_bounded = 0, first_unbounded = 0;
+  for (int id : {8, 9, 10}) {
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      sim::DiagramOptions diagram;
+      diagram.seed = seed;
+      diagram.rope_diameter_m = kDiameter;
+      const Polyline3 rope = sim::ConfigurationCurve(id, diagram);
+      const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+      SCOPED_TRACE("configuration " + std::to_string(id) + ", seed " + std::to_string(seed));
+      double length = 0;
+      for (std::size_t i = 1; i < rope.size(); ++i) length += (rope[i] - rope[i - 1]).norm();
+      // Each end's first under-crossing: its end piece over its loop.
+      std::map<char, double> ratio;
+      const knot::RopeCrossing* a = nullptr;
+      const knot::RopeCrossing* b = nullptr;
+      for (const knot::RopeCrossing& c : summary.crossings) {
+        if (!a || c.s_under_m < a->s_under_m) a = &c;
+        if (!b || c.s_under_m > b->s_under_m) b = &c;
+      }
+      ratio['A'] = a->s_under_m / std::abs(a->s_over_m - a->s_under_m);
+      ratio['B'] = (length - b->s_under_m) / std::abs(b->s_over_m - b->s_under_m);
+      CandidateOptions on = Options();
+      on.loop_over_end_first_factors = {"3_1", "4_1"};
+      for (const Action& x : CandidateActions(rope, summary, {}, on))
+        first_unbounded += x.feasible && x.rank_class == 0;
+      on.loop_over_end_first_factor_max_ratio = 0.8;
+      for (const Action& x : CandidateActions(rope, summary, {}, on)) {
+        if (!x.feasible || x.rank_class != 0) continue;
+        ++first_bounded;
+        EXPECT_TRUE(x.loop_over_end);
+        EXPECT_LE(ratio[x.end], 0.8 + 1e-9) << "end " << x.end;
+      }
+    }
+  }
+  EXPECT_GT(first_bounded, 0);
+  EXPECT_LT(first_bounded, first_unbounded);
+  CandidateOptions bad = Options();
+  bad.loop_over_end_first_factor_max_ratio = -1;
+  EXPECT_THROW(Validate(bad), Error);
+}
+
 // When no full pull fits (here a workspace shrunk around the knot), shorter node-deletion
 // pulls are offered: in the pull's direction, drawing part of the end piece out.
 TEST(CandidateActions, PartialPullsWhenNoFullPullFits) {

@@ -188,6 +188,11 @@ struct CandidateOptions {
   // The end-piece-to-loop ratio asked of those ends (the knots of a two-knot rope share
   // its length: on dev seed 777 their end pieces are 0.6-0.8 of the loop at end A).
   double loop_over_end_first_factor_ratio = 0.0;
+  // ... and at most this ratio (0: no upper bound). On configurations 8-10 (dev seeds 789,
+  // 795, one-move trials) the loop carried straight over the long end piece (end B, 0.9-1.9
+  // of its loop) took a factor off 0 times in 57, over the short one (end A, 0.6-0.8) 7
+  // times in 59 (docs/EXPERIMENTS.md).
+  double loop_over_end_first_factor_max_ratio = 0.0;
   // Knots on which the loop carried over the end comes first at either end whatever the
   // ratio (the cinquefoil's end pieces are 0.55-0.9 of its loop). Empty (the default):
   // none; {"5_1"} untied neither dev cinquefoil it was tried on.
