@@ -191,7 +191,9 @@ struct CandidateOptions {
   // ... and at most this ratio (0: no upper bound). On configurations 8-10 (dev seeds 789,
   // 795, one-move trials) the loop carried straight over the long end piece (end B, 0.9-1.9
   // of its loop) took a factor off 0 times in 57, over the short one (end A, 0.6-0.8) 7
-  // times in 59 (docs/EXPERIMENTS.md).
+  // times in 59 (docs/EXPERIMENTS.md). But over whole truth-planned episodes, with
+  // factors {"3_1", "4_1"} and 0.8, dev seeds 813 / 825 untangled 2 / 0 of 15 against 1 / 3
+  // of 15 without, taking a factor off in 7 % / 3 % of the moves against 19 % / 17 %: off.
   double loop_over_end_first_factor_max_ratio = 0.0;
   // Knots on which the loop carried over the end comes first at either end whatever the
   // ratio (the cinquefoil's end pieces are 0.55-0.9 of its loop). Empty (the default):
