@@ -15,6 +15,7 @@
 #include "grid.h"
 #include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
+#include "tangled/core/json.h"
 #include "tangled/core/parallel.h"
 #include "tangled/core/version.h"
 #include "tangled/experiments/action_trials.h"
@@ -264,7 +265,7 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
   const std::filesystem::path run_file = std::filesystem::path(o.out) / "run.json";
   if (!std::filesystem::exists(run_file))
     throw Error("--resume: " + run_file.string() + " does not exist (no experiment was started with --out there)");
-  const nlohmann::json run = ReadJsonFile(run_file.string());
+  const nlohmann::json run = ReadJsonFile(run_file);
   const nlohmann::json fingerprint = RunFingerprint(o);
   for (const FingerprintKey& k : kFingerprintKeys) {
     if (!run.is_object() || !run.contains(k.key) || run[k.key] != fingerprint[k.key])
@@ -276,7 +277,7 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const std::filesystem::path file = EpisodeFile(o.out, cells[i]);
     if (!std::filesystem::exists(file)) continue;
-    experiments::EpisodeResult e = experiments::EpisodeFromJson(ReadJsonFile(file.string()), file.string());
+    experiments::EpisodeResult e = experiments::EpisodeFromJson(ReadJsonFile(file), file.string());
     const sim::SceneSpec spec = cells[i].Spec(o.seed);
     if (e.rope != sim::ToString(spec.rope) || e.configuration != spec.configuration || e.seed != spec.seed)
       throw Error(file.string() + ": holds another episode (" + e.rope + ", configuration " +
@@ -396,17 +397,17 @@ SavedEpisodes ReadEpisodes(const std::string& path) {
   };
   const bool folder = std::filesystem::is_directory(path);
   const std::filesystem::path base = folder ? std::filesystem::path(path) : std::filesystem::path(path).parent_path();
-  if (std::filesystem::is_regular_file(base / "run.json")) saved.fingerprint = ReadJsonFile((base / "run.json").string());
+  if (std::filesystem::is_regular_file(base / "run.json")) saved.fingerprint = ReadJsonFile(base / "run.json");
   if (folder) {
     const std::filesystem::path single = base / "episode.json";  // untangle --out
     if (!std::filesystem::is_directory(base / "episodes") && std::filesystem::exists(single)) {
-      add(ReadJsonFile(single.string()), single.string());
+      add(ReadJsonFile(single), single.string());
       return saved;
     }
     if (!std::filesystem::is_directory(base / "episodes"))
       throw Error(path + ": no episodes/ folder or episode.json (not written by `tangled experiment --out` or "
                          "`tangled untangle --out`)");
-    for (const auto& file : SavedEpisodeFiles(base)) add(ReadJsonFile(file.string()), file.string());
+    for (const auto& file : SavedEpisodeFiles(base)) add(ReadJsonFile(file), file.string());
     return saved;
   }
   const nlohmann::json j = ReadJsonFile(path);

@@ -29,8 +29,4 @@ void PrintJson(const nlohmann::json& document);
 // "cannot create <what> folder '<path>'" when it cannot.
 void CreateFolder(const std::string& path, const std::string& what);
 
-// The JSON document in file `path`. Throws tangled::Error naming the file when it is
-// missing, unreadable or not valid JSON.
-nlohmann::json ReadJsonFile(const std::string& path);
-
 }  // namespace tangled::cli

@@ -6,7 +6,6 @@
 #include <new>
 
 #include "commands.h"
-#include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
 #include "tangled/core/version.h"
 
@@ -17,15 +16,6 @@ void CreateFolder(const std::string& path, const std::string& what) {
   std::error_code ec;
   std::filesystem::create_directories(path, ec);
   if (ec || !std::filesystem::is_directory(path)) throw Error("cannot create " + what + " folder '" + path + "'");
-}
-
-nlohmann::json ReadJsonFile(const std::string& path) {
-  const std::string text = ReadFile(path);
-  try {
-    return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
 }
 }  // namespace tangled::cli
 

@@ -3,13 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <set>
 #include <sstream>
-#include <type_traits>
 #include <utility>
 
 #include "tangled/core/error.h"
+#include "tangled/core/json.h"
 #include "tangled/core/polyline.h"
 #include "tangled/inference/overlay_svg.h"
 #include "tangled/knot/analysis.h"
@@ -563,57 +562,16 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
 
 namespace {
 
-// Typed access to the fields of a saved episode; every failure names `where` and the key.
+// A verdict written by knot::ToString ("yes", "no", "undecided").
+knot::Verdict VerdictField(const JsonReader& r, const char* key) {
+  const std::string v = r.As<std::string>(key);
+  for (knot::Verdict k : {knot::Verdict::kYes, knot::Verdict::kNo, knot::Verdict::kUndecided})
+    if (v == knot::ToString(k)) return k;
+  throw Error(r.where() + ": \"" + std::string(key) + "\" is '" + v + "', not yes, no or undecided");
+}
+
 // What Table III and the loop's record need is required; bookkeeping fields added over
 // time (piled points, refusals, frame folders, times) default when an older file lacks them.
-class JsonReader {
- public:
-  JsonReader(const nlohmann::json& j, std::string where) : j_(j), where_(std::move(where)) {
-    if (!j_.is_object()) throw Error(where_ + " is not a JSON object");
-  }
-  const nlohmann::json& Get(const char* key) const {
-    if (!j_.contains(key)) throw Error(where_ + ": no \"" + std::string(key) + "\"");
-    return j_[key];
-  }
-  template <typename T>
-  T As(const char* key) const {
-    const nlohmann::json& v = Get(key);
-    bool ok = false;
-    if constexpr (std::is_same_v<T, bool>) {
-      ok = v.is_boolean();
-    } else if constexpr (std::is_same_v<T, std::string>) {
-      ok = v.is_string();
-    } else if constexpr (std::is_same_v<T, std::uint64_t>) {
-      ok = v.is_number_unsigned();
-    } else if constexpr (std::is_integral_v<T>) {
-      ok = v.is_number_integer() && v.get<std::int64_t>() >= std::numeric_limits<T>::min() &&
-           v.get<std::int64_t>() <= std::numeric_limits<T>::max();
-    } else {
-      ok = v.is_number() && std::isfinite(v.get<double>());
-    }
-    if (!ok) throw Error(where_ + ": \"" + std::string(key) + "\" has the wrong type or is out of range");
-    return v.get<T>();
-  }
-  // A field written only since a later version: `fallback` when absent.
-  template <typename T>
-  T Or(const char* key, T fallback) const {
-    return j_.contains(key) ? As<T>(key) : fallback;
-  }
-  JsonReader Object(const char* key) const { return JsonReader(Get(key), where_ + "." + key); }
-  knot::Verdict Verdict(const char* key) const {
-    const std::string v = As<std::string>(key);
-    for (knot::Verdict k : {knot::Verdict::kYes, knot::Verdict::kNo, knot::Verdict::kUndecided})
-      if (v == knot::ToString(k)) return k;
-    throw Error(where_ + ": \"" + std::string(key) + "\" is '" + v + "', not yes, no or undecided");
-  }
-  const std::string& where() const { return where_; }
-  bool Has(const char* key) const { return j_.contains(key); }
-
- private:
-  const nlohmann::json& j_;
-  std::string where_;
-};
-
 StepRecord StepFromJson(const JsonReader& r) {
   StepRecord s;
   s.index = r.As<int>("index");
@@ -624,11 +582,11 @@ StepRecord StepFromJson(const JsonReader& r) {
   s.perceived_crossings = perceived.As<int>("crossings");
   s.perceived_gauss_code = perceived.As<std::string>("gauss_code");
   s.perceived_knot = perceived.As<std::string>("knot");
-  s.perceived_untangled = perceived.Verdict("untangled");
+  s.perceived_untangled = VerdictField(perceived, "untangled");
   s.true_crossings = truth.As<int>("crossings");
   s.true_gauss_code = truth.As<std::string>("gauss_code");
   s.true_knot = truth.As<std::string>("knot");
-  s.true_untangled = truth.Verdict("untangled");
+  s.true_untangled = VerdictField(truth, "untangled");
   s.match.nodes_right = r.As<int>("nodes_right");
   s.match.nodes_total = r.As<int>("nodes_total");
   s.match.int_graph = r.As<bool>("int_graph");

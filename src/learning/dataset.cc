@@ -3,22 +3,13 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "tangled/core/atomic_file.h"
+#include "tangled/core/json.h"
 #include "tangled/core/error.h"
 #include "tangled/core/parallel.h"
 #include "tangled/io/point_cloud.h"
 
 namespace tangled::learning {
 namespace {
-
-nlohmann::json ParseJsonFile(const std::filesystem::path& path) {
-  if (!std::filesystem::is_regular_file(path)) throw Error(path.string() + ": no such file");
-  try {
-    return nlohmann::json::parse(ReadFile(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(path.string() + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
-}
 
 double Number(const nlohmann::json& j, const char* key, const std::string& name) {
   if (!j.contains(key) || !j[key].is_number()) throw Error(name + ": missing number \"" + key + "\"");
@@ -83,7 +74,7 @@ Dataset LoadDataset(const std::filesystem::path& folder, const DatasetOptions& o
   const auto index_path = folder / "index.json";
   if (!std::filesystem::is_regular_file(index_path))
     throw Error(folder.string() + ": no index.json (not a folder written by `tangled dataset`)");
-  const nlohmann::json index = ParseJsonFile(index_path);
+  const nlohmann::json index = ReadJsonFile(index_path);
   const std::string index_name = index_path.string();
   if (!index.is_object() || !index.contains("scenes") || !index["scenes"].is_array())
     throw Error(index_name + ": no \"scenes\" array");
@@ -121,7 +112,7 @@ Dataset LoadDataset(const std::filesystem::path& folder, const DatasetOptions& o
     scene.configuration = entries[i].configuration;
     scene.difficulty = DifficultyOf(scene.configuration);
     const auto truth_path = scene.folder / "truth.json";
-    const nlohmann::json truth = ParseJsonFile(truth_path);
+    const nlohmann::json truth = ReadJsonFile(truth_path);
     ReadTruth(truth, truth_path.string(), &scene);
     const auto cloud_path = scene.folder / "cloud.pcd";
     if (!std::filesystem::is_regular_file(cloud_path)) throw Error(cloud_path.string() + ": no such file");

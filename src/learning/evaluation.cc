@@ -7,7 +7,7 @@
 #include <random>
 #include <sstream>
 
-#include "tangled/core/atomic_file.h"
+#include "tangled/core/json.h"
 #include "tangled/core/error.h"
 #include "tangled/core/parallel.h"
 #include "tangled/core/polyline.h"
@@ -164,12 +164,7 @@ SceneScore EvaluateScene(const LabelledScene& scene, const inference::Model& mod
   const inference::InferResult r = inference::InferRope(cloud, model, options.infer);
   if (r.ok()) {
     const auto truth_path = scene.folder / "truth.json";
-    nlohmann::json truth;
-    try {
-      truth = nlohmann::json::parse(ReadFile(truth_path));
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(truth_path.string() + ": not valid JSON (" + e.what() + ")");
-    }
+    const nlohmann::json truth = ReadJsonFile(truth_path);
     CountPureSegments(r.perception, ParseRopePixels(truth, truth_path.string()), scene.rope_diameter_m,
                       options.purity_share, &score);
   }

@@ -7,8 +7,8 @@
 
 #include <dlib/svm.h>
 
-#include "tangled/core/atomic_file.h"
 #include "tangled/core/error.h"
+#include "tangled/core/json.h"
 #include "tangled/knot/analysis.h"
 #include "tangled/knot/reidemeister.h"
 #include "rope_curve.h"
@@ -560,14 +560,7 @@ ActionModel ParseActionModel(const nlohmann::json& file, const std::string& name
 }
 
 ActionModel ReadActionModel(const std::filesystem::path& model_file) {
-  const std::string name = model_file.string();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFile(model_file));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(name + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
-  return ParseActionModel(j, name);
+  return ParseActionModel(ReadJsonFile(model_file), model_file.string());
 }
 
 nlohmann::json ActionModelJson(const ActionModel& model) {
@@ -627,79 +620,62 @@ std::vector<Action> CandidateActions(const Polyline3& rope_W, const knot::RopeKn
   return CandidateBuilder(rope_W, summary, model, options).Build();
 }
 
+namespace {
+
+// `v` as `size` finite numbers; throws tangled::Error naming `where` and `key` otherwise.
+Eigen::VectorXd Numbers(const nlohmann::json& v, int size, const std::string& where, const std::string& key) {
+  Eigen::VectorXd out(size);
+  bool ok = v.is_array() && static_cast<int>(v.size()) == size;
+  for (int i = 0; ok && i < size; ++i) {
+    ok = v[i].is_number() && std::isfinite(v[i].get<double>());
+    if (ok) out[i] = v[i].get<double>();
+  }
+  if (!ok) throw Error(where + ": \"" + key + "\" is not " + std::to_string(size) + " finite numbers");
+  return out;
+}
+
+}  // namespace
+
 Action ActionFromJson(const nlohmann::json& j, const std::string& where) {
-  auto field = [&](const char* key) -> const nlohmann::json& {
-    if (!j.is_object() || !j.contains(key)) throw Error(where + ": the action has no \"" + std::string(key) + "\"");
-    return j[key];
-  };
-  auto number = [&](const char* key) {
-    const nlohmann::json& v = field(key);
-    if (!v.is_number() || !std::isfinite(v.get<double>()))
-      throw Error(where + ": the action's \"" + std::string(key) + "\" is not a finite number");
-    return v.get<double>();
-  };
-  auto point = [&](const char* key, int size) {
-    const nlohmann::json& v = field(key);
-    if (!v.is_array() || static_cast<int>(v.size()) != size)
-      throw Error(where + ": the action's \"" + std::string(key) + "\" is not " + std::to_string(size) + " numbers");
-    Eigen::VectorXd out(size);
-    for (int i = 0; i < size; ++i) {
-      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
-        throw Error(where + ": the action's \"" + std::string(key) + "\" is not " + std::to_string(size) + " numbers");
-      out[i] = v[i].get<double>();
-    }
-    return out;
-  };
+  const JsonReader r(j, where);
   Action a;
-  const nlohmann::json& type = field("type");
+  const std::string type = r.As<std::string>("type");
   bool known = false;
   for (MoveType t : {MoveType::kReidemeisterI, MoveType::kReidemeisterII, MoveType::kNodeDeletion})
-    if (type.is_string() && type.get<std::string>() == ToString(t)) a.type = t, known = true;
-  if (!known) throw Error(where + ": the action's \"type\" is not reidemeister_1, reidemeister_2 or node_deletion");
-  const nlohmann::json& removes = field("removes");
-  if (!removes.is_array()) throw Error(where + ": the action's \"removes\" is not a list of crossing labels");
+    if (type == ToString(t)) a.type = t, known = true;
+  if (!known)
+    throw Error(where + ": \"type\" is '" + type + "', not reidemeister_1, reidemeister_2 or node_deletion");
+  const nlohmann::json& removes = r.Get("removes");
+  if (!removes.is_array()) throw Error(where + ": \"removes\" is not a list of crossing labels");
   for (const auto& label : removes) {
-    if (!label.is_number_integer()) throw Error(where + ": the action's \"removes\" is not a list of crossing labels");
+    if (!label.is_number_integer()) throw Error(where + ": \"removes\" is not a list of crossing labels");
     a.removes.push_back(label.get<int>());
   }
-  a.pick_W = point("pick_m", 3);
-  a.hold_W = point("hold_m", 3);
-  a.drop_xy_m = point("drop_m", 2);
-  a.pick_s_m = number("pick_s_m");
-  a.hold_s_m = number("hold_s_m");
-  a.lift_height_m = number("lift_m");
-  a.hold_lift_m = number("hold_lift_m");
-  a.score = number("score");
-  const Eigen::VectorXd chi_values = point("chi", kNumActionFeatures);
-  for (int i = 0; i < kNumActionFeatures; ++i) a.chi[i] = chi_values[i];
-  auto flag = [&](const char* key, bool fallback) {
-    if (!j.contains(key)) return fallback;
-    if (!j[key].is_boolean()) throw Error(where + ": the action's \"" + std::string(key) + "\" is not true or false");
-    return j[key].get<bool>();
-  };
-  field("feasible");
-  a.feasible = flag("feasible", true);
-  a.loop_over_end = flag("loop_over_end", false);  // absent in files older than that move
-  // Written since the loop carried straight over the end; older files mean 0.
-  if (j.contains("drop_rotation_rad")) a.drop_rotation_rad = number("drop_rotation_rad");
-  if (j.contains("via_m")) {
-    if (!j["via_m"].is_array()) throw Error(where + ": the action's \"via_m\" is not a list of points");
-    for (const auto& v : j["via_m"]) {
-      if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
-        throw Error(where + ": the action's \"via_m\" is not a list of points");
-      a.via_xy_m.emplace_back(v[0].get<double>(), v[1].get<double>());
-    }
+  a.pick_W = Numbers(r.Get("pick_m"), 3, where, "pick_m");
+  a.hold_W = Numbers(r.Get("hold_m"), 3, where, "hold_m");
+  a.drop_xy_m = Numbers(r.Get("drop_m"), 2, where, "drop_m");
+  a.pick_s_m = r.As<double>("pick_s_m");
+  a.hold_s_m = r.As<double>("hold_s_m");
+  a.lift_height_m = r.As<double>("lift_m");
+  a.hold_lift_m = r.As<double>("hold_lift_m");
+  a.score = r.As<double>("score");
+  const Eigen::VectorXd chi = Numbers(r.Get("chi"), kNumActionFeatures, where, "chi");
+  for (int i = 0; i < kNumActionFeatures; ++i) a.chi[i] = chi[i];
+  a.feasible = r.As<bool>("feasible");
+  // Written since those moves existed; older files mean neither.
+  a.loop_over_end = r.Or<bool>("loop_over_end", false);
+  a.drop_rotation_rad = r.Or<double>("drop_rotation_rad", 0.0);
+  if (r.Has("via_m")) {
+    const nlohmann::json& via = r.Get("via_m");
+    if (!via.is_array()) throw Error(where + ": \"via_m\" is not a list of points");
+    for (const auto& v : via) a.via_xy_m.push_back(Numbers(v, 2, where, "via_m"));
   }
-  if (j.contains("end")) {
-    const nlohmann::json& end = j["end"];
-    if (!end.is_string() || (end.get<std::string>() != "A" && end.get<std::string>() != "B"))
-      throw Error(where + ": the action's \"end\" is not \"A\" or \"B\"");
-    a.end = end.get<std::string>()[0];
+  if (r.Has("end")) {
+    const std::string end = r.As<std::string>("end");
+    if (end != "A" && end != "B") throw Error(where + ": \"end\" is '" + end + "', not A or B");
+    a.end = end[0];
   }
-  if (j.contains("infeasible_reason")) {
-    if (!j["infeasible_reason"].is_string()) throw Error(where + ": the action's \"infeasible_reason\" is not text");
-    a.infeasible_reason = j["infeasible_reason"].get<std::string>();
-  }
+  a.infeasible_reason = r.Or<std::string>("infeasible_reason", "");
   return a;
 }
 
