@@ -56,31 +56,23 @@ std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const Trial
 }
 
 nlohmann::json TrialJson(const ActionTrial& t) {
-  nlohmann::json chi = nlohmann::json::array();
-  for (double c : t.action.chi) chi.push_back(c);
-  return {{"type", manipulation::ToString(t.action.type)},
-          {"removes", t.action.removes},
-          {"chi", chi},
-          {"score", t.action.score},
-          {"status", sim::ToString(t.outcome.status)},
-          {"reason", t.outcome.reason},
-          {"target_reached", t.outcome.target_reached},
-          {"grasp_slipped", t.outcome.grasp_slipped},
-          {"crossings", {t.crossings_before, t.crossings_after}},
-          {"optimal", {t.optimal_before, t.optimal_after}},
-          {"knot", {t.knot_before, t.knot_after}},
-          {"removed", t.removed},
-          {"progress", t.progress},
-          {"untangled_after", t.untangled_after},
-          {"end", t.action.end ? std::string(1, t.action.end) : std::string()},
-          {"loop_over_end", t.action.loop_over_end},
-          {"drop_rotation_rad", t.action.drop_rotation_rad},
-          {"hold_lift_m", t.action.hold_lift_m},
-          {"rank_class", t.action.rank_class},
-          {"pick_s_m", t.action.pick_s_m},
-          {"hold_s_m", t.action.hold_s_m},
-          {"drag_m", (t.action.drop_xy_m - t.action.pick_W.head<2>()).norm()},
-          {"description", manipulation::Describe(t.action)}};
+  // The action as ActionJson writes it (type, removes, chi, score and the move family: end,
+  // loop over the end, rotation, hold lift, arc lengths, description), then the trial's.
+  nlohmann::json j = manipulation::ActionJson(t.action);
+  j.update({{"status", sim::ToString(t.outcome.status)},
+            {"reason", t.outcome.reason},
+            {"target_reached", t.outcome.target_reached},
+            {"grasp_slipped", t.outcome.grasp_slipped},
+            {"crossings", {t.crossings_before, t.crossings_after}},
+            {"optimal", {t.optimal_before, t.optimal_after}},
+            {"knot", {t.knot_before, t.knot_after}},
+            {"removed", t.removed},
+            {"progress", t.progress},
+            {"untangled_after", t.untangled_after},
+            {"end", t.action.end ? std::string(1, t.action.end) : std::string()},  // "" for a Reidemeister move
+            {"rank_class", t.action.rank_class},
+            {"drag_m", (t.action.drop_xy_m - t.action.pick_W.head<2>()).norm()}});
+  return j;
 }
 
 }  // namespace tangled::experiments

@@ -39,6 +39,9 @@ struct ActionTrial {
 // a physics failure of one trial is recorded as its outcome's reason (status kNotRun).
 std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const TrialOptions& options);
 
+// One trial as JSON: the action's fields (manipulation::ActionJson), its rank class and drag
+// length, "end" ("" for a Reidemeister move), then the outcome and the labels (crossings,
+// optimal moves and knot type before and after, removed, progress, untangled_after).
 nlohmann::json TrialJson(const ActionTrial& trial);
 
 }  // namespace tangled::experiments
