@@ -8,8 +8,10 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include <utility>
 
 #include "tangled/core/error.h"
+#include "tangled/core/polyline.h"
 #include "tangled/knot/analysis.h"
 #include "tangled/knot/reidemeister.h"
 #include "tangled/sim/knot_library.h"
@@ -285,6 +287,16 @@ TEST(CandidateActions, OverhandOffersTheLoopCarriedOverEitherHeldEnd) {
   EXPECT_TRUE(with_via);
 }
 
+// The simulator's diagram of knot configuration `id` (seed `seed`) and its knot analysis.
+std::pair<Polyline3, knot::RopeKnotSummary> ConfigurationRope(int id, std::uint64_t seed) {
+  sim::DiagramOptions diagram;
+  diagram.seed = seed;
+  diagram.rope_diameter_m = kDiameter;
+  Polyline3 rope = sim::ConfigurationCurve(id, diagram);
+  knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  return {std::move(rope), std::move(summary)};
+}
+
 // On a rope of two knots each end threads the knot nearest it. With the factor rule on
 // (CandidateOptions::loop_over_end_first_factors, off by default), the loop carried over
 // an end comes first at an end whose node deletion takes a trefoil factor off (the rope's
@@ -294,11 +306,7 @@ TEST(CandidateActions, OverhandOffersTheLoopCarriedOverEitherHeldEnd) {
 TEST(CandidateActions, TwoKnotRopesCarryTheLoopOverTheEndOfTheirTrefoil) {
   for (int id : {8, 9, 10}) {
     for (std::uint64_t seed : {1u, 2u, 3u}) {
-      sim::DiagramOptions diagram;
-      diagram.seed = seed;
-      diagram.rope_diameter_m = kDiameter;
-      const Polyline3 rope = sim::ConfigurationCurve(id, diagram);
-      const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+      const auto [rope, summary] = ConfigurationRope(id, seed);
       SCOPED_TRACE("configuration " + std::to_string(id) + ", seed " + std::to_string(seed) + ": " + summary.knot);
       ASSERT_NE(summary.knot.find('#'), std::string::npos);
       const knot::GaussCode code = knot::LabelledGaussCode(summary);
@@ -343,14 +351,9 @@ TEST(CandidateActions, FactorRuleKeptToShortEndPieces) {
   int first_bounded = 0, first_unbounded = 0;
   for (int id : {8, 9, 10}) {
     for (std::uint64_t seed : {1u, 2u, 3u}) {
-      sim::DiagramOptions diagram;
-      diagram.seed = seed;
-      diagram.rope_diameter_m = kDiameter;
-      const Polyline3 rope = sim::ConfigurationCurve(id, diagram);
-      const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+      const auto [rope, summary] = ConfigurationRope(id, seed);
       SCOPED_TRACE("configuration " + std::to_string(id) + ", seed " + std::to_string(seed));
-      double length = 0;
-      for (std::size_t i = 1; i < rope.size(); ++i) length += (rope[i] - rope[i - 1]).norm();
+      const double length = PolylineLength(rope);
       // Each end's first under-crossing: its end piece over its loop.
       std::map<char, double> ratio;
       const knot::RopeCrossing* a = nullptr;
