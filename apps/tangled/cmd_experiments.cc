@@ -224,6 +224,21 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"frames", "--frames"},
 };
 
+// `key` of a fingerprint as JSON text; "unknown" when it has none.
+std::string FingerprintValue(const nlohmann::json& fingerprint, const char* key) {
+  return fingerprint.is_object() && fingerprint.contains(key) ? fingerprint[key].dump() : "unknown";
+}
+
+// The first key on which two fingerprints differ, or nullptr; "frames" only when
+// `with_frames` (where the frames went does not change a result).
+const FingerprintKey* FirstDifference(const nlohmann::json& a, const nlohmann::json& b, bool with_frames) {
+  for (const FingerprintKey& k : kFingerprintKeys) {
+    if (!with_frames && k.key == std::string("frames")) continue;
+    if (FingerprintValue(a, k.key) != FingerprintValue(b, k.key)) return &k;
+  }
+  return nullptr;
+}
+
 // What decides an episode's outcome besides its cell, and where its frames go.
 nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   return {{"version", Version()},
@@ -267,12 +282,10 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
     throw Error("--resume: " + run_file.string() + " does not exist (no experiment was started with --out there)");
   const nlohmann::json run = ReadJsonFile(run_file);
   const nlohmann::json fingerprint = RunFingerprint(o);
-  for (const FingerprintKey& k : kFingerprintKeys) {
-    if (!run.is_object() || !run.contains(k.key) || run[k.key] != fingerprint[k.key])
-      throw Error("--resume: " + o.out + " was run with " + k.option + " " +
-                  (run.is_object() && run.contains(k.key) ? run[k.key].dump() : "unknown") + ", this run has " +
-                  fingerprint[k.key].dump() + " (resume with the same options, or give another --out)");
-  }
+  if (const FingerprintKey* k = FirstDifference(run, fingerprint, true))
+    throw Error("--resume: " + o.out + " was run with " + k->option + " " + FingerprintValue(run, k->key) +
+                ", this run has " + FingerprintValue(fingerprint, k->key) +
+                " (resume with the same options, or give another --out)");
   std::vector<bool> done(cells.size(), false);
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const std::filesystem::path file = EpisodeFile(o.out, cells[i]);
@@ -435,13 +448,9 @@ int RunTable3(const Table3CliOptions& o) {
       fingerprint = saved.fingerprint;
       fingerprint_source = input;
     } else {
-      for (const FingerprintKey& k : kFingerprintKeys) {
-        if (k.key == std::string("frames")) continue;  // where frames went does not change a result
-        if (saved.fingerprint.value(k.key, nlohmann::json()) != fingerprint.value(k.key, nlohmann::json()))
-          throw Error(input + " was run with " + k.option + " " + saved.fingerprint.value(k.key, nlohmann::json()).dump() +
-                      ", " + fingerprint_source + " with " + fingerprint.value(k.key, nlohmann::json()).dump() +
-                      ": not pooled into one table");
-      }
+      if (const FingerprintKey* k = FirstDifference(saved.fingerprint, fingerprint, false))
+        throw Error(input + " was run with " + k->option + " " + FingerprintValue(saved.fingerprint, k->key) + ", " +
+                    fingerprint_source + " with " + FingerprintValue(fingerprint, k->key) + ": not pooled into one table");
     }
     for (std::size_t i = 0; i < saved.episodes.size(); ++i) {
       experiments::EpisodeResult& e = saved.episodes[i];
@@ -645,10 +654,12 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
     cmd->add_option("--out", o->out,
                     "write table3.md, table3.json and episodes.json here (and, as each finishes, "
-                    "episodes/<rope>-<NN-knot>-<k>.json; a run without --resume starts them afresh)");
+                    "episodes/<rope>-<NN-knot>-<k>.json, with the run's options in run.json; without --resume "
+                    "a folder holding finished episodes is refused)");
     cmd->add_flag("--resume", o->resume,
                   "continue the interrupted run in --out: keep its finished episodes, run the rest "
-                  "(refused unless seed, max moves, model and loop flags are the same)");
+                  "(refused unless the version, seed, max moves, model content, frames folder and loop flags "
+                  "are the same)");
     cmd->add_option("--frames", o->frames,
                     "also write every perceived frame with its truth here, as a `tangled dataset` folder "
                     "(~6 MB per frame) for `tangled eval`");
