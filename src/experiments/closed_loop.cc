@@ -562,12 +562,9 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
 
 namespace {
 
-// A verdict written by knot::ToString ("yes", "no", "undecided").
+// A verdict as knot::ToString writes it.
 knot::Verdict VerdictField(const JsonReader& r, const char* key) {
-  const std::string v = r.As<std::string>(key);
-  for (knot::Verdict k : {knot::Verdict::kYes, knot::Verdict::kNo, knot::Verdict::kUndecided})
-    if (v == knot::ToString(k)) return k;
-  throw Error(r.where() + ": \"" + std::string(key) + "\" is '" + v + "', not yes, no or undecided");
+  return r.Enum(key, {knot::Verdict::kYes, knot::Verdict::kNo, knot::Verdict::kUndecided});
 }
 
 // What Table III and the loop's record need is required; bookkeeping fields added over
@@ -605,11 +602,8 @@ StepRecord StepFromJson(const JsonReader& r) {
     s.execution_ok = r.As<bool>("executed_ok");
     s.true_crossings_after = r.Or<int>("true_crossings_after", 0);
     const JsonReader outcome = r.Object("outcome");
-    const std::string status = outcome.As<std::string>("status");
-    bool known = false;
-    for (sim::ActionStatus k : {sim::ActionStatus::kNotRun, sim::ActionStatus::kRefused, sim::ActionStatus::kExecuted})
-      if (status == sim::ToString(k)) s.outcome.status = k, known = true;
-    if (!known) throw Error(outcome.where() + ": \"status\" '" + status + "' is unknown");
+    s.outcome.status =
+        outcome.Enum("status", {sim::ActionStatus::kNotRun, sim::ActionStatus::kRefused, sim::ActionStatus::kExecuted});
     s.outcome.grasp_slipped = outcome.As<bool>("grasp_slipped");
     s.outcome.target_reached = outcome.As<bool>("target_reached");
     s.outcome.drop_error_m = outcome.As<double>("drop_error_m");

@@ -639,12 +639,7 @@ Eigen::VectorXd Numbers(const nlohmann::json& v, int size, const std::string& wh
 Action ActionFromJson(const nlohmann::json& j, const std::string& where) {
   const JsonReader r(j, where);
   Action a;
-  const std::string type = r.As<std::string>("type");
-  bool known = false;
-  for (MoveType t : {MoveType::kReidemeisterI, MoveType::kReidemeisterII, MoveType::kNodeDeletion})
-    if (type == ToString(t)) a.type = t, known = true;
-  if (!known)
-    throw Error(where + ": \"type\" is '" + type + "', not reidemeister_1, reidemeister_2 or node_deletion");
+  a.type = r.Enum("type", {MoveType::kReidemeisterI, MoveType::kReidemeisterII, MoveType::kNodeDeletion});
   const nlohmann::json& removes = r.Get("removes");
   if (!removes.is_array()) throw Error(where + ": \"removes\" is not a list of crossing labels");
   for (const auto& label : removes) {

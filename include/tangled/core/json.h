@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <limits>
 #include <string>
 #include <type_traits>
@@ -56,6 +57,18 @@ class JsonReader {
     }
     if (!ok) throw Error(where_ + ": \"" + std::string(key) + "\" has the wrong type or is out of range");
     return v.get<T>();
+  }
+  // The field as one of `values`, each named by its ToString (found by argument-dependent
+  // lookup in the enum's namespace); the error lists the names.
+  template <typename E>
+  E Enum(const char* key, std::initializer_list<E> values) const {
+    const std::string name = As<std::string>(key);
+    std::string names;
+    for (E value : values) {
+      if (name == ToString(value)) return value;
+      names += (names.empty() ? "" : ", ") + ToString(value);
+    }
+    throw Error(where_ + ": \"" + std::string(key) + "\" is '" + name + "', not one of " + names);
   }
   // A field written only since a later version of a file: `fallback` when absent.
   template <typename T>
