@@ -185,13 +185,14 @@ std::string Table3Markdown(const std::vector<EpisodeResult>& episodes) {
   std::ostringstream out;
   out << "| | episodes | Node inference | Rope inference | Move inference | Move execution | Untangled | "
          "#steps | optimal #steps |\n|---|---|---|---|---|---|---|---|---|\n";
-  for (const Table3Row& r : Table3(episodes)) {
+  const std::vector<Table3Row> rows = Table3(episodes);
+  for (const Table3Row& r : rows) {
     out << "| " << r.name << " | " << r.episodes << " | " << Percent(r.node_inference) << " | "
         << Percent(r.rope_inference) << " | " << Percent(r.move_inference) << " | " << Percent(r.move_execution)
         << " | " << Percent(r.untangled) << " | " << (r.untangled_episodes ? Fixed(r.steps) : "-") << " | "
         << (r.untangled_episodes ? Fixed(r.optimal_steps) : "-") << " |\n";
   }
-  const Table3Row average = Table3(episodes).back();
+  const Table3Row& average = rows.back();
   out << "\nUntangled " << average.untangled_episodes << " of " << average.episodes << " ("
       << Percent(average.untangled) << "; 95 % Wilson interval " << Percent(average.untangled_ci95_low) << " to "
       << Percent(average.untangled_ci95_high) << "); " << average.wrong_untangled_stops
