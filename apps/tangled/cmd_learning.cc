@@ -81,9 +81,7 @@ learning::TrainOptions TrainOptionsFrom(const LearningCliOptions& o) {
     at = end + 1;
     const std::size_t eq = item.find('=');
     const std::string name = item.substr(0, eq);
-    int k = 0;
-    for (; k < inference::kNumFeatures; ++k)
-      if (name == "phi" + std::to_string(k + 1)) break;
+    const int k = inference::FeatureIndex(name);
     double scale = 0;
     try {
       std::size_t used = 0;
@@ -92,7 +90,7 @@ learning::TrainOptions TrainOptionsFrom(const LearningCliOptions& o) {
     } catch (const std::exception&) {
       scale = 0;
     }
-    if (k == inference::kNumFeatures || !(scale > 0) || !std::isfinite(scale))
+    if (k < 0 || !(scale > 0) || !std::isfinite(scale))
       throw Error("--weight-scale: '" + item + "'; must be phiK=S with K in 1.." +
                   std::to_string(inference::kNumFeatures) + " and S > 0");
     t.weight_scale[k] = scale;
@@ -112,7 +110,7 @@ learning::Dataset Load(const LearningCliOptions& o) {
 
 nlohmann::json WeightsJson(const inference::Model& m) {
   nlohmann::json w = nlohmann::json::object();
-  for (int k = 0; k < inference::kNumFeatures; ++k) w["phi" + std::to_string(k + 1)] = m.w[k];
+  for (int k = 0; k < inference::kNumFeatures; ++k) w[inference::FeatureName(k)] = m.w[k];
   return w;
 }
 

@@ -140,7 +140,7 @@ Model ParseModel(std::string_view text, const std::string& name) {
   }
   const auto& w = j["weights"];
   for (const auto& [key, value] : w.items())
-    if (std::find(std::begin(kFeatureNames), std::end(kFeatureNames), key) == std::end(kFeatureNames))
+    if (FeatureIndex(key) < 0)
       throw Error(name + ": unknown weight \"" + key + "\" (expected phi1..phi11)");
   for (int k = 0; k < kNumFeatures; ++k) {
     if (Optional(k) && !w.contains(kFeatureNames[k])) {
@@ -157,6 +157,13 @@ Model ParseModel(std::string_view text, const std::string& name) {
 
 Model ReadModel(const std::filesystem::path& path) {
   return ParseModel(ReadFile(path, 1 << 20), path.string());
+}
+
+const char* FeatureName(int k) { return kFeatureNames[k]; }
+
+int FeatureIndex(std::string_view name) {
+  const auto it = std::find(std::begin(kFeatureNames), std::end(kFeatureNames), name);
+  return it == std::end(kFeatureNames) ? -1 : static_cast<int>(it - std::begin(kFeatureNames));
 }
 
 std::string ModelToJson(const Model& model) {

@@ -111,6 +111,15 @@ TEST(Model, FilesWithoutPhi9ToPhi11ReadWithTheirWeightsZero) {
   EXPECT_EQ(ParseModel(ModelToJson(with), "new.json").w, with.w);
 }
 
+// The names model files and --weight-scale use, and their lookup, agree both ways.
+TEST(Model, FeatureNamesAndIndicesAgree) {
+  for (int k = 0; k < kNumFeatures; ++k) {
+    EXPECT_EQ(std::string(FeatureName(k)), "phi" + std::to_string(k + 1));
+    EXPECT_EQ(FeatureIndex(FeatureName(k)), k);
+  }
+  for (const char* name : {"phi0", "phi12", "Phi1", "phi", "", "w1", "phi1 "}) EXPECT_EQ(FeatureIndex(name), -1) << name;
+}
+
 // phi10 counts the ends of an ordering that stop beside a segment that continues them:
 // the whole line ends at the line's ends (0); stopping inside it, beside the next segment
 // (2 mm = 1/3 d away), costs 1 - (1/3)/3 per such end.

@@ -62,6 +62,12 @@ using Ordering = std::vector<OrderedSegment>;
 
 inline constexpr int kNumFeatures = 11;
 
+// The feature's name in model files and on the command line: "phi1".."phi11" for k in
+// 0..kNumFeatures-1.
+const char* FeatureName(int k);
+// The k of a feature's name, or -1 if `name` names no feature.
+int FeatureIndex(std::string_view name);
+
 // Weights w1..w11 of the features phi1..phi11 (w[0] is w1).
 struct Model {
   std::array<double, kNumFeatures> w = {};
