@@ -221,6 +221,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"oracle_perception", "--oracle-perception"},
     {"robust_untangled", "--robust-untangled/--trust-untangled"},
     {"trust_after_untying_move", "--trust-after-untying/--always-doubt"},
+    {"loop_along_end_piece", "--loop-along-end-piece"},
     {"frames", "--frames"},
 };
 
@@ -241,7 +242,7 @@ const FingerprintKey* FirstDifference(const nlohmann::json& a, const nlohmann::j
 
 // What decides an episode's outcome besides its cell, and where its frames go.
 nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
-  return {{"version", Version()},
+  nlohmann::json fingerprint = {{"version", Version()},
           {"seed", o.seed},
           {"max_moves", o.max_moves},
           {"model", o.model.empty() ? std::string("built in") : o.model},
@@ -250,6 +251,9 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
           {"robust_untangled", o.loop.robust_untangled},
           {"trust_after_untying_move", o.loop.trust_after_untying_move},
           {"frames", o.frames.empty() ? std::string() : std::filesystem::absolute(o.frames).lexically_normal().string()}};
+  // Written only when on, so that the runs from before the option still resume.
+  if (o.loop.candidates.loop_along_end_piece) fingerprint["loop_along_end_piece"] = true;
+  return fingerprint;
 }
 
 // OUT/episodes/<rope>-<NN-knot>-<k>.json: each episode as soon as it has finished.
@@ -477,20 +481,50 @@ int RunTable3(const Table3CliOptions& o) {
 struct TrialsCliOptions {
   int seeds = 1;
   std::uint64_t seed = 1;
-  std::string ropes, knots, out;
+  std::string ropes, knots, out, families, film;
+  double film_every_s = experiments::StepFigures::kMoveFrameInterval_s;
   int jobs = 2;
   int max_trials = 8;
   double pull_factor = 1.0, lift_m = 0.05;
+  bool loop_along_end_piece = false;
   bool json = false;
 };
+
+// `folder`/index.html: each trial's move as simulated (a strip of top views) under what it
+// did.
+void WriteTrialFilms(const std::filesystem::path& folder, const std::vector<GridCell>& cells,
+                     const std::vector<std::vector<experiments::ActionTrial>>& trials) {
+  std::filesystem::create_directories(folder);
+  std::ostringstream html;
+  html << "<!doctype html><html><head><meta charset=\"utf-8\"><title>action trials</title><style>"
+          "body{font-family:sans-serif;margin:16px} h3{font-size:14px;margin:18px 0 4px 0} "
+          "svg{width:100%;height:auto;border:1px solid #ddd}</style></head><body>";
+  for (std::size_t i = 0; i < cells.size(); ++i)
+    for (std::size_t k = 0; k < trials[i].size(); ++k) {
+      const experiments::ActionTrial& t = trials[i][k];
+      html << "<h3 id=\"" << sim::ToString(cells[i].rope) << '-' << cells[i].configuration << '-' << cells[i].index
+           << '-' << k << "\">" << sim::ToString(cells[i].rope) << ", configuration " << cells[i].configuration
+           << ", scene " << cells[i].index << ", trial " << k << ": " << manipulation::MoveFamily(t.action) << " — "
+           << manipulation::Describe(t.action) << "; " << sim::ToString(t.outcome.status)
+           << (t.outcome.grasp_slipped ? " (slipped)" : "") << "; " << t.knot_before << " → " << t.knot_after
+           << ", crossings " << t.crossings_before << " → " << t.crossings_after << "</h3>"
+           << experiments::MoveStripSvg(t.film, t.rope_diameter_m) << "\n";
+    }
+  html << "</body></html>\n";
+  WriteFileAtomically(folder / "index.html", html.str());
+}
 
 int RunTrials(const TrialsCliOptions& o) {
   if (o.seeds < 1 || o.seeds > 1000) throw Error("--seeds " + std::to_string(o.seeds) + " must be in 1..1000");
   if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
   experiments::TrialOptions options;
   options.max_trials = o.max_trials;
+  options.families = SplitList(o.families);
+  options.film = !o.film.empty();
+  options.film_every_s = o.film_every_s;
   options.candidates.pull_factor = o.pull_factor;
   options.candidates.lift_height_m = o.lift_m;
+  options.candidates.loop_along_end_piece = o.loop_along_end_piece;
   manipulation::Validate(options.candidates);
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   std::vector<std::vector<experiments::ActionTrial>> trials(cells.size());
@@ -516,6 +550,7 @@ int RunTrials(const TrialsCliOptions& o) {
     }
   }
   if (!o.out.empty()) WriteFileAtomically(o.out, all.dump(1) + "\n");
+  if (!o.film.empty()) WriteTrialFilms(o.film, cells, trials);
   nlohmann::json summary = nlohmann::json::object();
   for (const auto& [type, row] : by_type)
     summary[type] = {{"trials", row[0]}, {"executed", row[1]}, {"removed", row[2]}, {"progress", row[3]}};
@@ -619,6 +654,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "(the default) believe a perceived untangled rope with 3 or more crossings only if it stays "
                   "untangled with any one crossing switched, otherwise act on its crossings; "
                   "--trust-untangled believes every perceived untangled rope");
+    cmd->add_flag("--loop-along-end-piece", loop->candidates.loop_along_end_piece,
+                  "on ropes of two knots, also carry the loop over each held end along the end piece's own path, "
+                  "before every other move (CandidateOptions::loop_along_end_piece; off by default)");
     cmd->add_flag("--trust-after-untying,!--always-doubt", loop->trust_after_untying_move,
                   "(the default) right after a move planned to untie the knot seen before it, believe a "
                   "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");
@@ -685,6 +723,15 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--pull-factor", o->pull_factor, "node deletion: pull this many end-piece lengths (default 1)");
     cmd->add_option("--lift", o->lift_m, "carry height of the picked point, m (default 0.05)");
     cmd->add_option("--out", o->out, "write every trial (features, outcome, labels) to this JSON file");
+    cmd->add_option("--families", o->families,
+                    "only these move families, up to --max-trials of each (comma-separated: reidemeister_1, "
+                    "reidemeister_2, pull_A, pull_B, loop_straight_A, loop_rotated_A, ...; default: all, spread "
+                    "over the ranking)");
+    cmd->add_flag("--loop-along-end-piece", o->loop_along_end_piece,
+                  "also offer the loop carried along the end piece's own path on ropes of two knots (family "
+                  "loop_along_A / loop_along_B)");
+    cmd->add_option("--film", o->film, "write each trial's move as simulated (top views) to FOLDER/index.html");
+    cmd->add_option("--film-every", o->film_every_s, "simulated seconds between the film's frames (default 0.5)");
     cmd->add_flag("--json", o->json, "print the summary as JSON");
     cmd->callback([o, &action] { action = [o] { return RunTrials(*o); }; });
   }

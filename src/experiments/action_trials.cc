@@ -9,6 +9,8 @@
 namespace tangled::experiments {
 
 std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const TrialOptions& options) {
+  if (options.film && !(options.film_every_s > 0))
+    throw Error("TrialOptions::film_every_s = " + std::to_string(options.film_every_s) + "; must be > 0");
   if (options.max_trials < 1) throw Error("TrialOptions::max_trials = " + std::to_string(options.max_trials) + "; must be >= 1");
   std::vector<manipulation::Action> candidates;
   sim::SceneTruth before;
@@ -25,8 +27,20 @@ std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const Trial
   std::vector<manipulation::Action> feasible;
   for (const manipulation::Action& a : candidates)
     if (a.feasible) feasible.push_back(a);
-  const std::size_t n = feasible.size(), k = std::min<std::size_t>(n, options.max_trials);
-  for (std::size_t i = 0; i < k; ++i) chosen.push_back(feasible[i * n / k]);
+  auto spread = [&](const std::vector<manipulation::Action>& ranked) {
+    const std::size_t n = ranked.size(), k = std::min<std::size_t>(n, options.max_trials);
+    for (std::size_t i = 0; i < k; ++i) chosen.push_back(ranked[i * n / k]);
+  };
+  if (options.families.empty()) {
+    spread(feasible);
+  } else {
+    for (const std::string& family : options.families) {
+      std::vector<manipulation::Action> of_family;
+      for (const manipulation::Action& a : feasible)
+        if (manipulation::MoveFamily(a) == family) of_family.push_back(a);
+      spread(of_family);
+    }
+  }
   std::vector<ActionTrial> trials;
   for (const manipulation::Action& a : chosen) {
     ActionTrial t;
@@ -35,8 +49,15 @@ std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const Trial
     t.optimal_before = before.knot.optimal_moves;
     t.knot_before = before.knot.knot;
     sim::Scene scene(spec, options.scene);
+    t.rope_diameter_m = scene.rope().diameter_m;
+    sim::Scene::MoveObserver record;
+    if (options.film)
+      record = [&](double time_s) {
+        t.film.push_back({time_s, scene.physics().JointPoints(), scene.physics().GripperPosition(0),
+                          scene.physics().GripperPosition(1)});
+      };
     try {
-      t.outcome = scene.Execute(SimAction(a));
+      t.outcome = scene.Execute(SimAction(a), record, options.film_every_s);
     } catch (const sim::SimulationError& e) {
       t.outcome.reason = e.what();
       trials.push_back(t);

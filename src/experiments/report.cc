@@ -101,14 +101,12 @@ th { background: #f0f0f0; }
 code { font-size: 12px; }
 )";
 
-// The executed move as a strip of small top views (simulator's table frame, x right, y
-// up, all at one scale): the rope coloured from end A (blue) to end B (red), higher
-// links drawn over lower ones, the pick gripper as a yellow dot and the hold gripper as
-// a cyan square.
-std::string MoveStrip(const StepFigures& f, double diameter_m) {
-  if (f.move.empty()) return "";
-  Vec2 lo = f.move.front().rope_W.front().head<2>(), hi = lo;
-  for (const auto& frame : f.move)
+}  // namespace
+
+std::string MoveStripSvg(const std::vector<StepFigures::MoveFrame>& move, double diameter_m) {
+  if (move.empty()) return "";
+  Vec2 lo = move.front().rope_W.front().head<2>(), hi = lo;
+  for (const auto& frame : move)
     for (const Vec3& p : frame.rope_W) {
       lo = lo.cwiseMin(p.head<2>());
       hi = hi.cwiseMax(p.head<2>());
@@ -118,14 +116,14 @@ std::string MoveStrip(const StepFigures& f, double diameter_m) {
   const double cell = 220;  // px per frame, the longer side
   const double scale = cell / std::max({hi.x() - lo.x(), hi.y() - lo.y(), 1e-3});
   const double w = (hi.x() - lo.x()) * scale, h = (hi.y() - lo.y()) * scale + 16;
-  const int n = static_cast<int>(f.move.size()), columns = std::min(n, 8);
+  const int n = static_cast<int>(move.size()), columns = std::min(n, 8);
   const int rows = (n + columns - 1) / columns;
   std::ostringstream svg;
   svg << "<svg class=\"view\" viewBox=\"0 0 " << Num(columns * w) << ' ' << Num(rows * h)
       << "\" xmlns=\"http://www.w3.org/2000/svg\" font-family=\"sans-serif\" font-size=\"11\">";
   const double stroke = std::max(1.5, diameter_m * scale);
   for (int k = 0; k < n; ++k) {
-    const StepFigures::MoveFrame& frame = f.move[k];
+    const StepFigures::MoveFrame& frame = move[k];
     const double ox = (k % columns) * w, oy = (k / columns) * h + 16;
     auto X = [&](double x) { return Num(ox + (x - lo.x()) * scale); };
     auto Y = [&](double y) { return Num(oy + (hi.y() - y) * scale); };
@@ -154,6 +152,8 @@ std::string MoveStrip(const StepFigures& f, double diameter_m) {
   svg << "</svg>";
   return svg.str();
 }
+
+namespace {
 
 std::string YesNo(bool v) { return v ? "<span class=\"ok\">yes</span>" : "<span class=\"bad\">no</span>"; }
 
@@ -313,7 +313,7 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
          << "_truth.svg\" alt=\"ground truth\"><figcaption>ground truth (top view, gaps at under-crossings)"
             "</figcaption></figure></div>\n";
     if (!f.move.empty()) {
-      html << "<figure style=\"margin: 10px 0 0 0\">" << MoveStrip(f, f.rope_diameter_m)
+      html << "<figure style=\"margin: 10px 0 0 0\">" << MoveStripSvg(f.move, f.rope_diameter_m)
            << "<figcaption style=\"font-size: 12px; color: #555\">the move as simulated, every "
            << Num(StepFigures::kMoveFrameInterval_s) << " s and at rest (truth, top view of the simulator's table; "
               "pick gripper: yellow dot, hold gripper: cyan square)</figcaption></figure>\n";

@@ -285,7 +285,32 @@ class CandidateBuilder {
     for (double s = under.s_under_m - sign * clear_m_; sign * (s - tip_s) > 0.5 * spacing; s -= sign * spacing)
       via.push_back(curve_.PointAt(s).head<2>());
     via.push_back(tip_xy);
+    const auto& along_knots = options_.loop_along_end_piece_knots;
+    const bool along = options_.loop_along_end_piece &&
+                       (summary_.knot.find('#') != std::string::npos ||
+                        std::find(along_knots.begin(), along_knots.end(), summary_.knot) != along_knots.end());
     for (double side : {-1.0, 1.0}) {
+      if (along && !options_.loop_over_end_follow_end) {
+        MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
+        site.loop_over_end = true;
+        site.pick_s = under.s_over_m + side * clear_m_;
+        if (site.pick_s >= 0 && site.pick_s <= length) {
+          site.via_xy = via;
+          site.base_xy = tip_xy;
+          site.offset_xy = out * options_.loop_over_end_margin_m;
+          site.scales = {1.0, 2.0};
+          site.rotations_rad = {0.0};
+          site.after_dir = (via.front() - curve_.PointAt(site.pick_s).head<2>()).normalized();
+          const double reach = std::abs(under.s_under_m - tip_s) + options_.loop_over_end_margin_m;
+          site.moved_begin = std::max(0.0, site.pick_s - reach);
+          site.moved_end = std::min(length, site.pick_s + reach);
+          site.carry_height_m = options_.loop_over_end_lift_m;
+          site.rank_class = 0;
+          AddHold(tip_hold_s, &site);
+          if (!site.holds.empty()) sites->push_back(site);
+        }
+      }
+
       MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
       site.loop_over_end = true;
       site.pick_s = under.s_over_m + side * clear_m_;
@@ -456,6 +481,14 @@ std::string Describe(const Action& a) {
   return out.str();
 }
 
+std::string MoveFamily(const Action& a) {
+  if (a.type != MoveType::kNodeDeletion) return ToString(a.type);
+  const std::string end(1, a.end ? a.end : '?');
+  if (!a.loop_over_end) return "pull_" + end;
+  if (!a.via_xy_m.empty()) return "loop_along_" + end;
+  return (a.drop_rotation_rad == 0 ? "loop_straight_" : "loop_rotated_") + end;
+}
+
 nlohmann::json ActionJson(const Action& a) {
   nlohmann::json chi = nlohmann::json::array();
   for (double c : a.chi) chi.push_back(c);
@@ -473,6 +506,7 @@ nlohmann::json ActionJson(const Action& a) {
                       {"feasible", a.feasible},
                       {"loop_over_end", a.loop_over_end},
                       {"drop_rotation_rad", a.drop_rotation_rad},
+                      {"family", MoveFamily(a)},
                       {"description", Describe(a)}};
   if (!a.via_xy_m.empty()) {
     nlohmann::json via = nlohmann::json::array();

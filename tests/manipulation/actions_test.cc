@@ -343,6 +343,83 @@ TEST(CandidateActions, TwoKnotRopesCarryTheLoopOverTheEndOfTheirTrefoil) {
   }
 }
 
+// On a rope of two knots, CandidateOptions::loop_along_end_piece (off by default) adds
+// the loop carried over each held tip along the end piece's own path: waypoints on the end
+// piece from its first under-crossing to the tip, the drop out of the tip, the pick on that
+// crossing's over strand, offered before every other feasible candidate. Never on an
+// overhand, and nothing of the kind with the option off.
+TEST(CandidateActions, TwoKnotRopesCarryTheLoopAlongTheEndPiece) {
+  auto distance_to_piece = [](const Polyline3& rope, const Vec2& v, double s_lo, double s_hi) {
+    double nearest = 1e9, s = 0;
+    for (std::size_t i = 1; i < rope.size(); ++i) {
+      const double step = (rope[i] - rope[i - 1]).norm();
+      if (s + step >= s_lo - 1e-9 && s <= s_hi + 1e-9) {
+        const Vec2 p = rope[i - 1].head<2>(), q = rope[i].head<2>();
+        const double t = std::clamp((v - p).dot(q - p) / std::max((q - p).squaredNorm(), 1e-12), 0.0, 1.0);
+        nearest = std::min(nearest, (p + t * (q - p) - v).norm());
+      }
+      s += step;
+    }
+    return nearest;
+  };
+  CandidateOptions on = Options();
+  on.loop_along_end_piece = true;
+  for (int id : {8, 9, 10}) {
+    for (std::uint64_t seed : {1u, 2u}) {
+      const auto [rope, summary] = ConfigurationRope(id, seed);
+      SCOPED_TRACE("configuration " + std::to_string(id) + ", seed " + std::to_string(seed) + ": " + summary.knot);
+      const double length = PolylineLength(rope);
+      for (const Action& a : CandidateActions(rope, summary, {}, Options()))
+        EXPECT_NE(MoveFamily(a).rfind("loop_along_", 0), 0u) << MoveFamily(a);
+      const std::vector<Action> actions = CandidateActions(rope, summary, {}, on);
+      std::set<char> ends;
+      for (const Action& a : actions) {
+        if (MoveFamily(a).rfind("loop_along_", 0) != 0) continue;
+        ends.insert(a.end);
+        EXPECT_EQ(MoveFamily(a), std::string("loop_along_") + a.end);
+        EXPECT_TRUE(a.loop_over_end);
+        EXPECT_EQ(a.rank_class, 0);
+        // The end's first under-crossing, and its end piece (tip to that crossing).
+        const knot::RopeCrossing* under = nullptr;
+        for (const knot::RopeCrossing& c : summary.crossings)
+          if (!under || (a.end == 'A' ? c.s_under_m < under->s_under_m : c.s_under_m > under->s_under_m))
+            under = &c;
+        const double tip_s = a.end == 'A' ? 0.0 : length;
+        EXPECT_NEAR(std::abs(a.pick_s_m - under->s_over_m), on.crossing_clearance_diameters * kDiameter, 1e-9);
+        EXPECT_NEAR(a.hold_s_m, tip_s + (a.end == 'A' ? 1 : -1) * on.loop_over_end_hold_diameters * kDiameter, 1e-9);
+        // Every waypoint on the end piece, the first by the crossing, the last the tip.
+        ASSERT_GE(a.via_xy_m.size(), 2u);
+        const double lo = std::min(tip_s, under->s_under_m), hi = std::max(tip_s, under->s_under_m);
+        for (const Vec2& v : a.via_xy_m) EXPECT_LT(distance_to_piece(rope, v, lo, hi), 0.5 * kDiameter);
+        EXPECT_LT((a.via_xy_m.front() - under->p_xy_m).norm(), on.crossing_clearance_diameters * kDiameter + 1e-3);
+        const Vec2 tip_xy = rope[a.end == 'A' ? 0 : rope.size() - 1].head<2>();
+        EXPECT_LT((a.via_xy_m.back() - tip_xy).norm(), 1e-9);
+        // The drop: out of the tip, one or two margins beyond it.
+        const double out = (a.drop_xy_m - tip_xy).norm();
+        EXPECT_TRUE(std::abs(out - on.loop_over_end_margin_m) < 1e-9 || std::abs(out - 2 * on.loop_over_end_margin_m) < 1e-9)
+            << out;
+      }
+      EXPECT_EQ(ends, (std::set<char>{'A', 'B'}));
+      // Offered first whenever one of them is feasible.
+      const bool any_feasible = std::any_of(actions.begin(), actions.end(), [](const Action& a) {
+        return a.feasible && MoveFamily(a).rfind("loop_along_", 0) == 0;
+      });
+      if (any_feasible) {
+        EXPECT_EQ(MoveFamily(actions.front()).rfind("loop_along_", 0), 0u);
+      }
+    }
+  }
+  // Not on an overhand (a single knot), unless its knot type is listed.
+  const Polyline3 overhand = OverhandRope();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(overhand);
+  for (const Action& a : CandidateActions(overhand, summary, {}, on)) EXPECT_TRUE(a.via_xy_m.empty());
+  CandidateOptions listed = on;
+  listed.loop_along_end_piece_knots = {summary.knot};
+  int along = 0;
+  for (const Action& a : CandidateActions(overhand, summary, {}, listed)) along += !a.via_xy_m.empty();
+  EXPECT_GT(along, 0);
+}
+
 // The factor rule can be kept to short end pieces (loop_over_end_first_factor_max_ratio):
 // then a loop carried over an end comes first only where that end piece is at most the
 // given share of the loop it passes through (one-move trials: over the long end piece of a

@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <set>
+#include <string>
 #include <utility>
 #include <vector>
 
+#include "tangled/core/error.h"
 #include "tangled/experiments/action_trials.h"
 #include "tangled/experiments/closed_loop.h"
 #include "tangled/manipulation/actions.h"
@@ -93,9 +96,44 @@ TEST(ManipulationOneMove, TrialJsonNamesTheMoveFamily) {
   EXPECT_EQ(j.at("rank_class"), 2);
   EXPECT_NEAR(j.at("drag_m").get<double>(), 0.25, 1e-12);
   EXPECT_EQ(j.at("knot"), nlohmann::json({"3_1#3_1", "3_1"}));
+  EXPECT_EQ(j.at("family"), "loop_rotated_B");
+  t.action.via_xy_m = {Vec2(0.1, 0.1)};
+  EXPECT_EQ(experiments::TrialJson(t).at("family"), "loop_along_B");
+  t.action.via_xy_m.clear();
+  t.action.loop_over_end = false;
+  EXPECT_EQ(experiments::TrialJson(t).at("family"), "pull_B");
   t.action.type = MoveType::kReidemeisterI;
   t.action.end = 0;
   EXPECT_EQ(experiments::TrialJson(t).at("end"), "");
+}
+
+// Trials kept to move families (TrialOptions::families) execute only candidates of those
+// families, at most max_trials of each, and a filmed trial keeps the move as simulated.
+TEST(ManipulationOneMove, TrialsKeptToFamiliesAndFilmed) {
+  sim::SceneSpec spec;
+  spec.rope = sim::RopeType::kNylon;
+  spec.configuration = 8;
+  spec.seed = sim::CellSeed(4646, spec.rope, spec.configuration, 0);
+  experiments::TrialOptions options;
+  options.max_trials = 1;
+  options.families = {"loop_straight_A", "pull_B"};
+  options.film = true;
+  const std::vector<experiments::ActionTrial> trials = experiments::RunActionTrials(spec, options);
+  ASSERT_FALSE(trials.empty());
+  EXPECT_LE(trials.size(), 2u);
+  std::set<std::string> seen;
+  for (const experiments::ActionTrial& t : trials) {
+    const std::string family = MoveFamily(t.action);
+    EXPECT_TRUE(family == "loop_straight_A" || family == "pull_B") << family;
+    EXPECT_TRUE(seen.insert(family).second) << family << " twice";
+    if (t.outcome.status != sim::ActionStatus::kExecuted) continue;
+    ASSERT_GE(t.film.size(), 2u);
+    EXPECT_NEAR(t.film.front().time_s, 0.0, 0.01);
+    for (std::size_t i = 1; i < t.film.size(); ++i) EXPECT_GT(t.film[i].time_s, t.film[i - 1].time_s);
+    EXPECT_EQ(t.film.back().rope_W.size(), t.film.front().rope_W.size());
+  }
+  options.film_every_s = 0;
+  EXPECT_THROW(experiments::RunActionTrials(spec, options), Error);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tangled/experiments/closed_loop.h"
 #include "tangled/manipulation/actions.h"
 #include "tangled/sim/scene.h"
 
@@ -20,6 +21,13 @@ struct TrialOptions {
   // Feasible candidates executed per scene (each on a fresh scene): the best one and
   // others evenly spread down the ranking.
   int max_trials = 8;
+  // Empty: the trials above. Otherwise only candidates of these families
+  // (manipulation::MoveFamily) are executed, up to `max_trials` of each family, spread
+  // over its ranking (the best first): a family's one-move rate measured on all its moves.
+  std::vector<std::string> families;
+  // Keep each trial's move as it was simulated (ActionTrial::film), every `film_every_s`.
+  bool film = false;
+  double film_every_s = StepFigures::kMoveFrameInterval_s;
 };
 
 struct ActionTrial {
@@ -33,6 +41,9 @@ struct ActionTrial {
   // Closer to untangled: fewer optimal moves left, or rigorously untangled after.
   bool progress = false;
   bool untangled_after = false;  // rigorous test on the true rope after the move
+  // The move as simulated (TrialOptions::film): the true rope and the grippers.
+  std::vector<StepFigures::MoveFrame> film;
+  double rope_diameter_m = 0.008;
 };
 
 // Runs the trials of one scene. Throws tangled::Error for an invalid spec or options;

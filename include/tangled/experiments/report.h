@@ -5,6 +5,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "tangled/experiments/closed_loop.h"
 
@@ -16,6 +18,12 @@ namespace tangled::experiments {
 // are listed without images). Creates `folder` if missing; throws tangled::Error when it
 // cannot be written.
 void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult& episode);
+
+// A move as a strip of small top views (an SVG element; simulator's table frame, x right,
+// y up, all at one scale): the rope coloured from end A (blue) to end B (red), higher
+// links drawn over lower ones, the pick gripper as a yellow dot and the hold gripper as a
+// cyan square (on every frame but the last, at rest). "" for no frame.
+std::string MoveStripSvg(const std::vector<StepFigures::MoveFrame>& move, double diameter_m);
 
 // A false-colour picture of a depth image: the height above the plane fitted to all its
 // readings (the table), blue for the table to yellow for the highest; grey = no reading.

@@ -152,6 +152,17 @@ struct CandidateOptions {
   // piece's chord (better on dev seed 777's overhands: 5 of 5 against 1 of 2 for the
   // loose overhand, the loop dragged along a curved end piece tightens the knot).
   bool loop_over_end_follow_end = false;
+  // A further family on ropes of two or more knots (a '#' in the knot type) and on the
+  // knots of `loop_along_end_piece_knots`: at each end, the loop carried over the held tip
+  // along the end piece's own path (the waypoints of loop_over_end_follow_end: from the
+  // under-crossing along the end piece every loop_over_end_via_spacing_m to the tip, then
+  // loop_over_end_margin_m (and twice it) out of the tip), offered before every other
+  // feasible candidate (rank_class 0; MoveFamily "loop_along_E"). On those ropes the end
+  // pieces are hooked or doubled back (U-shaped): the loop carried along the chord sweeps
+  // across the knot's own strands and drags its crossings to the tip instead of sliding off
+  // (films of dev seed 831, docs/EXPERIMENTS.md). Off by default.
+  bool loop_along_end_piece = false;
+  std::vector<std::string> loop_along_end_piece_knots = {};
   // Feasible loop-over-end candidates whose end piece (tip to the under-crossing) is at
   // least `loop_over_end_first_ratio` times the loop (the rope between that crossing's
   // passages) are offered before every other feasible candidate; the other
@@ -226,12 +237,18 @@ void Validate(const CandidateOptions& options);
 // The action as JSON: type, removes, end (node deletions), pick_m / hold_m (x, y, z) and
 // drop_m (x, y) in the rope's frame, pick_s_m / hold_s_m, lift_m, hold_lift_m, score,
 // chi, feasible (+ infeasible_reason), loop_over_end, via_m (when the carry has
-// waypoints) and description (Describe).
+// waypoints), family (MoveFamily) and description (Describe).
 nlohmann::json ActionJson(const Action& action);
 // The inverse of ActionJson for the fields it writes (rank_class and the moved interval are
 // not written and keep their defaults; description is ignored). Throws tangled::Error naming
 // `where` and the field that is missing or malformed.
 Action ActionFromJson(const nlohmann::json& json, const std::string& where);
+
+// The family of an action, for trials and reports: "reidemeister_1", "reidemeister_2",
+// and for a node deletion at end E: "pull_E" (the end drawn out), "loop_straight_E" /
+// "loop_rotated_E" (the loop carried over the held end along the chord, or rotated),
+// "loop_along_E" (carried along the end piece itself: waypoints).
+std::string MoveFamily(const Action& action);
 
 // "node_deletion at end B (crossings 3)", "reidemeister_2 (crossings 2 3), held strand
 // lifted 7 cm".
