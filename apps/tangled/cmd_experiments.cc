@@ -222,6 +222,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"robust_untangled", "--robust-untangled/--trust-untangled"},
     {"trust_after_untying_move", "--trust-after-untying/--always-doubt"},
     {"loop_along_end_piece", "--loop-along-end-piece"},
+    {"loop_along_end_piece_min_curl", "--loop-along-min-curl"},
     {"frames", "--frames"},
 };
 
@@ -253,6 +254,8 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
           {"frames", o.frames.empty() ? std::string() : std::filesystem::absolute(o.frames).lexically_normal().string()}};
   // Written only when on, so that the runs from before the option still resume.
   if (o.loop.candidates.loop_along_end_piece) fingerprint["loop_along_end_piece"] = true;
+  if (o.loop.candidates.loop_along_end_piece_min_curl > 0)
+    fingerprint["loop_along_end_piece_min_curl"] = o.loop.candidates.loop_along_end_piece_min_curl;
   return fingerprint;
 }
 
@@ -487,6 +490,7 @@ struct TrialsCliOptions {
   int max_trials = 8;
   double pull_factor = 1.0, lift_m = 0.05;
   bool loop_along_end_piece = false;
+  double loop_along_min_curl = 0;
   bool json = false;
 };
 
@@ -525,6 +529,7 @@ int RunTrials(const TrialsCliOptions& o) {
   options.candidates.pull_factor = o.pull_factor;
   options.candidates.lift_height_m = o.lift_m;
   options.candidates.loop_along_end_piece = o.loop_along_end_piece;
+  options.candidates.loop_along_end_piece_min_curl = o.loop_along_min_curl;
   manipulation::Validate(options.candidates);
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   std::vector<std::vector<experiments::ActionTrial>> trials(cells.size());
@@ -657,6 +662,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--loop-along-end-piece", loop->candidates.loop_along_end_piece,
                   "on ropes of two knots, also carry the loop over each held end along the end piece's own path, "
                   "before every other move (CandidateOptions::loop_along_end_piece; off by default)");
+    cmd->add_option("--loop-along-min-curl", loop->candidates.loop_along_end_piece_min_curl,
+                    "with --loop-along-end-piece, also on any rope at an end piece at least this many times "
+                    "longer than its chord (a tip lying back by its knot; default 0: never)");
     cmd->add_flag("--trust-after-untying,!--always-doubt", loop->trust_after_untying_move,
                   "(the default) right after a move planned to untie the knot seen before it, believe a "
                   "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");
@@ -730,6 +738,8 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--loop-along-end-piece", o->loop_along_end_piece,
                   "also offer the loop carried along the end piece's own path on ropes of two knots (family "
                   "loop_along_A / loop_along_B)");
+    cmd->add_option("--loop-along-min-curl", o->loop_along_min_curl,
+                    "with --loop-along-end-piece, also at end pieces this many times longer than their chord");
     cmd->add_option("--film", o->film, "write each trial's move as simulated (top views) to FOLDER/index.html");
     cmd->add_option("--film-every", o->film_every_s, "simulated seconds between the film's frames (default 0.5)");
     cmd->add_flag("--json", o->json, "print the summary as JSON");

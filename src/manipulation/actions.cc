@@ -286,9 +286,11 @@ class CandidateBuilder {
       via.push_back(curve_.PointAt(s).head<2>());
     via.push_back(tip_xy);
     const auto& along_knots = options_.loop_along_end_piece_knots;
+    const double curl = std::abs(under.s_under_m - tip_s) / std::max((tip_xy - under.p_xy_m).norm(), d_);
     const bool along = options_.loop_along_end_piece &&
                        (summary_.knot.find('#') != std::string::npos ||
-                        std::find(along_knots.begin(), along_knots.end(), summary_.knot) != along_knots.end());
+                        std::find(along_knots.begin(), along_knots.end(), summary_.knot) != along_knots.end() ||
+                        (options_.loop_along_end_piece_min_curl > 0 && curl >= options_.loop_along_end_piece_min_curl));
     for (double side : {-1.0, 1.0}) {
       if (along && !options_.loop_over_end_follow_end) {
         MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
@@ -553,6 +555,8 @@ void Validate(const CandidateOptions& o) {
   if (!(o.loop_over_end_first_ratio >= 0)) fail("loop_over_end_first_ratio", o.loop_over_end_first_ratio, ">= 0");
   if (!(o.loop_over_end_first_factor_max_ratio >= 0))
     fail("loop_over_end_first_factor_max_ratio", o.loop_over_end_first_factor_max_ratio, ">= 0");
+  if (!(o.loop_along_end_piece_min_curl >= 0))
+    fail("loop_along_end_piece_min_curl", o.loop_along_end_piece_min_curl, ">= 0");
   if (!(o.loop_over_end_via_spacing_m >= 0.005 && o.loop_over_end_via_spacing_m <= 0.5))
     fail("loop_over_end_via_spacing_m", o.loop_over_end_via_spacing_m, "in [0.005, 0.5]");
   if (o.loop_over_end_rotations_rad.empty())

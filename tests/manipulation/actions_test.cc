@@ -420,6 +420,47 @@ TEST(CandidateActions, TwoKnotRopesCarryTheLoopAlongTheEndPiece) {
   EXPECT_GT(along, 0);
 }
 
+// With loop_along_end_piece_min_curl the loop carried along the end piece is also offered
+// on a single knot, at an end whose end piece curls back (at least that many times its
+// chord): a loop of rope from the knot back to a tip lying by it (the trefoil left after a
+// factor came off a granny, dev seed 831: 0.77 m of end piece, its chord 3 cm). Not on the
+// end pieces of the diagrams of configurations 1-6 (their long end pieces double back, up
+// to 3.6 times their chord).
+TEST(CandidateActions, CurledEndPieceGetsTheLoopCarriedAlongIt) {
+  CandidateOptions on = Options();
+  on.loop_along_end_piece = true;
+  on.loop_along_end_piece_min_curl = 5.0;  // the diagrams' end pieces curl up to 3.6 times their chord
+  for (int id = 1; id <= 6; ++id)
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      const auto [rope, summary] = ConfigurationRope(id, seed);
+      for (const Action& a : CandidateActions(rope, summary, {}, on))
+        EXPECT_TRUE(a.via_xy_m.empty()) << "configuration " << id << ", seed " << seed << ": " << MoveFamily(a);
+    }
+  // An overhand whose end B piece leaves the knot, runs out 45 cm and comes back beside
+  // itself to end 5 cm from where it left.
+  Polyline3 rope = OverhandRope();
+  rope.pop_back();
+  const Vec3 from = rope.back();
+  const Vec3 out = Vec3(0.866, 0.5, 0);
+  const Vec3 side = Vec3(-0.5, 0.866, 0);
+  LineTo(&rope, from + 0.45 * out, 60);
+  LineTo(&rope, from + 0.45 * out + 0.05 * side);
+  LineTo(&rope, from + 0.05 * side, 60);
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  ASSERT_EQ(summary.crossings.size(), 3u);
+  std::set<char> ends;
+  for (const Action& a : CandidateActions(rope, summary, {}, on))
+    if (!a.via_xy_m.empty()) {
+      ends.insert(a.end);
+      EXPECT_EQ(a.rank_class, 0);
+    }
+  EXPECT_EQ(ends, std::set<char>{'B'});
+  on.loop_along_end_piece_min_curl = 0;
+  for (const Action& a : CandidateActions(rope, summary, {}, on)) EXPECT_TRUE(a.via_xy_m.empty());
+  on.loop_along_end_piece_min_curl = -1;
+  EXPECT_THROW(Validate(on), Error);
+}
+
 // The factor rule can be kept to short end pieces (loop_over_end_first_factor_max_ratio):
 // then a loop carried over an end comes first only where that end piece is at most the
 // given share of the loop it passes through (one-move trials: over the long end piece of a

@@ -163,6 +163,13 @@ struct CandidateOptions {
   // (films of dev seed 831, docs/EXPERIMENTS.md). Off by default.
   bool loop_along_end_piece = false;
   std::vector<std::string> loop_along_end_piece_knots = {};
+  // ... and, on any rope, at an end whose end piece curls back: its length (tip to the
+  // under-crossing, along the rope) at least this many times its chord (0: never). The
+  // trefoil left after a factor came off a two-knot rope has such an end piece (the rope
+  // that threaded the other knot, a long loop whose tip lies by the knot: the chord carry
+  // moves the loop a few centimetres: dev seed 831's, 0.77 m long, its chord 3 cm); the
+  // configurations' long end pieces double back too, but to at most 3.6 times their chord.
+  double loop_along_end_piece_min_curl = 0.0;
   // Feasible loop-over-end candidates whose end piece (tip to the under-crossing) is at
   // least `loop_over_end_first_ratio` times the loop (the rope between that crossing's
   // passages) are offered before every other feasible candidate; the other
