@@ -160,7 +160,12 @@ struct CandidateOptions {
   // feasible candidate (rank_class 0; MoveFamily "loop_along_E"). On those ropes the end
   // pieces are hooked or doubled back (U-shaped): the loop carried along the chord sweeps
   // across the knot's own strands and drags its crossings to the tip instead of sliding off
-  // (films of dev seed 831, docs/EXPERIMENTS.md). Off by default.
+  // (films of dev seed 831, docs/EXPERIMENTS.md). Off: filmed, the loop's legs drag the
+  // end piece's bend along instead of sliding over it; one-move trials on configurations
+  // 8-10 (dev seeds 831 / 837) took a factor off 2 of 32 / 1 of 34 times, against 1 of 9 /
+  // 3 of 14 for the loop carried straight over end A, and truth-planned episodes of
+  // configurations 7-10 untangled 2 / 2 of 20 against 4 / 1 of 20 without it, taking a
+  // factor off in 3 % of the moves against 16 % / 12 %.
   bool loop_along_end_piece = false;
   std::vector<std::string> loop_along_end_piece_knots = {};
   // ... and, on any rope, at an end whose end piece curls back: its length (tip to the
