@@ -20,6 +20,7 @@ struct InferCliOptions {
   std::string svg;
   bool json = false;
   std::uint32_t seed = 1;
+  bool extend_ends = inference::ParticleFilterOptions{}.extend_ends;
 };
 
 nlohmann::json ToJson(const inference::InferResult& r, const std::string& cloud_name) {
@@ -93,6 +94,7 @@ int RunInfer(const InferCliOptions& options) {
       options.model.empty() ? inference::DefaultModel() : inference::ReadModel(options.model);
   inference::InferOptions infer_options;
   infer_options.filter.seed = options.seed;
+  infer_options.filter.extend_ends = options.extend_ends;
   infer_options.perception.table.seed = options.seed;
   const inference::InferResult result = inference::InferRope(cloud, model, infer_options);
   switch (result.perception.status) {
@@ -138,6 +140,9 @@ void AddInferCommands(CLI::App& app, Action& action) {
   cmd->add_flag("--json", options->json, "print one JSON object");
   cmd->add_option("--svg", options->svg, "write a top-view overlay figure (SVG)");
   cmd->add_option("--seed", options->seed, "seed of the random choices (same seed, same result)");
+  cmd->add_flag("--extend-ends,!--no-extend-ends", options->extend_ends,
+                "search with (or without) m9, extending the ordering's ends to the nearest free segment ends")
+      ->capture_default_str();
   cmd->callback([options, &action] { action = [options] { return RunInfer(*options); }; });
 }
 

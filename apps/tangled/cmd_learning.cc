@@ -35,6 +35,7 @@ struct LearningCliOptions {
   int finalists = 8;                // --loss graph: orderings judged by the graph per oracle call
   std::string prior;  // model file, "default" for the shipped model; empty = none
   std::string weight_scale;  // "phi10=5,phi11=5": TrainOptions::weight_scale; empty = all 1
+  bool extend_ends = inference::ParticleFilterOptions{}.extend_ends;  // eval: the search's m9
   bool json = false;
 };
 
@@ -147,6 +148,7 @@ int RunTrain(const LearningCliOptions& o) {
 int RunEval(const LearningCliOptions& o) {
   learning::EvaluationOptions eval;
   eval.threads = o.threads;
+  eval.infer.filter.extend_ends = o.extend_ends;
   eval.progress = Terminal();
   nlohmann::json j;
   std::string how;
@@ -257,6 +259,10 @@ void AddLearningCommands(CLI::App& app, Action& action) {
   eval->add_flag("--oracle-inference", eval_options->oracle_inference,
                  "For --folds training: also offer the separation oracle inference's own answer under w");
   AddLossOptions(eval, eval_options.get());
+  eval->add_flag("--extend-ends,!--no-extend-ends", eval_options->extend_ends,
+                 "Inference's search with (or without) m9, extending the ordering's ends to the nearest free "
+                 "segment ends (docs/PERCEPTION.md)")
+      ->capture_default_str();
   eval->add_flag("--json", eval_options->json, "Print the results as JSON");
   eval->callback([eval_options, &action] {
     action = [eval_options] {

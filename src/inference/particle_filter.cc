@@ -619,6 +619,165 @@ bool BestChainInsertion(const Scorer& scorer, const Ordering& base, const Featur
   return Finish(scorer, base, best, out);
 }
 
+// The same rope walked from the other end.
+Ordering ReversedOrdering(const Ordering& o) {
+  Ordering r;
+  r.reserve(o.size());
+  for (auto it = o.rbegin(); it != o.rend(); ++it) r.push_back({it->segment, !it->reversed});
+  return r;
+}
+
+// m9 (ParticleFilterOptions::extend_ends): the candidate segment ends tried beyond each
+// end of the ordering, and the places tried for the other end of the stretch each heads.
+constexpr int kEndCandidates = 3;
+constexpr int kEndRuns = 4;
+
+// m9 at the last end of `base` (the first end: the same on the reversed ordering). The
+// segment ends nearest to the exit of base[n - 1] (kEndCandidates of its neighbours' ends
+// within `max_gap_m`), each taken as the entry of the segment that would follow:
+//  - an excluded segment follows alone, or heading the chain of excluded segments linked
+//    end to end from it (as ExcludedChains grows them);
+//  - an included segment at position p brings the stretch it heads: the run from p away
+//    from that end (forward when the end is its entry in `base`, backward when it is its
+//    exit), cut at the kEndRuns places q where cutting and closing the gap saves the most
+//    gap, moved behind base[n - 1] (reversed if it ran backward), the gap it leaves
+//    closed. An end already linked in `base` by a link shorter than the one to
+//    base[n - 1] is not free and is skipped.
+// Keeps the best-scoring candidate in `best` (pieces of `base`). Cost: O(n) for the gap
+// estimates, then at most kEndCandidates * kEndRuns candidates' sums, each O(1)
+// (SumsAfter of at most three runs; an excluded segment's chain: its length).
+void ExtendLastEnd(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep,
+                   double max_gap_m, Best* best) {
+  const int n = static_cast<int>(base.size());
+  if (n < 1) return;
+  const OrderedSegment& last = base[n - 1];
+  const Vec3& x = scorer.Exit(last);
+  const std::vector<int>& pos = prep.pos;
+  auto gap = [&](int k) { return (scorer.Entry(base[k + 1]) - scorer.Exit(base[k])).norm(); };  // link k -> k+1
+  // Candidate followers: segment ends near x, nearest first.
+  struct End {
+    double g;
+    OrderedSegment t;  // oriented so that its entry is the end near x
+  };
+  std::vector<End> ends;
+  for (int nb : scorer.Neighbours(last.segment)) {
+    for (int rev = 0; rev < 2; ++rev) {
+      const OrderedSegment t{nb, rev == 1};
+      const double g = (scorer.Entry(t) - x).norm();
+      if (!(g <= max_gap_m)) continue;
+      const int p = pos[nb];
+      if (p >= 0) {
+        // The end is free unless `base` links it by a shorter link already.
+        const bool entry_side = base[p].reversed == t.reversed;  // the end is base[p]'s entry
+        if (entry_side && p > 0 && gap(p - 1) <= g) continue;
+        if (!entry_side && p + 1 < n && gap(p) <= g) continue;
+      }
+      ends.push_back({g, t});
+    }
+  }
+  std::sort(ends.begin(), ends.end(), [](const End& a, const End& b) { return a.g < b.g; });
+  if (ends.size() > static_cast<std::size_t>(kEndCandidates)) ends.resize(kEndCandidates);
+  std::vector<Piece> pieces;
+  std::vector<double> badness;
+  std::vector<char> free;
+  for (const End& end : ends) {
+    const int p = pos[end.t.segment];
+    if (p < 0) {
+      // An excluded segment, alone and heading its chain of excluded segments.
+      pieces.assign(1, Piece::Run(0, n));
+      pieces.push_back(Piece::Single(end.t.segment, end.t.reversed));
+      Consider(scorer, base, sums, prep.phi4, pieces, best);
+      free.assign(scorer.num_segments(), 0);
+      for (int i = 0; i < scorer.num_segments(); ++i) free[i] = pos[i] < 0;
+      free[end.t.segment] = 0;
+      OrderedSegment from = end.t;
+      bool grown = false;
+      while (true) {
+        double best_gap = max_gap_m;
+        OrderedSegment next{-1, false};
+        for (int j : scorer.Neighbours(from.segment)) {
+          if (!free[j]) continue;
+          for (int rev = 0; rev < 2; ++rev) {
+            const OrderedSegment c{j, rev == 1};
+            const double g = (scorer.Entry(c) - scorer.Exit(from)).norm();
+            if (g < best_gap) {
+              best_gap = g;
+              next = c;
+            }
+          }
+        }
+        if (next.segment < 0) break;
+        free[next.segment] = 0;
+        pieces.push_back(Piece::Single(next.segment, next.reversed));
+        from = next;
+        grown = true;
+      }
+      if (grown) Consider(scorer, base, sums, prep.phi4, pieces, best);
+      continue;
+    }
+    const bool forward = base[p].reversed == end.t.reversed;
+    // Places q for the stretch's other end, by the gap that cutting there and closing
+    // the hole saves (the links at p and the new link to base[n - 1] are the same for all).
+    std::vector<int> qs;
+    if (forward) {
+      // The run base[p, q), p < q <= n - 1; the rest is [0, p) + [q, n).
+      for (int q = p + 1; q <= n - 1; ++q) qs.push_back(q);
+      badness.assign(qs.size(), 0);
+      for (std::size_t k = 0; k < qs.size(); ++k) {
+        const int q = qs[k];
+        badness[k] = gap(q - 1) - (p > 0 ? (scorer.Entry(base[q]) - scorer.Exit(base[p - 1])).norm() : 0.0);
+      }
+    } else {
+      // The run base[q, p + 1) reversed, 0 <= q <= p (p < n - 1: base[p] is not the end
+      // segment); the rest is [0, q) + [p + 1, n).
+      for (int q = 0; q <= p; ++q) qs.push_back(q);
+      badness.assign(qs.size(), 0);
+      for (std::size_t k = 0; k < qs.size(); ++k) {
+        const int q = qs[k];
+        badness[k] = q > 0 ? gap(q - 1) - (scorer.Entry(base[p + 1]) - scorer.Exit(base[q - 1])).norm() : 0.0;
+      }
+    }
+    for (int k : Worst(badness, kEndRuns)) {
+      const int q = qs[k];
+      pieces.clear();
+      if (forward) {
+        AddRun(&pieces, 0, p);
+        AddRun(&pieces, q, n);
+        AddRun(&pieces, p, q);
+      } else {
+        AddRun(&pieces, 0, q);
+        AddRun(&pieces, p + 1, n);
+        AddRun(&pieces, q, p + 1, true);
+      }
+      Consider(scorer, base, sums, prep.phi4, pieces, best);
+    }
+  }
+}
+
+// m9: the best of ExtendLastEnd at both ends of the ordering (the first end as the last
+// end of the reversed ordering; the result is turned back). Deterministic.
+bool ExtendEnds(const Scorer& scorer, const Ordering& base, const FeatureSums& sums, const Prepared& prep,
+                double max_gap_m, Candidate* out) {
+  const int n = static_cast<int>(base.size());
+  if (n < 1) return false;
+  Best at_last;
+  ExtendLastEnd(scorer, base, sums, prep, max_gap_m, &at_last);
+  const Ordering reversed = ReversedOrdering(base);
+  Best at_first;
+  {
+    Prepared rprep = prep;
+    std::reverse(rprep.phi4.begin(), rprep.phi4.end());
+    for (int& p : rprep.pos)
+      if (p >= 0) p = n - 1 - p;
+    ExtendLastEnd(scorer, reversed, sums, rprep, max_gap_m, &at_first);
+  }
+  if (!at_last.found && !at_first.found) return false;
+  if (at_last.found && (!at_first.found || at_last.score >= at_first.score)) return Finish(scorer, base, at_last, out);
+  Finish(scorer, reversed, at_first, out);
+  out->ordering = ReversedOrdering(out->ordering);
+  return true;
+}
+
 std::uint64_t Hash(const Ordering& o) {
   std::uint64_t h = 1469598103934665603ull;
   for (const auto& s : o) {
@@ -644,6 +803,8 @@ bool ApplyPrepared(const Scorer& scorer, Move move, const Ordering& ordering, co
     case Move::kSwapBlocks: return SwapBlocks(scorer, ordering, sums, prep, tries, rng, out);
     case Move::kReverseBlock: return ReverseBlock(scorer, ordering, sums, prep, tries, rng, out);
     case Move::kRelocateTail: return RelocateTail(scorer, ordering, sums, rng, out);
+    case Move::kExtendEnds:
+      return ExtendEnds(scorer, ordering, sums, prep, options.greedy_max_gap_diameters * scorer.diameter_m(), out);
   }
   return false;
 }
@@ -824,11 +985,12 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
       const Prepared prep(scorer, p.c.ordering);
       const int n = static_cast<int>(p.c.ordering.size());
       for (int m = 1; m <= kNumMoves; ++m) {
+        const Move move = static_cast<Move>(m);
+        if (move == Move::kExtendEnds && !options.extend_ends) continue;
         Particle c;
         c.move = m;
         const auto t_move = Clock::now();
         bool applied = false;
-        const Move move = static_cast<Move>(m);
         if (move == Move::kRemoveWorst) {
           if (!p.expanded) {
             applied = RemoveWorst(scorer, p.c.ordering, p.c.sums, prep, &c.c);
@@ -841,6 +1003,10 @@ ParticleFilterResult RunParticleFilter(const Scorer& scorer, const perception::S
                                                    &c.c);
         } else if (move == Move::kRotate) {
           if (!p.expanded) applied = Rotate(scorer, p.c.ordering, p.c.sums, prep, &c.c);
+        } else if (move == Move::kExtendEnds) {
+          if (!p.expanded)
+            applied = ExtendEnds(scorer, p.c.ordering, p.c.sums, prep,
+                                 options.greedy_max_gap_diameters * scorer.diameter_m(), &c.c);
         } else if (move == Move::kRelocateTail) {
           if (n >= 2) {
             const int cut = TailCut(rng, n);

@@ -2,6 +2,8 @@
 // plus optional outliers.
 #pragma once
 
+#include <cmath>
+
 #include "tangled/inference/score.h"
 #include "tangled/perception/segmentation.h"
 
@@ -29,6 +31,24 @@ inline perception::SegmentSet Line(int count, int outliers = 0) {
   for (int i = 0; i < count; ++i) add(Vec3(0.01 * i, 0, 0.006), Vec3(0.01 * i + 0.008, 0, 0.006));
   for (int k = 0; k < outliers; ++k)
     add(Vec3(0.02 * k, 0.15, 0.006), Vec3(0.02 * k + 0.005, 0.153, 0.006));
+  return set;
+}
+
+// A line of `count` segments as Line(count), whose rope goes on beyond the last one in a
+// curl: `curl` more segments of the same length and pitch, the first `gap_m` beyond the
+// line's end and turned `turn_deg` from it, each next one turned `bend_deg` further.
+inline perception::SegmentSet LineWithCurl(int count, int curl, double turn_deg, double bend_deg, double gap_m) {
+  perception::SegmentSet set = Line(count);
+  const double kPi = 3.14159265358979323846;
+  double a = turn_deg * kPi / 180;
+  Vec3 p(0.01 * (count - 1) + 0.008, 0, 0.006);
+  p += Vec3(std::cos(a), std::sin(a), 0) * gap_m;
+  for (int j = 0; j < curl; ++j) {
+    const Vec3 d(std::cos(a), std::sin(a), 0);
+    set.segments.push_back(SegmentBetween(p, p + d * 0.008));
+    p += d * 0.01;
+    a += bend_deg * kPi / 180;
+  }
   return set;
 }
 

@@ -1,4 +1,4 @@
-// The moves m1-m8 of §IV-A on small hand-made segment sets: each repairs the kind of
+// The moves m1-m8 of §IV-A (and our m9) on small hand-made segment sets: each repairs the kind of
 // mistake it is designed for.
 #include <gtest/gtest.h>
 
@@ -126,6 +126,76 @@ TEST(Moves, M8ReinsertsTheTailWhereItBelongs) {
   }
   // Expected 22 of 40 (5/9); binomial 1st percentile ~14.
   EXPECT_GE(repaired, 14);
+}
+
+// m9 on a false end the polish stops at: the rope goes on from the end of a line of 30
+// segments (0..29) in a curl of 6 (30..35; 2 mm beyond, turned 90 degrees, 40 more per
+// segment). The ordering walks the curl between 28 and 29 and stops at 29, the curl's
+// first segment 2 mm beyond its end. The truth scores higher, but no step of the polish
+// (reversals, double bridges, chain insertions) raises the score; m9 brings the curl
+// behind 29 in one step (here the stretch the curl heads is the curl itself).
+TEST(Moves, M9RepairsAFalseEndThePolishStopsAt) {
+  const auto set = testing::LineWithCurl(30, 6, 90, 40, 0.002);
+  const Scorer scorer(set, DefaultModel());
+  Ordering wrong = Identity(29);
+  for (int j = 30; j < 36; ++j) wrong.push_back({j, false});
+  wrong.push_back({29, false});
+  const Ordering truth = Identity(36);
+  ASSERT_GT(scorer.Score(truth), scorer.Score(wrong));
+  int steps = -1;
+  EXPECT_EQ(PolishOrdering(scorer, wrong, {}, &steps).ordering, wrong);
+  EXPECT_EQ(steps, 0);
+  for (const Ordering& start : {wrong, testing::Reversed(wrong)}) {  // the last end, the first end
+    const Candidate c = Apply(scorer, Move::kExtendEnds, start, 1, 1);
+    EXPECT_TRUE(SameRope(c.ordering, truth));
+    EXPECT_NEAR(c.score, scorer.Score(truth), 1e-9);
+  }
+}
+
+// m9 brings the stretch that continues the rope whichever way the ordering walks it: here
+// the line 15..19 sits between 9 and 10 (5 cm links), walked forward (15's entry is the
+// free end 2 mm beyond the ordering's end at 14) or backward (15's exit is).
+TEST(Moves, M9BringsTheStretchForwardOrBackward) {
+  const auto set = Line(20);
+  const Scorer scorer(set, DefaultModel());
+  const Ordering forward = Forward({0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 15, 16, 17, 18, 19, 10, 11, 12, 13, 14});
+  Ordering backward = Forward({0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 19, 18, 17, 16, 15, 10, 11, 12, 13, 14});
+  for (int k = 10; k < 15; ++k) backward[k].reversed = true;
+  for (const Ordering& wrong : {forward, backward, testing::Reversed(forward), testing::Reversed(backward)}) {
+    const Candidate c = Apply(scorer, Move::kExtendEnds, wrong, 1, 1);
+    EXPECT_TRUE(SameRope(c.ordering, Identity(20)));
+    EXPECT_NEAR(c.score, scorer.Score(c.ordering), 1e-9);
+  }
+}
+
+// m9 with the rest of the rope left out: the excluded segments beyond the end come back as
+// the chain the nearest one heads, in order; on the truth it finds nothing better.
+TEST(Moves, M9ExtendsAnEndWithTheExcludedChainBeyondIt) {
+  const auto set = Line(12, 2);  // segments 12, 13 are off the line
+  const Scorer scorer(set, DefaultModel());
+  const Candidate c = Apply(scorer, Move::kExtendEnds, Forward({0, 1, 2, 3, 4, 5, 6}), 1, 1);
+  EXPECT_TRUE(SameRope(c.ordering, Identity(12)));
+  EXPECT_NEAR(c.score, scorer.Score(c.ordering), 1e-9);
+  Candidate none;
+  std::mt19937 rng(1);
+  const Ordering truth = Identity(12);
+  if (ApplyMove(scorer, Move::kExtendEnds, truth, scorer.Sums(truth), {}, rng, &none)) {
+    EXPECT_LT(none.score, scorer.Score(truth));
+  }
+}
+
+// The filter runs m9 only when asked (ParticleFilterOptions::extend_ends): off, no time is
+// spent in it and no candidate of it wins.
+TEST(ParticleFilter, RunsM9OnlyWhenAsked) {
+  const auto set = Line(25, 2);
+  const Scorer scorer(set, DefaultModel());
+  ParticleFilterOptions options;
+  const auto off = RunParticleFilter(scorer, set, options);
+  EXPECT_EQ(off.summary.best_move_counts[8], 0);
+  EXPECT_EQ(off.summary.move_ms[8], 0.0);
+  options.extend_ends = true;
+  const auto on = RunParticleFilter(scorer, set, options);
+  EXPECT_TRUE(SameRope(on.best, Identity(25)));
 }
 
 TEST(ParticleFilter, RecoversShuffledLinesFromScratch) {

@@ -305,7 +305,7 @@ TEST(Scorer, RunInsertionSumsEqualFullRescoring) {
   EXPECT_GT(checked, 2000);
 }
 
-// Every move m1-m8, many times from random orderings: the sums it reports equal the sums
+// Every move m1-m9, many times from random orderings: the sums it reports equal the sums
 // of the ordering it returns, rescored from scratch.
 TEST(Scorer, IncrementalScoreEqualsFullScoreOverManyRandomMoves) {
   std::mt19937 rng(23);

@@ -1,5 +1,5 @@
 // The particle filter of §IV-A of the Tangled paper: keep the best few orderings
-// (particles), grow candidates from each with the moves m1-m8, keep the best distinct
+// (particles), grow candidates from each with the moves m1-m8 (and our m9), keep the best distinct
 // candidates, repeat until a budget runs out or the best score stops improving.
 #pragma once
 
@@ -24,8 +24,10 @@ enum class Move {
   kSwapBlocks = 6,        // m6: swap two runs of adjacent segments
   kReverseBlock = 7,      // m7: reverse a run of adjacent segments (and each segment in it)
   kRelocateTail = 8,      // m8: re-insert every segment after a point at its best place
+  kExtendEnds = 9,        // m9 (ours, ParticleFilterOptions::extend_ends): extend an end of the
+                          // ordering to a nearest free segment end, bringing the stretch it heads
 };
-inline constexpr int kNumMoves = 8;
+inline constexpr int kNumMoves = 9;
 
 struct ParticleFilterOptions {
   // Particles kept between iterations (the paper keeps 10).
@@ -43,6 +45,14 @@ struct ParticleFilterOptions {
   // Greedy chains that start the particles: a chain links to the next segment only if the
   // gap is at most this many rope diameters.
   double greedy_max_gap_diameters = 6.0;
+  // m9 (ours): every iteration, each new particle also tries extending each of its two
+  // ends to one of the nearest free segment ends beyond it (within
+  // greedy_max_gap_diameters): that segment follows the end, bringing the stretch it
+  // heads (cut out of the ordering, its hole closed) or the chain of excluded segments it
+  // heads. The "false end" (an end of the ordering stopped in the middle of the rope, the
+  // stretch from the true end walked elsewhere) is a search failure the other moves stop
+  // at (docs/PERCEPTION.md, "m9"). The candidate competes in the pool like any other.
+  bool extend_ends = false;
   // After the iterations, improve the best ordering by local search (PolishOrdering).
   bool polish = true;
   // Polish: two links are a junction (where they could swap ends, as at a crossing) when
