@@ -137,7 +137,8 @@ double Median(std::vector<double> v) {
 // FitTablePlane, segmentation = SegmentRope on the rope points, rope_points = the rest of
 // Perceive; ordering = Scorer + RunParticleFilter; crossings = polyline, over/under and
 // knot analysis), the scene's size, the filter's iterations, and the time of each move
-// (m1..m8, CPU of the last run's filter, from its summary) and of the greedy start.
+// (m1..m9, CPU of the last run's filter, from its summary; m9 is 0 unless
+// ParticleFilterOptions::extend_ends) and of the greedy start.
 void BM_InferSimulatedFrame(benchmark::State& state) {
   const io::PointCloud& cloud = SimulatedCloud(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   const inference::Model model = inference::DefaultModel();

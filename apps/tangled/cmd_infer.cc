@@ -21,6 +21,7 @@ struct InferCliOptions {
   bool json = false;
   std::uint32_t seed = 1;
   bool extend_ends = inference::ParticleFilterOptions{}.extend_ends;
+  bool polish_extend_ends = inference::ParticleFilterOptions{}.polish_extend_ends;
 };
 
 nlohmann::json ToJson(const inference::InferResult& r, const std::string& cloud_name) {
@@ -95,6 +96,7 @@ int RunInfer(const InferCliOptions& options) {
   inference::InferOptions infer_options;
   infer_options.filter.seed = options.seed;
   infer_options.filter.extend_ends = options.extend_ends;
+  infer_options.filter.polish_extend_ends = options.polish_extend_ends;
   infer_options.perception.table.seed = options.seed;
   const inference::InferResult result = inference::InferRope(cloud, model, infer_options);
   switch (result.perception.status) {
@@ -140,9 +142,13 @@ void AddInferCommands(CLI::App& app, Action& action) {
   cmd->add_flag("--json", options->json, "print one JSON object");
   cmd->add_option("--svg", options->svg, "write a top-view overlay figure (SVG)");
   cmd->add_option("--seed", options->seed, "seed of the random choices (same seed, same result)");
+  const inference::ParticleFilterOptions filter_defaults;
   cmd->add_flag("--extend-ends,!--no-extend-ends", options->extend_ends,
-                "search with (or without) m9, extending the ordering's ends to the nearest free segment ends")
-      ->capture_default_str();
+                "filter with (or without) the move m9, extending the ordering's ends to the nearest free "
+                "segment ends; default " + OnOff(filter_defaults.extend_ends));
+  cmd->add_flag("--polish-extend-ends,!--no-polish-extend-ends", options->polish_extend_ends,
+                "polish with (or without) m9 as a step, taken where it raises the score; default " +
+                    OnOff(filter_defaults.polish_extend_ends));
   cmd->callback([options, &action] { action = [options] { return RunInfer(*options); }; });
 }
 

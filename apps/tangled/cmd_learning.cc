@@ -35,7 +35,8 @@ struct LearningCliOptions {
   int finalists = 8;                // --loss graph: orderings judged by the graph per oracle call
   std::string prior;  // model file, "default" for the shipped model; empty = none
   std::string weight_scale;  // "phi10=5,phi11=5": TrainOptions::weight_scale; empty = all 1
-  bool extend_ends = inference::ParticleFilterOptions{}.extend_ends;  // eval: the search's m9
+  bool extend_ends = inference::ParticleFilterOptions{}.extend_ends;  // eval: m9 in the filter ...
+  bool polish_extend_ends = inference::ParticleFilterOptions{}.polish_extend_ends;  // ... and in the polish
   bool json = false;
 };
 
@@ -149,6 +150,7 @@ int RunEval(const LearningCliOptions& o) {
   learning::EvaluationOptions eval;
   eval.threads = o.threads;
   eval.infer.filter.extend_ends = o.extend_ends;
+  eval.infer.filter.polish_extend_ends = o.polish_extend_ends;
   eval.progress = Terminal();
   nlohmann::json j;
   std::string how;
@@ -259,10 +261,13 @@ void AddLearningCommands(CLI::App& app, Action& action) {
   eval->add_flag("--oracle-inference", eval_options->oracle_inference,
                  "For --folds training: also offer the separation oracle inference's own answer under w");
   AddLossOptions(eval, eval_options.get());
+  const inference::ParticleFilterOptions filter_defaults;
   eval->add_flag("--extend-ends,!--no-extend-ends", eval_options->extend_ends,
-                 "Inference's search with (or without) m9, extending the ordering's ends to the nearest free "
-                 "segment ends (docs/PERCEPTION.md)")
-      ->capture_default_str();
+                 "Inference's filter with (or without) the move m9, extending the ordering's ends to the nearest "
+                 "free segment ends (docs/PERCEPTION.md); default " + OnOff(filter_defaults.extend_ends));
+  eval->add_flag("--polish-extend-ends,!--no-polish-extend-ends", eval_options->polish_extend_ends,
+                 "Inference's polish with (or without) m9 as a step, taken where it raises the score; default " +
+                     OnOff(filter_defaults.polish_extend_ends));
   eval->add_flag("--json", eval_options->json, "Print the results as JSON");
   eval->callback([eval_options, &action] {
     action = [eval_options] {

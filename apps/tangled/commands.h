@@ -25,6 +25,9 @@ void AddExperimentCommands(CLI::App& app, Action& action);  // cmd_experiments.c
 // Prints `document` as indented JSON to stdout, with a final newline.
 void PrintJson(const nlohmann::json& document);
 
+// "on" or "off": a flag's default in its help text.
+inline std::string OnOff(bool on) { return on ? "on" : "off"; }
+
 // Creates folder `path` (and its parents) unless it exists; throws tangled::Error
 // "cannot create <what> folder '<path>'" when it cannot.
 void CreateFolder(const std::string& path, const std::string& what);

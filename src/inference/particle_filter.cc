@@ -827,15 +827,17 @@ Candidate PolishOrdering(const Scorer& scorer, const Ordering& ordering, const P
   const double chain_gap_m = options.greedy_max_gap_diameters * scorer.diameter_m();
   int done = 0;
   for (; done < options.max_polish_steps; ++done) {
-    // The best of the three kinds of step.
-    Candidate tried[3];
+    // The best of the three kinds of step (four with polish_extend_ends).
+    Candidate tried[4];
     const Prepared prep(scorer, current.ordering);
-    const bool found[3] = {
+    const bool found[4] = {
         BestReversal(scorer, current.ordering, current.sums, prep, &tried[0]),
         BestDoubleBridge(scorer, current.ordering, current.sums, prep, radius_m, &tried[1]),
-        BestChainInsertion(scorer, current.ordering, current.sums, prep, chain_gap_m, &tried[2])};
+        BestChainInsertion(scorer, current.ordering, current.sums, prep, chain_gap_m, &tried[2]),
+        options.polish_extend_ends && ExtendEnds(scorer, current.ordering, current.sums, prep, chain_gap_m, &tried[3]) &&
+            tried[3].score > current.score + 1e-12};
     int pick = -1;
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < 4; ++k)
       if (found[k] && (pick < 0 || tried[k].score > tried[pick].score)) pick = k;
     if (pick < 0) break;
     current = std::move(tried[pick]);

@@ -132,8 +132,9 @@ TEST(Moves, M8ReinsertsTheTailWhereItBelongs) {
 // segments (0..29) in a curl of 6 (30..35; 2 mm beyond, turned 90 degrees, 40 more per
 // segment). The ordering walks the curl between 28 and 29 and stops at 29, the curl's
 // first segment 2 mm beyond its end. The truth scores higher, but no step of the polish
-// (reversals, double bridges, chain insertions) raises the score; m9 brings the curl
-// behind 29 in one step (here the stretch the curl heads is the curl itself).
+// without m9 (reversals, double bridges, chain insertions) raises the score; m9 brings
+// the curl behind 29 in one step (here the stretch the curl heads is the curl itself),
+// as a move and as the polish's step (d) (ParticleFilterOptions::polish_extend_ends).
 TEST(Moves, M9RepairsAFalseEndThePolishStopsAt) {
   const auto set = testing::LineWithCurl(30, 6, 90, 40, 0.002);
   const Scorer scorer(set, DefaultModel());
@@ -142,13 +143,20 @@ TEST(Moves, M9RepairsAFalseEndThePolishStopsAt) {
   wrong.push_back({29, false});
   const Ordering truth = Identity(36);
   ASSERT_GT(scorer.Score(truth), scorer.Score(wrong));
+  ParticleFilterOptions without;
+  without.polish_extend_ends = false;
   int steps = -1;
-  EXPECT_EQ(PolishOrdering(scorer, wrong, {}, &steps).ordering, wrong);
+  EXPECT_EQ(PolishOrdering(scorer, wrong, without, &steps).ordering, wrong);
   EXPECT_EQ(steps, 0);
+  ParticleFilterOptions with;
+  with.polish_extend_ends = true;
   for (const Ordering& start : {wrong, testing::Reversed(wrong)}) {  // the last end, the first end
     const Candidate c = Apply(scorer, Move::kExtendEnds, start, 1, 1);
     EXPECT_TRUE(SameRope(c.ordering, truth));
     EXPECT_NEAR(c.score, scorer.Score(truth), 1e-9);
+    const Candidate polished = PolishOrdering(scorer, start, with, &steps);
+    EXPECT_TRUE(SameRope(polished.ordering, truth));
+    EXPECT_EQ(steps, 1);
   }
 }
 

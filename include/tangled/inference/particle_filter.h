@@ -45,14 +45,19 @@ struct ParticleFilterOptions {
   // Greedy chains that start the particles: a chain links to the next segment only if the
   // gap is at most this many rope diameters.
   double greedy_max_gap_diameters = 6.0;
-  // m9 (ours): every iteration, each new particle also tries extending each of its two
-  // ends to one of the nearest free segment ends beyond it (within
-  // greedy_max_gap_diameters): that segment follows the end, bringing the stretch it
-  // heads (cut out of the ordering, its hole closed) or the chain of excluded segments it
-  // heads. The "false end" (an end of the ordering stopped in the middle of the rope, the
-  // stretch from the true end walked elsewhere) is a search failure the other moves stop
-  // at (docs/PERCEPTION.md, "m9"). The candidate competes in the pool like any other.
+  // m9 (ours) extends an end of the ordering to one of the nearest free segment ends
+  // beyond it (within greedy_max_gap_diameters): that segment follows the end, bringing
+  // the stretch it heads (cut out of the ordering, its hole closed) or the chain of
+  // excluded segments it heads. It is for the "false end" (an end of the ordering stopped
+  // in the middle of the rope, the stretch from the true end walked elsewhere), a search
+  // failure the other moves stop at (docs/PERCEPTION.md, "m9").
+  // As a move of the filter: every iteration, each new particle also tries m9, whose
+  // candidate competes in the pool like any other's. Off: it changes the filter's path,
+  // and on the post-move dev frames (seed 780) that lost 3 scenes and gained 2.
   bool extend_ends = false;
+  // As a step of the polish (PolishOrdering, step (d)): taken only where it raises the
+  // score, after the filter, whose path it leaves as it was.
+  bool polish_extend_ends = true;
   // After the iterations, improve the best ordering by local search (PolishOrdering).
   bool polish = true;
   // Polish: two links are a junction (where they could swap ends, as at a crossing) when
@@ -135,6 +140,10 @@ bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const 
 //      greedy_max_gap_diameters), either way round, beside the neighbours of its ends: a
 //      left-out loop comes back only as a whole (one segment of it alone, m2, costs a
 //      detour its inclusion does not pay for).
+//  (d) with options.polish_extend_ends, m9 (the best extension of either end to a
+//      nearest free segment end, with the stretch or excluded chain that segment heads):
+//      a false end, where the filter stopped although the ordering that walks on into
+//      the stretch scores higher.
 // Stops when none improves the score, after options.max_polish_steps steps. Returns
 // the ordering with its sums and score (never lower than the start's); `steps`, if
 // given, receives the number of improving steps. Throws tangled::Error for invalid options.
