@@ -1,6 +1,6 @@
 // The particle filter of §IV-A of the Tangled paper: keep the best few orderings
-// (particles), grow candidates from each with the moves m1-m8 (and our m9), keep the best distinct
-// candidates, repeat until a budget runs out or the best score stops improving.
+// (particles), grow candidates from each with the moves m1-m8 (and our m9), keep the
+// best distinct candidates, repeat until a budget runs out or the best score stops improving.
 #pragma once
 
 #include <array>
@@ -56,7 +56,8 @@ struct ParticleFilterOptions {
   // and on the post-move dev frames (seed 780) that lost 3 scenes and gained 2.
   bool extend_ends = false;
   // As a step of the polish (PolishOrdering, step (d)): taken only where it raises the
-  // score, after the filter, whose path it leaves as it was.
+  // score, after the filter, whose path it leaves as it was (dev: 500 first frames
+  // +2/-0, the 258 frames of seed 780 +1/-0).
   bool polish_extend_ends = true;
   // After the iterations, improve the best ordering by local search (PolishOrdering).
   bool polish = true;
