@@ -1,6 +1,6 @@
 // The particle filter of §IV-A of the Tangled paper: keep the best few orderings
-// (particles), grow candidates from each with the moves m1-m8, keep the best distinct
-// candidates, repeat until a budget runs out or the best score stops improving.
+// (particles), grow candidates from each with the moves m1-m8 (and our m9), keep the
+// best distinct candidates, repeat until a budget runs out or the best score stops improving.
 #pragma once
 
 #include <array>
@@ -24,8 +24,10 @@ enum class Move {
   kSwapBlocks = 6,        // m6: swap two runs of adjacent segments
   kReverseBlock = 7,      // m7: reverse a run of adjacent segments (and each segment in it)
   kRelocateTail = 8,      // m8: re-insert every segment after a point at its best place
+  kExtendEnds = 9,        // m9 (ours, ParticleFilterOptions::extend_ends): extend an end of the
+                          // ordering to a nearest free segment end, bringing the stretch it heads
 };
-inline constexpr int kNumMoves = 8;
+inline constexpr int kNumMoves = 9;
 
 struct ParticleFilterOptions {
   // Particles kept between iterations (the paper keeps 10).
@@ -43,6 +45,20 @@ struct ParticleFilterOptions {
   // Greedy chains that start the particles: a chain links to the next segment only if the
   // gap is at most this many rope diameters.
   double greedy_max_gap_diameters = 6.0;
+  // m9 (ours) extends an end of the ordering to one of the nearest free segment ends
+  // beyond it (within greedy_max_gap_diameters): that segment follows the end, bringing
+  // the stretch it heads (cut out of the ordering, its hole closed) or the chain of
+  // excluded segments it heads. It is for the "false end" (an end of the ordering stopped
+  // in the middle of the rope, the stretch from the true end walked elsewhere), a search
+  // failure the other moves stop at (docs/PERCEPTION.md, "m9").
+  // As a move of the filter: every iteration, each new particle also tries m9, whose
+  // candidate competes in the pool like any other's. Off: it changes the filter's path,
+  // and on the post-move dev frames (seed 780) that lost 3 scenes and gained 2.
+  bool extend_ends = false;
+  // As a step of the polish (PolishOrdering, step (d)): taken only where it raises the
+  // score, after the filter, whose path it leaves as it was (dev: 500 first frames
+  // +2/-0, the 258 frames of seed 780 +1/-0).
+  bool polish_extend_ends = true;
   // After the iterations, improve the best ordering by local search (PolishOrdering).
   bool polish = true;
   // Polish: two links are a junction (where they could swap ends, as at a crossing) when
@@ -125,6 +141,10 @@ bool ApplyMove(const Scorer& scorer, Move move, const Ordering& ordering, const 
 //      greedy_max_gap_diameters), either way round, beside the neighbours of its ends: a
 //      left-out loop comes back only as a whole (one segment of it alone, m2, costs a
 //      detour its inclusion does not pay for).
+//  (d) with options.polish_extend_ends, m9 (the best extension of either end to a
+//      nearest free segment end, with the stretch or excluded chain that segment heads):
+//      a false end, where the filter stopped although the ordering that walks on into
+//      the stretch scores higher.
 // Stops when none improves the score, after options.max_polish_steps steps. Returns
 // the ordering with its sums and score (never lower than the start's); `steps`, if
 // given, receives the number of improving steps. Throws tangled::Error for invalid options.
