@@ -182,8 +182,13 @@ void BM_InferSimulatedFrame(benchmark::State& state) {
   state.counters["iterations"] = r.filter.summary.iterations;
   state.counters["initial_ms"] = r.filter.summary.initial_ms;
   state.counters["polish_ms"] = r.filter.summary.polish_ms;
-  for (int m = 0; m < inference::kNumMoves; ++m)
-    state.counters["m" + std::to_string(m + 1) + "_ms"] = r.filter.summary.move_ms[m];
+  for (int m = 0; m < inference::kNumMoves; ++m) {
+    // Appended, not "m" + ... + "_ms": GCC 12 warns (-Wrestrict) on that inlined concatenation.
+    std::string name = "m";
+    name += std::to_string(m + 1);
+    name += "_ms";
+    state.counters[name] = r.filter.summary.move_ms[m];
+  }
   state.counters["segments"] = static_cast<double>(r.perception.segments.segments.size());
   state.counters["rope_pts"] = static_cast<double>(r.perception.rope_points_W.size());
   state.counters["crossings"] = static_cast<double>(r.knot.crossings.size());
