@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <set>
 #include <sstream>
 #include <tuple>
 
@@ -223,6 +224,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"trust_after_untying_move", "--trust-after-untying/--always-doubt"},
     {"loop_along_end_piece", "--loop-along-end-piece"},
     {"loop_along_end_piece_min_curl", "--loop-along-min-curl"},
+    {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
     {"frames", "--frames"},
 };
 
@@ -231,11 +233,12 @@ std::string FingerprintValue(const nlohmann::json& fingerprint, const char* key)
   return fingerprint.is_object() && fingerprint.contains(key) ? fingerprint[key].dump() : "unknown";
 }
 
-// The first key on which two fingerprints differ, or nullptr; "frames" only when
-// `with_frames` (where the frames went does not change a result).
-const FingerprintKey* FirstDifference(const nlohmann::json& a, const nlohmann::json& b, bool with_frames) {
+// The first key on which two fingerprints differ, or nullptr. For `pooling` (table3) the
+// base seed and the frames folder are not compared: runs on other seeds are what a pooled
+// table adds up, and where the frames went does not change a result.
+const FingerprintKey* FirstDifference(const nlohmann::json& a, const nlohmann::json& b, bool pooling) {
   for (const FingerprintKey& k : kFingerprintKeys) {
-    if (!with_frames && k.key == std::string("frames")) continue;
+    if (pooling && (k.key == std::string("frames") || k.key == std::string("seed"))) continue;
     if (FingerprintValue(a, k.key) != FingerprintValue(b, k.key)) return &k;
   }
   return nullptr;
@@ -251,10 +254,11 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
           {"oracle_perception", o.loop.oracle_perception},
           {"robust_untangled", o.loop.robust_untangled},
           {"trust_after_untying_move", o.loop.trust_after_untying_move},
+          {"polish_extend_ends", o.loop.infer.filter.polish_extend_ends},
           {"frames", o.frames.empty() ? std::string() : std::filesystem::absolute(o.frames).lexically_normal().string()}};
   // Written only when on, so that the runs from before the option still resume.
   if (o.loop.candidates.loop_along_end_piece) fingerprint["loop_along_end_piece"] = true;
-  if (o.loop.candidates.loop_along_end_piece_min_curl > 0)
+  if (o.loop.candidates.loop_along_end_piece && o.loop.candidates.loop_along_end_piece_min_curl > 0)
     fingerprint["loop_along_end_piece_min_curl"] = o.loop.candidates.loop_along_end_piece_min_curl;
   return fingerprint;
 }
@@ -289,7 +293,7 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
     throw Error("--resume: " + run_file.string() + " does not exist (no experiment was started with --out there)");
   const nlohmann::json run = ReadJsonFile(run_file);
   const nlohmann::json fingerprint = RunFingerprint(o);
-  if (const FingerprintKey* k = FirstDifference(run, fingerprint, true))
+  if (const FingerprintKey* k = FirstDifference(run, fingerprint, false))
     throw Error("--resume: " + o.out + " was run with " + k->option + " " + FingerprintValue(run, k->key) +
                 ", this run has " + FingerprintValue(fingerprint, k->key) +
                 " (resume with the same options, or give another --out)");
@@ -445,17 +449,22 @@ int RunTable3(const Table3CliOptions& o) {
   nlohmann::json fingerprint;
   std::string fingerprint_source;
   bool fingerprints_known = true;
+  std::set<std::uint64_t> base_seeds;
   for (const std::string& input : o.inputs) {
     SavedEpisodes saved = ReadEpisodes(input);
     if (saved.episodes.empty()) throw Error(input + ": holds no episodes");
-    // Episodes of runs with other options (moves allowed, oracle, model, ...) are not pooled.
+    // Episodes of runs with other options (moves allowed, oracle, model, ...) are not pooled;
+    // runs on other base seeds are.
+    if (saved.fingerprint.is_object() && saved.fingerprint.contains("seed") &&
+        saved.fingerprint["seed"].is_number_unsigned())
+      base_seeds.insert(saved.fingerprint["seed"].get<std::uint64_t>());
     if (saved.fingerprint.is_null()) {
       fingerprints_known = false;
     } else if (fingerprint.is_null()) {
       fingerprint = saved.fingerprint;
       fingerprint_source = input;
     } else {
-      if (const FingerprintKey* k = FirstDifference(saved.fingerprint, fingerprint, false))
+      if (const FingerprintKey* k = FirstDifference(saved.fingerprint, fingerprint, true))
         throw Error(input + " was run with " + k->option + " " + FingerprintValue(saved.fingerprint, k->key) + ", " +
                     fingerprint_source + " with " + FingerprintValue(fingerprint, k->key) + ": not pooled into one table");
     }
@@ -471,7 +480,10 @@ int RunTable3(const Table3CliOptions& o) {
   const bool oracle = fingerprints_known && fingerprint.value("oracle_perception", false);
   if (o.json) {
     nlohmann::json table = experiments::Table3Json(episodes);
-    if (fingerprints_known) table.update(fingerprint);
+    if (fingerprints_known) {
+      table.update(fingerprint);
+      if (base_seeds.size() > 1) table["seed"] = base_seeds;  // pooled over these base seeds
+    }
     PrintJson(table);
   } else {
     std::cout << TableMarkdown(episodes, oracle);
@@ -498,7 +510,6 @@ struct TrialsCliOptions {
 // did.
 void WriteTrialFilms(const std::filesystem::path& folder, const std::vector<GridCell>& cells,
                      const std::vector<std::vector<experiments::ActionTrial>>& trials) {
-  std::filesystem::create_directories(folder);
   std::ostringstream html;
   html << "<!doctype html><html><head><meta charset=\"utf-8\"><title>action trials</title><style>"
           "body{font-family:sans-serif;margin:16px} h3{font-size:14px;margin:18px 0 4px 0} "
@@ -524,8 +535,24 @@ int RunTrials(const TrialsCliOptions& o) {
   experiments::TrialOptions options;
   options.max_trials = o.max_trials;
   options.families = SplitList(o.families);
+  const std::vector<std::string>& known = manipulation::MoveFamilyNames();
+  for (std::size_t i = 0; i < options.families.size(); ++i) {
+    const std::string& f = options.families[i];
+    if (std::find(known.begin(), known.end(), f) == known.end()) {
+      std::string list;
+      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw Error("--families: '" + f + "' is not a move family; expected some of " + list);
+    }
+    if (std::find(options.families.begin(), options.families.begin() + i, f) != options.families.begin() + i)
+      throw Error("--families: '" + f + "' is named twice");
+    if (f.rfind("loop_along_", 0) == 0 && !o.loop_along_end_piece)
+      throw Error("--families: '" + f + "' needs --loop-along-end-piece (the family is off without it)");
+  }
   options.film = !o.film.empty();
   options.film_every_s = o.film_every_s;
+  if (options.film && !(o.film_every_s > 0))
+    throw Error("--film-every " + std::to_string(o.film_every_s) + " must be > 0");
+  if (options.film) CreateFolder(o.film, "film");
   options.candidates.pull_factor = o.pull_factor;
   options.candidates.lift_height_m = o.lift_m;
   options.candidates.loop_along_end_piece = o.loop_along_end_piece;

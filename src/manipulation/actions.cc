@@ -491,6 +491,16 @@ std::string MoveFamily(const Action& a) {
   return (a.drop_rotation_rad == 0 ? "loop_straight_" : "loop_rotated_") + end;
 }
 
+const std::vector<std::string>& MoveFamilyNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n = {ToString(MoveType::kReidemeisterI), ToString(MoveType::kReidemeisterII)};
+    for (const char* family : {"pull_", "loop_straight_", "loop_rotated_", "loop_along_"})
+      for (const char* end : {"A", "B"}) n.push_back(std::string(family) + end);
+    return n;
+  }();
+  return names;
+}
+
 nlohmann::json ActionJson(const Action& a) {
   nlohmann::json chi = nlohmann::json::array();
   for (double c : a.chi) chi.push_back(c);

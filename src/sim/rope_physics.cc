@@ -187,7 +187,7 @@ RopePhysics::RopePhysics(const RopeParameters& rope, const Polyline3& joints_W,
   if (!impl_->data) throw SimulationError("MuJoCo could not allocate the rope's data");
   mjModel* m = impl_->model;
   for (int i = 0; i < num_links_; ++i) {
-    const int id = mj_name2id(m, mjOBJ_BODY, ("L" + std::to_string(i)).c_str());
+    const int id = mj_name2id(m, mjOBJ_BODY, std::string("L").append(std::to_string(i)).c_str());
     TANGLED_CHECK(id >= 0, "rope link body missing");
     impl_->link_body.push_back(id);
     impl_->link_mass.push_back(m->body_mass[id]);
@@ -195,7 +195,7 @@ RopePhysics::RopePhysics(const RopeParameters& rope, const Polyline3& joints_W,
                                      m->body_inertia[3 * id + 2]);
   }
   for (int g = 0; g < kNumGrippers; ++g) {
-    impl_->gripper_body[g] = mj_name2id(m, mjOBJ_BODY, ("G" + std::to_string(g)).c_str());
+    impl_->gripper_body[g] = mj_name2id(m, mjOBJ_BODY, std::string("G").append(std::to_string(g)).c_str());
     impl_->gripper_mocap[g] = m->body_mocapid[impl_->gripper_body[g]];
     impl_->gripper_eq[g] = mj_name2id(m, mjOBJ_EQUALITY, ("grip" + std::to_string(g)).c_str());
     TANGLED_CHECK(impl_->gripper_mocap[g] >= 0 && impl_->gripper_eq[g] >= 0, "gripper missing");

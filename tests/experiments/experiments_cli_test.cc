@@ -73,6 +73,26 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_EQ(RunCli("experiment --ropes silk").exit_code, 1);
 }
 
+// action-trials refuses, before running any trial, what would otherwise give no trials or
+// lose the film at the end.
+TEST(ActionTrialsCli, BadFamiliesAndFilmOptionsAreRefusedUpFront) {
+  const auto dir = FreshDir("action_trials_cli");
+  struct Case {
+    std::string args, message;
+  };
+  for (const Case& c : {Case{"--families pull_C", "'pull_C' is not a move family"},
+                        Case{"--families pull_A,pull_A", "'pull_A' is named twice"},
+                        Case{"--families loop_along_B", "needs --loop-along-end-piece"},
+                        Case{"--film " + (dir / "f").string() + " --film-every 0", "--film-every"},
+                        Case{"--film " + (dir / "file.txt" / "f").string(), "film folder"}}) {
+    if (c.message == "film folder") WriteFileAtomically(dir / "file.txt", "not a folder");
+    const auto r = RunCli("action-trials --knots 1 --ropes nylon " + c.args);
+    EXPECT_EQ(r.exit_code, 1) << c.args;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << ": " << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "f"));
+}
+
 TEST(UntangleCli, OneEpisodeAsJsonAndAsAReport) {
   const auto dir = FreshDir("untangle_cli");
   const auto r = RunCli("untangle --knot 4 --rope hose --seed 5 --max-moves 1 --json --out " + (dir / "report").string());
@@ -147,6 +167,26 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   const auto twice = RunCli("table3 " + dir.string() + " " + (dir / "episodes.json").string());
   EXPECT_EQ(twice.exit_code, 1);
   EXPECT_NE(twice.err.find("hold the same episode"), std::string::npos) << twice.err;
+  // A run on another base seed (its episode another scene) is pooled with it; one with
+  // other options is not.
+  const auto other_seed = FreshDir("experiment_cli_seed");
+  std::filesystem::create_directories(other_seed / "episodes");
+  nlohmann::json run = nlohmann::json::parse(ReadFile(dir / "run.json"));
+  run["seed"] = run["seed"].get<std::uint64_t>() + 1000;
+  WriteFileAtomically(other_seed / "run.json", run.dump());
+  nlohmann::json episode = nlohmann::json::parse(ReadFile(dir / "episodes" / "power-04-figure-eight-0.json"));
+  episode["seed"] = episode["seed"].get<std::uint64_t>() + 1;
+  WriteFileAtomically(other_seed / "episodes" / "power-04-figure-eight-0.json", episode.dump());
+  const auto pooled = RunCli("table3 --json " + dir.string() + " " + other_seed.string());
+  ASSERT_EQ(pooled.exit_code, 0) << pooled.err;
+  const nlohmann::json p = nlohmann::json::parse(pooled.out);
+  EXPECT_EQ(p["episodes"], 2);
+  EXPECT_EQ(p["seed"], nlohmann::json::array({run["seed"].get<std::uint64_t>() - 1000, run["seed"]}));
+  run["max_moves"] = 3;
+  WriteFileAtomically(other_seed / "run.json", run.dump());
+  const auto other_options = RunCli("table3 " + dir.string() + " " + other_seed.string());
+  EXPECT_EQ(other_options.exit_code, 1);
+  EXPECT_NE(other_options.err.find("--max-moves 3"), std::string::npos) << other_options.err;
 
   // A new run into the folder would overwrite the finished episodes: refused.
   const auto again = RunCli("experiment --ropes power --knots 4 --max-moves 1 --out " + dir.string());

@@ -268,7 +268,7 @@ TEST(InferRope, OverlayShowsTheOrderingAndEveryCrossing) {
   EXPECT_NE(svg.find(">A</text>"), std::string::npos);
   EXPECT_NE(svg.find(">B</text>"), std::string::npos);
   for (const auto& c : r.knot.crossings)
-    EXPECT_NE(svg.find(">" + std::to_string(c.label) + "</text>"), std::string::npos) << c.label;
+    EXPECT_NE(svg.find(std::string(">").append(std::to_string(c.label)).append("</text>")), std::string::npos) << c.label;
   EXPECT_EQ(r.knot.crossings.size(), truth.crossings.size());
   EXPECT_GE(r.knot.crossings.size(), 3u);
 }

@@ -121,7 +121,7 @@ TEST(Scene, TruthJsonHasTheContractFields) {
   // The SVG numbers every crossing.
   const std::string svg = scene.TopViewSvg(truth);
   for (const auto& c : truth.knot.crossings) {
-    EXPECT_NE(svg.find(">" + std::to_string(c.label) + "</text>"), std::string::npos);
+    EXPECT_NE(svg.find(std::string(">").append(std::to_string(c.label)).append("</text>")), std::string::npos);
   }
 }
 

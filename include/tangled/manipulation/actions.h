@@ -261,6 +261,9 @@ Action ActionFromJson(const nlohmann::json& json, const std::string& where);
 // "loop_rotated_E" (the loop carried over the held end along the chord, or rotated),
 // "loop_along_E" (carried along the end piece itself: waypoints).
 std::string MoveFamily(const Action& action);
+// The names MoveFamily gives: reidemeister_1, reidemeister_2, and pull_, loop_straight_,
+// loop_rotated_, loop_along_ with A or B.
+const std::vector<std::string>& MoveFamilyNames();
 
 // "node_deletion at end B (crossings 3)", "reidemeister_2 (crossings 2 3), held strand
 // lifted 7 cm".
