@@ -122,16 +122,19 @@ TEST(ManipulationOneMove, TrialsKeptToFamiliesAndFilmed) {
   ASSERT_FALSE(trials.empty());
   EXPECT_LE(trials.size(), 2u);
   std::set<std::string> seen;
+  int filmed = 0;
   for (const experiments::ActionTrial& t : trials) {
     const std::string family = MoveFamily(t.action);
     EXPECT_TRUE(family == "loop_straight_A" || family == "pull_B") << family;
     EXPECT_TRUE(seen.insert(family).second) << family << " twice";
     if (t.outcome.status != sim::ActionStatus::kExecuted) continue;
+    ++filmed;
     ASSERT_GE(t.film.size(), 2u);
     EXPECT_NEAR(t.film.front().time_s, 0.0, 0.01);
     for (std::size_t i = 1; i < t.film.size(); ++i) EXPECT_GT(t.film[i].time_s, t.film[i - 1].time_s);
     EXPECT_EQ(t.film.back().rope_W.size(), t.film.front().rope_W.size());
   }
+  EXPECT_GE(filmed, 1);  // the film's checks above ran on at least one executed move
   options.film_every_s = 0;
   EXPECT_THROW(experiments::RunActionTrials(spec, options), Error);
 }

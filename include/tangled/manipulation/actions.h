@@ -157,7 +157,10 @@ struct CandidateOptions {
   // along the end piece's own path (the waypoints of loop_over_end_follow_end: from the
   // under-crossing along the end piece every loop_over_end_via_spacing_m to the tip, then
   // loop_over_end_margin_m (and twice it) out of the tip), offered before every other
-  // feasible candidate (rank_class 0; MoveFamily "loop_along_E"). On those ropes the end
+  // feasible candidate (rank_class 0; MoveFamily "loop_along_E"). With
+  // loop_over_end_follow_end on as well, every loop-over-end site already follows the end
+  // piece: this option then adds nothing (and MoveFamily names those carries loop_along_E).
+  // On those ropes the end
   // pieces are hooked or doubled back (U-shaped): the loop carried along the chord sweeps
   // across the knot's own strands and drags its crossings to the tip instead of sliding off
   // (films of dev seed 831, docs/EXPERIMENTS.md). Off: filmed, the loop's legs drag the
