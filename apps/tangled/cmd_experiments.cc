@@ -731,7 +731,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                     "a folder holding finished episodes is refused)");
     cmd->add_flag("--resume", o->resume,
                   "continue the interrupted run in --out: keep its finished episodes, run the rest "
-                  "(refused unless the version, seed, max moves, model content, frames folder and loop flags "
+                  "(refused unless the version, seed, max moves, model content, frames folder, loop flags and search "
                   "are the same)");
     cmd->add_option("--frames", o->frames,
                     "also write every perceived frame with its truth here, as a `tangled dataset` folder "

@@ -142,13 +142,7 @@ void AddInferCommands(CLI::App& app, Action& action) {
   cmd->add_flag("--json", options->json, "print one JSON object");
   cmd->add_option("--svg", options->svg, "write a top-view overlay figure (SVG)");
   cmd->add_option("--seed", options->seed, "seed of the random choices (same seed, same result)");
-  const inference::ParticleFilterOptions filter_defaults;
-  cmd->add_flag("--extend-ends,!--no-extend-ends", options->extend_ends,
-                "filter with (or without) the move m9, extending the ordering's ends to the nearest free "
-                "segment ends; default " + OnOff(filter_defaults.extend_ends));
-  cmd->add_flag("--polish-extend-ends,!--no-polish-extend-ends", options->polish_extend_ends,
-                "polish with (or without) m9 as a step, taken where it raises the score; default " +
-                    OnOff(filter_defaults.polish_extend_ends));
+  AddSearchFlags(cmd, &options->extend_ends, &options->polish_extend_ends);
   cmd->callback([options, &action] { action = [options] { return RunInfer(*options); }; });
 }
 

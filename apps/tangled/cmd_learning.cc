@@ -259,13 +259,7 @@ void AddLearningCommands(CLI::App& app, Action& action) {
   eval->add_flag("--oracle-inference", eval_options->oracle_inference,
                  "For --folds training: also offer the separation oracle inference's own answer under w");
   AddLossOptions(eval, eval_options.get());
-  const inference::ParticleFilterOptions filter_defaults;
-  eval->add_flag("--extend-ends,!--no-extend-ends", eval_options->extend_ends,
-                 "Inference's filter with (or without) the move m9, extending the ordering's ends to the nearest "
-                 "free segment ends (docs/PERCEPTION.md); default " + OnOff(filter_defaults.extend_ends));
-  eval->add_flag("--polish-extend-ends,!--no-polish-extend-ends", eval_options->polish_extend_ends,
-                 "Inference's polish with (or without) m9 as a step, taken where it raises the score; default " +
-                     OnOff(filter_defaults.polish_extend_ends));
+  AddSearchFlags(eval, &eval_options->extend_ends, &eval_options->polish_extend_ends);
   eval->add_flag("--json", eval_options->json, "Print the results as JSON");
   eval->callback([eval_options, &action] {
     action = [eval_options] {

@@ -28,6 +28,11 @@ void PrintJson(const nlohmann::json& document);
 // "on" or "off": a flag's default in its help text.
 inline std::string OnOff(bool on) { return on ? "on" : "off"; }
 
+// The search's flags (`infer`, `eval`): --[no-]extend-ends (m9 as a move of the particle
+// filter) and --[no-]polish-extend-ends (m9 as a step of the polish); their defaults are
+// inference::ParticleFilterOptions'.
+void AddSearchFlags(CLI::App* cmd, bool* extend_ends, bool* polish_extend_ends);
+
 // Creates folder `path` (and its parents) unless it exists; throws tangled::Error
 // "cannot create <what> folder '<path>'" when it cannot.
 void CreateFolder(const std::string& path, const std::string& what);

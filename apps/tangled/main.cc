@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "tangled/core/error.h"
 #include "tangled/core/version.h"
+#include "tangled/inference/particle_filter.h"
 
 namespace tangled::cli {
 void PrintJson(const nlohmann::json& document) { std::cout << document.dump(2) << "\n"; }
@@ -16,6 +17,16 @@ void CreateFolder(const std::string& path, const std::string& what) {
   std::error_code ec;
   std::filesystem::create_directories(path, ec);
   if (ec || !std::filesystem::is_directory(path)) throw Error("cannot create " + what + " folder '" + path + "'");
+}
+
+void AddSearchFlags(CLI::App* cmd, bool* extend_ends, bool* polish_extend_ends) {
+  const tangled::inference::ParticleFilterOptions defaults;
+  cmd->add_flag("--extend-ends,!--no-extend-ends", *extend_ends,
+                "the particle filter with (or without) the move m9, extending the ordering's ends to the nearest "
+                "free segment ends (docs/PERCEPTION.md); default " + OnOff(defaults.extend_ends));
+  cmd->add_flag("--polish-extend-ends,!--no-polish-extend-ends", *polish_extend_ends,
+                "the final polish with (or without) m9 as a step, taken where it raises the score; default " +
+                    OnOff(defaults.polish_extend_ends));
 }
 }  // namespace tangled::cli
 
