@@ -539,6 +539,27 @@ bool BestDoubleBridge(const Scorer& scorer, const Ordering& base, const FeatureS
   return Finish(scorer, base, best, out);
 }
 
+// The free segment (and direction) among `from`'s neighbours whose entry is nearest to the
+// exit of `from`, closer than max_gap_m: stored in *next; false when there is none.
+bool NearestFreeAfter(const Scorer& scorer, const std::vector<char>& free, const OrderedSegment& from,
+                      double max_gap_m, OrderedSegment* next) {
+  double best = max_gap_m;
+  bool found = false;
+  for (int j : scorer.Neighbours(from.segment)) {
+    if (!free[j]) continue;
+    for (int rev = 0; rev < 2; ++rev) {
+      const OrderedSegment t{j, rev == 1};
+      const double gap = (scorer.Entry(t) - scorer.Exit(from)).norm();
+      if (gap < best) {
+        best = gap;
+        *next = t;
+        found = true;
+      }
+    }
+  }
+  return found;
+}
+
 // Chains of the excluded segments: each excluded segment once, linked end to end to the
 // nearest excluded segment end within `max_gap_m` (exit to entry, 3D), grown from the
 // lowest-numbered free segment in both directions.
@@ -547,23 +568,8 @@ std::vector<Ordering> ExcludedChains(const Scorer& scorer, const std::vector<int
   std::vector<char> free(n, 0);
   for (int i = 0; i < n; ++i) free[i] = pos[i] < 0;
   std::vector<Ordering> chains;
-  // The free segment (and direction) whose entry is nearest to the exit of `from`.
   auto next_after = [&](const OrderedSegment& from, OrderedSegment* next) {
-    double best = max_gap_m;
-    bool found = false;
-    for (int j : scorer.Neighbours(from.segment)) {
-      if (!free[j]) continue;
-      for (int rev = 0; rev < 2; ++rev) {
-        const OrderedSegment t{j, rev == 1};
-        const double gap = (scorer.Entry(t) - scorer.Exit(from)).norm();
-        if (gap < best) {
-          best = gap;
-          *next = t;
-          found = true;
-        }
-      }
-    }
-    return found;
+    return NearestFreeAfter(scorer, free, from, max_gap_m, next);
   };
   for (int start = 0; start < n; ++start) {
     if (!free[start]) continue;
@@ -692,21 +698,8 @@ void ExtendLastEnd(const Scorer& scorer, const Ordering& base, const FeatureSums
       free[end.t.segment] = 0;
       OrderedSegment from = end.t;
       bool grown = false;
-      while (true) {
-        double best_gap = max_gap_m;
-        OrderedSegment next{-1, false};
-        for (int j : scorer.Neighbours(from.segment)) {
-          if (!free[j]) continue;
-          for (int rev = 0; rev < 2; ++rev) {
-            const OrderedSegment c{j, rev == 1};
-            const double g = (scorer.Entry(c) - scorer.Exit(from)).norm();
-            if (g < best_gap) {
-              best_gap = g;
-              next = c;
-            }
-          }
-        }
-        if (next.segment < 0) break;
+      OrderedSegment next;
+      while (NearestFreeAfter(scorer, free, from, max_gap_m, &next)) {
         free[next.segment] = 0;
         pieces.push_back(Piece::Single(next.segment, next.reversed));
         from = next;
