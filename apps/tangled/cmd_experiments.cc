@@ -134,6 +134,15 @@ void PrintStep(const experiments::StepRecord& s) {
   }
   line << " -> " << s.decision;
   if (!s.action && s.refusals > 0) line << " (" << s.refusals << " refused; first: " << s.first_refusal << ")";
+  if (s.rehearsed > 0) {
+    line << " (rehearsed " << s.rehearsed;
+    if (s.rehearsal_choice > 0) line << ", chose candidate " << s.rehearsal_choice + 1;
+    if (s.rehearsal_choice >= 0)
+      line << "; its twin: " << (s.rehearsal_predicted_untangled ? "untangled, " : "") << s.rehearsal_predicted_crossings
+           << " crossings";
+    line << ")";
+  }
+  if (!s.rehearsal_note.empty()) line << " (" << s.rehearsal_note << ")";
   if (s.action) {
     line << ": " << manipulation::Describe(*s.action) << (s.execution_ok ? ", executed" : ", execution failed")
          << ", true crossings now " << s.true_crossings_after;
@@ -224,6 +233,8 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"trust_after_untying_move", "--trust-after-untying/--always-doubt"},
     {"loop_along_end_piece", "--loop-along-end-piece"},
     {"loop_along_end_piece_min_curl", "--loop-along-min-curl"},
+    {"rehearse_candidates", "--rehearse"},
+    {"rehearse_per_family", "--rehearse-per-family"},
     {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
     {"frames", "--frames"},
 };
@@ -260,6 +271,10 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   if (o.loop.candidates.loop_along_end_piece) fingerprint["loop_along_end_piece"] = true;
   if (o.loop.candidates.loop_along_end_piece && o.loop.candidates.loop_along_end_piece_min_curl > 0)
     fingerprint["loop_along_end_piece_min_curl"] = o.loop.candidates.loop_along_end_piece_min_curl;
+  if (o.loop.rehearse_candidates > 0) {
+    fingerprint["rehearse_candidates"] = o.loop.rehearse_candidates;
+    fingerprint["rehearse_per_family"] = o.loop.rehearse_per_family;
+  }
   return fingerprint;
 }
 
@@ -335,6 +350,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
   if (o.jobs < 1 || o.jobs > 64) throw Error("--jobs " + std::to_string(o.jobs) + " must be in 1..64");
   if (o.max_moves < 0 || o.max_moves > 100) throw Error("--max-moves " + std::to_string(o.max_moves) + " must be in 0..100");
   if (o.resume && o.out.empty()) throw Error("--resume needs --out DIR, the folder of the run to resume");
+  o.loop.Validate();  // before any folder is made
   const Models models = LoadModels(o.model);
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   std::vector<experiments::EpisodeResult> episodes(cells.size());
@@ -503,6 +519,7 @@ struct TrialsCliOptions {
   double pull_factor = 1.0, lift_m = 0.05;
   bool loop_along_end_piece = false;
   double loop_along_min_curl = 0;
+  bool twin = false;
   bool json = false;
 };
 
@@ -548,6 +565,7 @@ int RunTrials(const TrialsCliOptions& o) {
     if (f.rfind("loop_along_", 0) == 0 && !o.loop_along_end_piece)
       throw Error("--families: '" + f + "' needs --loop-along-end-piece (the family is off without it)");
   }
+  options.twin = o.twin;
   options.film = !o.film.empty();
   options.film_every_s = o.film_every_s;
   if (options.film && !(o.film_every_s > 0))
@@ -586,14 +604,34 @@ int RunTrials(const TrialsCliOptions& o) {
   nlohmann::json summary = nlohmann::json::object();
   for (const auto& [type, row] : by_type)
     summary[type] = {{"trials", row[0]}, {"executed", row[1]}, {"removed", row[2]}, {"progress", row[3]}};
+  // How often the twin of the true rope foresaw what the move did: trials run on it,
+  // progress foreseen right, crossings after equal, progress on the twin, on the scene.
+  std::array<int, 5> twin = {0, 0, 0, 0, 0};
+  for (const auto& scene_trials : trials)
+    for (const auto& t : scene_trials) {
+      if (!t.twin.ran) continue;
+      ++twin[0];
+      twin[1] += t.twin.progress == t.progress;
+      twin[2] += t.twin.crossings_after == t.crossings_after;
+      twin[3] += t.twin.progress;
+      twin[4] += t.progress;
+    }
   if (o.json) {
-    PrintJson({{"by_type", summary}, {"trials", all.size()}, {"pull_factor", o.pull_factor}, {"lift_m", o.lift_m}});
+    nlohmann::json j = {{"by_type", summary}, {"trials", all.size()}, {"pull_factor", o.pull_factor}, {"lift_m", o.lift_m}};
+    if (o.twin)
+      j["twin"] = {{"trials", twin[0]}, {"progress_agree", twin[1]}, {"crossings_agree", twin[2]},
+                   {"twin_progress", twin[3]}, {"scene_progress", twin[4]}};
+    PrintJson(j);
     return 0;
   }
   std::ostringstream out;
   out << "| move | trials | executed | removed as intended | progress |\n|---|---|---|---|---|\n";
   for (const auto& [type, row] : by_type)
     out << "| " << type << " | " << row[0] << " | " << row[1] << " | " << row[2] << " | " << row[3] << " |\n";
+  if (o.twin)
+    out << "\ntwin: " << twin[0] << " trials ran on it; progress foreseen right " << twin[1] << " of " << twin[0]
+        << " (twin " << twin[3] << ", scene " << twin[4] << " with progress), crossings after equal " << twin[2]
+        << " of " << twin[0] << "\n";
   std::cout << out.str();
   return 0;
 }
@@ -692,6 +730,12 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--loop-along-min-curl", loop->candidates.loop_along_end_piece_min_curl,
                     "with --loop-along-end-piece, also on any rope at an end piece at least this many times "
                     "longer than its chord (a tip lying back by its knot; default 0: never)");
+    cmd->add_option("--rehearse", loop->rehearse_candidates,
+                    "before each move, try up to N of the best feasible candidates on a simulated twin of the rope "
+                    "as perceived and execute the one whose twin ended best (EpisodeOptions::rehearse_candidates; "
+                    "default 0: off)");
+    cmd->add_option("--rehearse-per-family", loop->rehearse_per_family,
+                    "with --rehearse, at most this many candidates of one move family and crossings (default 2)");
     cmd->add_flag("--trust-after-untying,!--always-doubt", loop->trust_after_untying_move,
                   "(the default) right after a move planned to untie the knot seen before it, believe a "
                   "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");
@@ -767,6 +811,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "loop_along_A / loop_along_B)");
     cmd->add_option("--loop-along-min-curl", o->loop_along_min_curl,
                     "with --loop-along-end-piece, also at end pieces this many times longer than their chord");
+    cmd->add_flag("--twin", o->twin,
+                  "also execute each trial on a twin re-laid from the true rope (as --rehearse does) and count how "
+                  "often the twin foresaw the scene's outcome");
     cmd->add_option("--film", o->film, "write each trial's move as simulated (top views) to FOLDER/index.html");
     cmd->add_option("--film-every", o->film_every_s, "simulated seconds between the film's frames (default 0.5)");
     cmd->add_flag("--json", o->json, "print the summary as JSON");

@@ -71,6 +71,20 @@ std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const Trial
     t.untangled_after = after.knot.untangled_rigorous == knot::Verdict::kYes;
     t.removed = t.crossings_after <= t.crossings_before - static_cast<int>(a.removes.size());
     t.progress = t.untangled_after || (t.optimal_after >= 0 && t.optimal_after < t.optimal_before);
+    if (options.twin) {
+      EpisodeOptions rehearse;
+      rehearse.scene = options.scene;
+      rehearse.rehearse_candidates = 1;
+      const Rehearsal r = Rehearse({a}, before.centerline_W, spec.rope, scene.camera(), spec.seed + 1, rehearse);
+      t.twin.ran = r.choice == 0;
+      if (t.twin.ran) {
+        t.twin.crossings_after = r.predicted_crossings;
+        t.twin.optimal_after = r.predicted_optimal_moves;
+        t.twin.untangled_after = r.predicted_untangled;
+        t.twin.knot_after = r.predicted_knot;
+        t.twin.progress = t.twin.untangled_after || (t.twin.optimal_after >= 0 && t.twin.optimal_after < t.optimal_before);
+      }
+    }
     trials.push_back(t);
   }
   return trials;
@@ -93,6 +107,12 @@ nlohmann::json TrialJson(const ActionTrial& t) {
             {"end", t.action.end ? std::string(1, t.action.end) : std::string()},  // "" for a Reidemeister move
             {"rank_class", t.action.rank_class},
             {"drag_m", (t.action.drop_xy_m - t.action.pick_W.head<2>()).norm()}});
+  if (t.twin.ran)
+    j["twin"] = {{"crossings", t.twin.crossings_after},
+                 {"optimal", t.twin.optimal_after},
+                 {"untangled", t.twin.untangled_after},
+                 {"progress", t.twin.progress},
+                 {"knot", t.twin.knot_after}};
   return j;
 }
 

@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include "tangled/core/error.h"
@@ -12,6 +16,7 @@
 #include "tangled/core/polyline.h"
 #include "tangled/inference/overlay_svg.h"
 #include "tangled/knot/analysis.h"
+#include "tangled/knot/knot_table.h"
 #include "tangled/knot/reidemeister.h"
 #include "tangled/knot/rope.h"
 #include "tangled/perception/perception.h"
@@ -100,6 +105,9 @@ void EpisodeOptions::Validate() const {
     throw Error(FieldError("max_attempts_per_move", max_attempts_per_move, ">= 0 (0: every feasible candidate)"));
   }
   if (perception_retries < 0) throw Error(FieldError("perception_retries", perception_retries, ">= 0"));
+  if (rehearse_candidates < 0 || rehearse_candidates > 100)
+    throw Error(FieldError("rehearse_candidates", rehearse_candidates, "in 0..100 (0: off)"));
+  if (rehearse_per_family < 1) throw Error(FieldError("rehearse_per_family", rehearse_per_family, ">= 1"));
   if (!(pile_height_diameters > 2) || !std::isfinite(pile_height_diameters))
     throw Error(FieldError("pile_height_diameters", pile_height_diameters, "> 2 (two strands crossing reach 2)"));
   if (pile_min_points < 0) throw Error(FieldError("pile_min_points", pile_min_points, ">= 0"));
@@ -178,6 +186,128 @@ bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::A
     ids.push_back(label - 1);
   }
   return RigorouslyUntangled(knot::RemoveCrossings(code, ids));
+}
+
+namespace {
+
+// `a`, planned in a frame P, as the simulator's move on a rope lying as `centerline_T` in
+// the frame T = X_TP · P: the pick and hold points mapped to the nearest points of that
+// rope (at most `rope_length_m`, its length along the links: the joint polyline can be a
+// fraction of a millimetre longer, and a twin's re-laid rope is shorter than the curve it
+// was laid from), the drop and via points through X_TP.
+sim::PickPlaceAction MapAction(const manipulation::Action& a, const Eigen::Isometry3d& X_TP,
+                               const Polyline3& centerline_T, double rope_length_m) {
+  sim::PickPlaceAction move = SimAction(a);
+  move.pick_s_m = std::min(NearestArcLength(centerline_T, Vec3(X_TP * a.pick_W)), rope_length_m);
+  move.hold_s_m = std::min(NearestArcLength(centerline_T, Vec3(X_TP * a.hold_W)), rope_length_m);
+  move.drop_xy_m = (X_TP * Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)).head<2>();
+  for (Vec2& v : move.via_xy_m) v = (X_TP * Vec3(v.x(), v.y(), 0)).head<2>();
+  return move;
+}
+
+}  // namespace
+
+Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Polyline3& rope_W, sim::RopeType rope,
+                   const sim::CameraSetup& camera_W, std::uint64_t seed, const EpisodeOptions& options) {
+  Rehearsal out;
+  if (options.rehearse_candidates <= 0) return out;
+  if (rope_W.size() >= 2 &&
+      knot::FindRopeCrossings(rope_W).size() > static_cast<std::size_t>(inference::kMaxAnalysedCrossings)) {
+    out.note = "no twin: more than " + std::to_string(inference::kMaxAnalysedCrossings) + " crossings";
+    return out;
+  }
+  sim::SceneSpec spec;
+  spec.rope = rope;
+  spec.configuration = 0;
+  spec.curve_W = rope_W;
+  spec.seed = seed;
+  // The camera is put where the loop's is, so the curve need not fit the view a scene's
+  // own camera would be placed for (a rope the moves spread out can be wider).
+  sim::SceneOptions scene = options.scene;
+  scene.diagram_extent_x_m = std::max(scene.diagram_extent_x_m, 10.0);
+  scene.diagram_extent_y_m = std::max(scene.diagram_extent_y_m, 10.0);
+  std::unique_ptr<sim::Scene> twin;
+  Eigen::Isometry3d X_twin = Eigen::Isometry3d::Identity();  // rope_W's frame -> the twin's
+  auto build = [&] {
+    twin = std::make_unique<sim::Scene>(spec, scene);
+    X_twin.translation().head<2>() = twin->curve_shift_m();
+    sim::CameraSetup camera = camera_W;
+    camera.X_WC = X_twin.matrix() * camera_W.X_WC;
+    twin->SetCamera(camera);
+  };
+  int refused = 0;
+  std::string first_refusal;
+  try {
+    build();
+    // Knots left, as the closures lifting either end see them (an unidentified one counts
+    // as many): a move that takes one knot of two off leaves more crossings as often as not.
+    auto knots_left = [](const knot::RopeKnotSummary& k) {
+      int fewest = 1000;
+      for (const std::string* name : {&k.knot, &k.knot_from_b}) {
+        const int n = knot::PrimeFactorCount(*name);
+        if (n >= 0) fewest = std::min(fewest, n);
+      }
+      return fewest;
+    };
+    const knot::RopeKnotSummary before = twin->Truth().knot;
+    const int optimal_before = before.optimal_moves, knots_before = knots_left(before);
+    // Smaller is better: untangled first, then fewest knots left, fewest optimal moves
+    // left, fewest crossings.
+    using Key = std::tuple<int, int, int, int, std::size_t>;
+    std::optional<Key> best;
+    std::map<std::string, int> per_family;
+    bool fresh = true;  // the twin has not moved since it was built
+    for (std::size_t i = 0; i < candidates.size() && out.rehearsed < options.rehearse_candidates; ++i) {
+      const manipulation::Action& a = candidates[i];
+      if (!a.feasible) break;
+      std::ostringstream family;
+      family << manipulation::MoveFamily(a);
+      for (int label : a.removes) family << ' ' << label;
+      if (per_family[family.str()] >= options.rehearse_per_family) continue;
+      if (!fresh) build();
+      const sim::PickPlaceAction move =
+          MapAction(a, X_twin, twin->physics().JointPoints(), twin->physics().rope_length_m());
+      sim::ActionOutcome outcome;
+      try {
+        outcome = twin->Execute(move);
+      } catch (const sim::SimulationError&) {
+        fresh = false;  // the twin is unusable: rebuilt for the next; this candidate is never chosen
+        ++per_family[family.str()];
+        ++out.rehearsed;
+        continue;
+      }
+      if (outcome.status != sim::ActionStatus::kExecuted) {  // refused: nothing moved
+        if (refused++ == 0) first_refusal = outcome.reason;
+        continue;
+      }
+      fresh = false;
+      ++per_family[family.str()];
+      ++out.rehearsed;
+      const knot::RopeKnotSummary after = twin->Truth().knot;
+      const bool untangled = after.untangled_rigorous == knot::Verdict::kYes;
+      const int optimal = after.optimal_moves >= 0 ? after.optimal_moves : 1000;
+      const int knots = knots_left(after);
+      const Key key{untangled ? 0 : 1, knots, optimal, static_cast<int>(after.crossings.size()), i};
+      if (!best || key < *best) {
+        best = key;
+        out.choice = static_cast<int>(i);
+        out.predicted_crossings = static_cast<int>(after.crossings.size());
+        out.predicted_optimal_moves = after.optimal_moves;
+        out.predicted_untangled = untangled;
+        out.predicted_knot = KnotLabel(after);
+      }
+      if (untangled || knots < knots_before ||
+          (knots == knots_before && optimal_before >= 0 && after.optimal_moves >= 0 &&
+           after.optimal_moves < optimal_before))
+        break;
+    }
+  } catch (const Error& e) {  // SimulationError included: the twin could not be built or judged
+    out.note = std::string(twin ? "twin failed: " : "twin not built: ") + e.what();
+    return out;
+  }
+  if (out.rehearsed == 0 && refused > 0)
+    out.note = "the twin refused all " + std::to_string(refused) + " tried (first: " + first_refusal + ")";
+  return out;
 }
 
 int PiledPoints(const perception::PerceptionResult& perceived, double height_diameters) {
@@ -397,24 +527,40 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         finish("move limit");
         break;
       }
-      const std::vector<manipulation::Action> candidates =
+      std::vector<manipulation::Action> candidates =
           options.oracle_perception ? PlanOnTruth(truth, rendered, d_true, actions, options.candidates)
                                     : PlanActions(r, rendered.cloud, actions, options.candidates);
       step.candidates = static_cast<int>(candidates.size());
+      if (options.rehearse_candidates > 0 && !candidates.empty() && candidates.front().feasible) {
+        // The camera where the loop sees it: its intrinsics, and its pose in the frame planned in.
+        sim::CameraSetup camera = rendered.camera;
+        if (!options.oracle_perception) camera.X_WC = r.perception.table.X_WC.matrix();
+        const Rehearsal rehearsal = Rehearse(candidates, options.oracle_perception ? truth.centerline_W : r.rope_W,
+                                             spec.rope, camera, spec.seed * 104729u + static_cast<std::uint64_t>(frame),
+                                             options);
+        step.rehearsed = rehearsal.rehearsed;
+        step.rehearsal_choice = rehearsal.choice;
+        step.rehearsal_note = rehearsal.note;
+        step.rehearsal_predicted_crossings = rehearsal.predicted_crossings;
+        step.rehearsal_predicted_optimal_moves = rehearsal.predicted_optimal_moves;
+        step.rehearsal_predicted_untangled = rehearsal.predicted_untangled;
+        step.rehearsal_predicted_knot = rehearsal.predicted_knot;
+        if (rehearsal.choice > 0) {
+          const auto chosen = candidates.begin() + rehearsal.choice;
+          std::rotate(candidates.begin(), chosen, chosen + 1);
+        }
+      }
       for (const manipulation::Action& a : candidates) {
         if (!a.feasible) break;
         if (options.max_attempts_per_move > 0 && step.attempts >= options.max_attempts_per_move) break;
         ++step.attempts;
-        sim::PickPlaceAction move = SimAction(a);
+        const sim::PickPlaceAction move =
+            MapAction(a, X_plan, truth.centerline_W, scene.physics().rope_length_m());
         step.pick_T = X_plan * a.pick_W;
         step.hold_T = X_plan * a.hold_W;
-        step.drop_T = (X_plan * Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)).head<2>();
-        step.true_pick_s_m = NearestArcLength(truth.centerline_W, step.pick_T);
-        step.true_hold_s_m = NearestArcLength(truth.centerline_W, step.hold_T);
-        move.pick_s_m = step.true_pick_s_m;
-        move.hold_s_m = step.true_hold_s_m;
-        move.drop_xy_m = step.drop_T;
-        for (Vec2& v : move.via_xy_m) v = (X_plan * Vec3(v.x(), v.y(), 0)).head<2>();
+        step.drop_T = move.drop_xy_m;
+        step.true_pick_s_m = move.pick_s_m;
+        step.true_hold_s_m = *move.hold_s_m;
         sim::Scene::MoveObserver record;
         if (figures) {
           figures->move.clear();
@@ -526,6 +672,16 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
               {"attempts", s.attempts},
               {"refusals", s.refusals}};
     if (s.refusals > 0) j["first_refusal"] = s.first_refusal;
+    if (s.rehearsed > 0 || !s.rehearsal_note.empty()) {
+      j["rehearsed"] = s.rehearsed;
+      j["rehearsal_choice"] = s.rehearsal_choice;
+      if (!s.rehearsal_note.empty()) j["rehearsal_note"] = s.rehearsal_note;
+      if (s.rehearsal_choice >= 0)
+        j["rehearsal_predicted"] = {{"crossings", s.rehearsal_predicted_crossings},
+                                    {"optimal_moves", s.rehearsal_predicted_optimal_moves},
+                                    {"untangled", s.rehearsal_predicted_untangled},
+                                    {"knot", s.rehearsal_predicted_knot}};
+    }
     if (s.action) {
       const manipulation::Action& a = *s.action;
       j["action"] = manipulation::ActionJson(a);
@@ -595,6 +751,16 @@ StepRecord StepFromJson(const JsonReader& r) {
   s.attempts = r.Or<int>("attempts", 0);
   s.refusals = r.Or<int>("refusals", 0);
   if (r.Has("first_refusal")) s.first_refusal = r.As<std::string>("first_refusal");
+  s.rehearsed = r.Or<int>("rehearsed", 0);
+  s.rehearsal_choice = r.Or<int>("rehearsal_choice", -1);
+  s.rehearsal_note = r.Or<std::string>("rehearsal_note", "");
+  if (r.Has("rehearsal_predicted")) {
+    const JsonReader predicted = r.Object("rehearsal_predicted");
+    s.rehearsal_predicted_crossings = predicted.As<int>("crossings");
+    s.rehearsal_predicted_optimal_moves = predicted.As<int>("optimal_moves");
+    s.rehearsal_predicted_untangled = predicted.As<bool>("untangled");
+    s.rehearsal_predicted_knot = predicted.Or<std::string>("knot", "");
+  }
   if (r.Has("action")) {
     s.action = manipulation::ActionFromJson(r.Get("action"), r.where() + ".action");
     s.move_correct = r.As<bool>("move_correct");

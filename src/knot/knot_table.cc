@@ -269,6 +269,17 @@ std::string KnotTable::MirrorName(const std::string& name) const {
   return out;
 }
 
+int PrimeFactorCount(const std::string& name) {
+  if (name.empty() || name == "unknown") return -1;
+  if (name == "unknot") return 0;
+  int fewest = -1;
+  for (const std::string& alt : Split(name, '|')) {
+    const int n = alt == "unknot" ? 0 : static_cast<int>(Split(alt, '#').size());
+    if (fewest < 0 || n < fewest) fewest = n;
+  }
+  return fewest;
+}
+
 bool KnotTable::SameUpToMirror(const std::string& a, const std::string& b) const {
   return a == b || MirrorName(a) == b;
 }

@@ -59,8 +59,8 @@ Scene::Scene(const SceneSpec& spec, const SceneOptions& options) : spec_(spec), 
                   Fmt(options.diagram_extent_x_m + 0.1, 3) + " x " +
                   Fmt(options.diagram_extent_y_m + 0.1, 3) + " m");
     }
-    const Vec2 centre = 0.5 * (lo + hi);
-    for (Vec3& p : curve) p.head<2>() -= centre;
+    curve_shift_m_ = -0.5 * (lo + hi);
+    for (Vec3& p : curve) p.head<2>() += curve_shift_m_;
     intended_knot_ = knot::AnalyzeRope(curve).knot;
   } else {
     const KnotConfiguration& config = FindConfiguration(std::to_string(spec.configuration));

@@ -71,6 +71,15 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_EQ(RunCli("experiment --always-doubt --seeds 0").exit_code, 1);
   EXPECT_EQ(RunCli("untangle --always-doubt").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --ropes silk").exit_code, 1);
+  const auto rehearse = RunCli("untangle --knot 1 --rehearse -1");
+  EXPECT_EQ(rehearse.exit_code, 1);
+  EXPECT_NE(rehearse.err.find("rehearse_candidates"), std::string::npos) << rehearse.err;
+  const auto per_family = RunCli("untangle --knot 1 --rehearse 2 --rehearse-per-family 0");
+  EXPECT_EQ(per_family.exit_code, 1);
+  EXPECT_NE(per_family.err.find("rehearse_per_family"), std::string::npos) << per_family.err;
+  const auto dir = FreshDir("experiment_bad_rehearse");
+  EXPECT_EQ(RunCli("experiment --rehearse 101 --out " + (dir / "run").string()).exit_code, 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "run"));  // refused before the folder is made
 }
 
 // action-trials refuses, before running any trial, what would otherwise give no trials or

@@ -12,6 +12,7 @@
 #include "tangled/knot/rope.h"
 #include "tangled/knot/analysis.h"
 #include "../manipulation/test_ropes.h"
+#include "../sim/sim_test_util.h"
 
 namespace tangled::experiments {
 namespace {
@@ -24,6 +25,17 @@ sim::SceneTruth TruthOf(const Polyline3& rope) {
   t.centerline_W = rope;
   t.knot = knot::AnalyzeRope(rope);
   return t;
+}
+
+// The candidates planned on a scene's truth within the part of the table its camera sees,
+// as the loop's PlanOnTruth takes it.
+std::vector<Action> TruthCandidates(const sim::Scene& scene, const sim::RenderedFrame& frame,
+                                    const sim::SceneTruth& truth) {
+  manipulation::CandidateOptions o;
+  o.rope_diameter_m = scene.rope().diameter_m;
+  EXPECT_TRUE(TableWorkspace(frame.cloud, Eigen::Isometry3d(frame.camera.X_WC), 1.0, 0.03, &o.workspace_min_m,
+                             &o.workspace_max_m));
+  return manipulation::CandidateActions(truth.centerline_W, truth.knot, {}, o);
 }
 
 manipulation::CandidateOptions Options() {
@@ -222,6 +234,11 @@ TEST(EpisodeJson, ReadsBackWhatItWrites) {
   b.infeasible_reason = "stretch";
   e.steps[1].outcome.status = sim::ActionStatus::kExecuted;
   e.steps[1].outcome.drop_error_m = 0.012;
+  e.steps[0].rehearsed = 3;
+  e.steps[0].rehearsal_choice = 2;
+  e.steps[0].rehearsal_predicted_crossings = 4;
+  e.steps[0].rehearsal_predicted_optimal_moves = 1;
+  e.steps[1].rehearsal_note = "twin not built: rope curve has fewer than 2 points";
   const nlohmann::json written = EpisodeJson(e);
   const EpisodeResult read = EpisodeFromJson(written, "test");
   EXPECT_EQ(EpisodeJson(read), written);
@@ -229,6 +246,10 @@ TEST(EpisodeJson, ReadsBackWhatItWrites) {
   ASSERT_TRUE(read.steps[0].action.has_value());
   EXPECT_EQ(read.steps[0].action->via_xy_m.size(), 1u);
   EXPECT_EQ(read.steps[1].action->end, 'B');
+  EXPECT_EQ(read.steps[0].rehearsal_choice, 2);
+  EXPECT_EQ(read.steps[0].rehearsal_predicted_optimal_moves, 1);
+  EXPECT_EQ(read.steps[1].rehearsal_note, e.steps[1].rehearsal_note);
+  EXPECT_EQ(read.steps[2].rehearsal_choice, -1);
   EXPECT_FALSE(read.steps[2].action.has_value());
   EXPECT_EQ(Table3Json({read}), Table3Json({e}));
 
@@ -271,6 +292,13 @@ TEST(EpisodeOptions, InvalidOptionsNameTheField) {
   EXPECT_THROW(o.Validate(), Error);
   o.max_attempts_per_move = 0;  // every feasible candidate
   EXPECT_NO_THROW(o.Validate());
+  o = {};
+  o.rehearse_candidates = -1;
+  EXPECT_THROW(o.Validate(), Error);
+  o = {};
+  o.rehearse_candidates = 4;
+  o.rehearse_per_family = 0;
+  EXPECT_THROW(o.Validate(), Error);
 }
 
 // With the truth in place of the perception, every move is planned on the true diagram
@@ -323,13 +351,8 @@ TEST(ClosedLoop, LoopCarriedOverTheEndUntiesMostLooseOverhands) {
     for (int move = 0; move < 2; ++move) {
       const sim::SceneTruth truth = scene.Truth();
       if (truth.knot.untangled_rigorous == knot::Verdict::kYes) break;
-      manipulation::CandidateOptions o;
-      o.rope_diameter_m = scene.rope().diameter_m;
-      // The table the camera sees, as the loop's PlanOnTruth takes it.
-      ASSERT_TRUE(TableWorkspace(frame.cloud, Eigen::Isometry3d(frame.camera.X_WC), 1.0, 0.03, &o.workspace_min_m,
-                                 &o.workspace_max_m));
       bool executed = false;
-      for (const Action& a : manipulation::CandidateActions(truth.centerline_W, truth.knot, {}, o)) {
+      for (const Action& a : TruthCandidates(scene, frame, truth)) {
         if (!a.feasible) break;
         const sim::ActionOutcome out = scene.Execute(SimAction(a));
         if (out.status == sim::ActionStatus::kRefused) continue;
@@ -343,6 +366,109 @@ TEST(ClosedLoop, LoopCarriedOverTheEndUntiesMostLooseOverhands) {
   }
   EXPECT_GE(loop_moves, need);
   EXPECT_GE(untangled, need) << "of " << ropes.size() << " loose overhands";
+}
+
+// A twin re-laid from a scene's true rope is the same knot, and its rehearsal passes over a
+// candidate that puts the picked point back where it lay (nothing comes undone) for one
+// that unties the twin, which then unties the scene itself. The rope, the candidates and
+// the camera are handed over in a frame shifted 29 cm from the scene's, as a perceived
+// rope is. Loose overhands of a seed no development looked at.
+TEST(Rehearse, PassesOverAMoveThatDoesNothingForOneThatUntiesTheRope) {
+  const std::vector<sim::RopeType> ropes =
+      sim::testing::kUnderAsan ? std::vector<sim::RopeType>{sim::RopeType::kNylon}  // ~5x slower
+                               : std::vector<sim::RopeType>{sim::RopeType::kNylon, sim::RopeType::kPoly};
+  Eigen::Isometry3d X_PT = Eigen::Isometry3d::Identity();  // the scene's frame -> the one handed over
+  X_PT.translation() = Vec3(0.25, -0.15, 0);
+  int passed_over = 0, untied = 0;
+  for (sim::RopeType rope : ropes) {
+    sim::SceneSpec spec;
+    spec.rope = rope;
+    spec.configuration = 1;
+    spec.seed = sim::CellSeed(4343, rope, 1, 0);
+    sim::Scene scene(spec);
+    const sim::RenderedFrame frame = scene.Render(0);
+    const sim::SceneTruth truth = scene.Truth();
+    ASSERT_EQ(truth.knot.untangled_rigorous, knot::Verdict::kNo);
+
+    sim::SceneSpec twin_spec;
+    twin_spec.rope = rope;
+    twin_spec.configuration = 0;
+    twin_spec.curve_W = truth.centerline_W;
+    const sim::SceneTruth twin = sim::Scene(twin_spec).Truth();
+    EXPECT_EQ(twin.knot.knot, truth.knot.knot);
+    EXPECT_EQ(twin.knot.crossings.size(), truth.knot.crossings.size());
+
+    std::vector<Action> candidates = TruthCandidates(scene, frame, truth);
+    ASSERT_FALSE(candidates.empty());
+    ASSERT_TRUE(candidates.front().feasible);
+    Action nothing = candidates.front();
+    nothing.drop_xy_m = nothing.pick_W.head<2>();
+    nothing.via_xy_m.clear();
+    nothing.hold_lift_m = 0;
+    candidates.insert(candidates.begin(), nothing);
+    std::vector<Action> shifted = candidates;
+    for (Action& a : shifted) {
+      a.pick_W = X_PT * a.pick_W;
+      a.hold_W = X_PT * a.hold_W;
+      a.drop_xy_m += X_PT.translation().head<2>();
+      for (Vec2& v : a.via_xy_m) v += X_PT.translation().head<2>();
+    }
+    Polyline3 rope_P = truth.centerline_W;
+    for (Vec3& p : rope_P) p = X_PT * p;
+    sim::CameraSetup camera_P = frame.camera;
+    camera_P.X_WC = X_PT.matrix() * frame.camera.X_WC;
+
+    EpisodeOptions options;
+    EXPECT_EQ(Rehearse(shifted, rope_P, rope, camera_P, 7, options).rehearsed, 0);  // off
+    options.rehearse_candidates = 4;
+    const Rehearsal r = Rehearse(shifted, rope_P, rope, camera_P, 7, options);
+    EXPECT_TRUE(r.note.empty()) << r.note;
+    EXPECT_GE(r.rehearsed, 2);
+    ASSERT_GE(r.choice, 0);
+    if (r.choice == 0) continue;  // no candidate untied the twin: the one that did least is kept
+    ++passed_over;
+    const sim::ActionOutcome out = scene.Execute(SimAction(candidates[r.choice]));
+    EXPECT_EQ(out.status, sim::ActionStatus::kExecuted) << out.reason;
+    untied += scene.Truth().knot.untangled_rigorous == knot::Verdict::kYes;
+  }
+  // Most: all but one of two, or the one.
+  const int need = std::max(1, static_cast<int>(ropes.size()) - 1);
+  EXPECT_GE(passed_over, need) << "of " << ropes.size();
+  EXPECT_GE(untied, need) << "of " << ropes.size();
+}
+
+// The loop rehearses before it moves, on the perceived rope, and says so in its record.
+TEST(Rehearse, TheLoopRehearsesOnThePerceivedRopeAndRecordsIt) {
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its rehearsals; the other tests cover the memory";
+  sim::SceneSpec spec;
+  spec.rope = sim::RopeType::kNylon;
+  spec.configuration = 1;
+  spec.seed = sim::CellSeed(4344, spec.rope, 1, 0);
+  EpisodeOptions options;
+  options.max_moves = 1;
+  options.rehearse_candidates = 2;
+  const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  ASSERT_FALSE(e.steps.empty());
+  const StepRecord& first = e.steps.front();
+  ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
+  EXPECT_GE(first.rehearsed, 1) << first.rehearsal_note;
+  EXPECT_LE(first.rehearsed, 2);
+  EXPECT_GE(first.rehearsal_choice, 0);
+  EXPECT_LT(first.rehearsal_choice, first.candidates);
+  EXPECT_EQ(EpisodeJson(e)["steps"][0]["rehearsed"], first.rehearsed);
+}
+
+// A rope no twin can be made of is a note, not an exception; nothing is chosen.
+TEST(Rehearse, ARopeNoTwinCanBeMadeOfIsANote) {
+  EpisodeOptions options;
+  options.rehearse_candidates = 3;
+  Action a;
+  a.pick_s_m = 0.1;
+  a.hold_s_m = 0.3;
+  const Rehearsal r = Rehearse({a}, Polyline3{Vec3::Zero()}, sim::RopeType::kNylon, sim::CameraSetup{}, 1, options);
+  EXPECT_EQ(r.rehearsed, 0);
+  EXPECT_EQ(r.choice, -1);
+  EXPECT_NE(r.note.find("twin not built"), std::string::npos) << r.note;
 }
 
 // A seen "untangled" is doubted when one wrong over/under makes it a knot.

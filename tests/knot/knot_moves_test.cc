@@ -127,6 +127,18 @@ TEST(KnotNames, MirrorNameMatchesTheIdentifiedMirror) {
   EXPECT_THROW(table.MirrorName("11_1"), Error);
 }
 
+// The knots of a name as identification writes it: a connected sum counts its factors.
+TEST(KnotNames, PrimeFactorCountCountsTheSummandsOfIdentifiedKnots) {
+  const GaussCode t = TableDiagram("3_1"), f = TableDiagram("4_1");
+  EXPECT_EQ(PrimeFactorCount(AnalyzeClosedDiagram(ConnectedSum(t, Mirror(t))).knot), 2);
+  EXPECT_EQ(PrimeFactorCount(AnalyzeClosedDiagram(ConnectedSum(f, t)).knot), 2);
+  EXPECT_EQ(PrimeFactorCount(AnalyzeClosedDiagram(TableDiagram("5_1")).knot), 1);
+  EXPECT_EQ(PrimeFactorCount("unknot"), 0);
+  EXPECT_EQ(PrimeFactorCount("3_1#4_1|8_20"), 1);  // alternatives: the fewest
+  EXPECT_EQ(PrimeFactorCount("unknown"), -1);
+  EXPECT_EQ(PrimeFactorCount(""), -1);
+}
+
 TEST(Reidemeister, ScrambledUnknotsOfTenOrMoreCrossingsAreProvenUnknots) {
   // 40 seeded scrambles of the 0-crossing diagram, 10 to ~16 crossings each.
   int proven = 0;

@@ -108,7 +108,8 @@ TEST(ManipulationOneMove, TrialJsonNamesTheMoveFamily) {
 }
 
 // Trials kept to move families (TrialOptions::families) execute only candidates of those
-// families, at most max_trials of each, and a filmed trial keeps the move as simulated.
+// families, at most max_trials of each, a filmed trial keeps the move as simulated, and with
+// TrialOptions::twin each executed trial also ran on a twin of the true rope.
 TEST(ManipulationOneMove, TrialsKeptToFamiliesAndFilmed) {
   sim::SceneSpec spec;
   spec.rope = sim::RopeType::kNylon;
@@ -118,6 +119,7 @@ TEST(ManipulationOneMove, TrialsKeptToFamiliesAndFilmed) {
   options.max_trials = 1;
   options.families = {"loop_straight_A", "pull_B"};
   options.film = true;
+  options.twin = true;
   const std::vector<experiments::ActionTrial> trials = experiments::RunActionTrials(spec, options);
   ASSERT_FALSE(trials.empty());
   EXPECT_LE(trials.size(), 2u);
@@ -133,6 +135,13 @@ TEST(ManipulationOneMove, TrialsKeptToFamiliesAndFilmed) {
     EXPECT_NEAR(t.film.front().time_s, 0.0, 0.01);
     for (std::size_t i = 1; i < t.film.size(); ++i) EXPECT_GT(t.film[i].time_s, t.film[i - 1].time_s);
     EXPECT_EQ(t.film.back().rope_W.size(), t.film.front().rope_W.size());
+    ASSERT_TRUE(t.twin.ran);
+    EXPECT_GE(t.twin.crossings_after, 0);
+    EXPECT_EQ(t.twin.progress,
+              t.twin.untangled_after || (t.twin.optimal_after >= 0 && t.twin.optimal_after < t.optimal_before));
+    const nlohmann::json j = experiments::TrialJson(t);
+    ASSERT_TRUE(j.contains("twin"));
+    EXPECT_EQ(j["twin"]["crossings"], t.twin.crossings_after);
   }
   EXPECT_GE(filmed, 1);  // the film's checks above ran on at least one executed move
   options.film_every_s = 0;

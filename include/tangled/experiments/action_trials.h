@@ -28,6 +28,9 @@ struct TrialOptions {
   // Keep each trial's move as it was simulated (ActionTrial::film), every `film_every_s`.
   bool film = false;
   double film_every_s = StepFigures::kMoveFrameInterval_s;
+  // Also execute each trial on a twin of the true rope (Rehearse with that one candidate),
+  // so that what the twin foresaw can be set against what the scene did (ActionTrial::twin).
+  bool twin = false;
 };
 
 struct ActionTrial {
@@ -41,6 +44,15 @@ struct ActionTrial {
   // Closer to untangled: fewer optimal moves left, or rigorously untangled after.
   bool progress = false;
   bool untangled_after = false;  // rigorous test on the true rope after the move
+  // What the same move did on a twin of the true rope (TrialOptions::twin): whether it ran
+  // there, and the twin's crossings, optimal moves and rigorous verdict after it; progress
+  // as for the scene (fewer optimal moves than the scene had before, or untangled).
+  struct Twin {
+    bool ran = false;
+    int crossings_after = 0, optimal_after = -1;
+    bool untangled_after = false, progress = false;
+    std::string knot_after;
+  } twin;
   // The move as simulated (TrialOptions::film): the true rope and the grippers.
   std::vector<StepFigures::MoveFrame> film;
   double rope_diameter_m = 0.008;
@@ -52,7 +64,8 @@ std::vector<ActionTrial> RunActionTrials(const sim::SceneSpec& spec, const Trial
 
 // One trial as JSON: the action's fields (manipulation::ActionJson), its rank class and drag
 // length, "end" ("" for a Reidemeister move), then the outcome and the labels (crossings,
-// optimal moves and knot type before and after, removed, progress, untangled_after).
+// optimal moves and knot type before and after, removed, progress, untangled_after), and
+// "twin" ({crossings, optimal, untangled, progress, knot} after the move on the twin) when it ran there.
 nlohmann::json TrialJson(const ActionTrial& trial);
 
 }  // namespace tangled::experiments

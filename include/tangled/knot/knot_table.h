@@ -84,4 +84,8 @@ class KnotTable {
   std::vector<std::int64_t> dets_;  // |Δ(-1)| of each entry
 };
 
+// The prime factors of a knot named as the table names it ("3_1#4_1*": 2, "5_1": 1,
+// "unknot": 0); for alternatives ("a|b") the fewest of any; -1 for "unknown" or "".
+int PrimeFactorCount(const std::string& name);
+
 }  // namespace tangled::knot

@@ -63,11 +63,19 @@ class Scene {
   const SceneSpec& spec() const { return spec_; }
   const RopeParameters& rope() const { return physics_->rope(); }
   const CameraSetup& camera() const { return camera_; }
+  // Puts the camera where `camera` says (its pose in this scene's table frame): a twin of
+  // another scene seen from where that scene's camera is. Moves refused as leaving the
+  // camera's view are then the same in both.
+  void SetCamera(const CameraSetup& camera) { camera_ = camera; }
   RopePhysics& physics() { return *physics_; }
   const RopePhysics& physics() const { return *physics_; }
   const SettleSummary& initial_settle() const { return settle_; }
   // The configuration's intended knot type ("3_1", ...), or that of the input curve.
   const std::string& intended_knot() const { return intended_knot_; }
+  // What was added to the user's curve (configuration 0) to centre it on the table
+  // (table plane, m): a point p of that curve lies at p + curve_shift_m() in the scene.
+  // Zero for a configuration.
+  const Vec2& curve_shift_m() const { return curve_shift_m_; }
 
   // Renders frame number `frame` (its noise is seeded by the spec's seed and `frame`).
   RenderedFrame Render(int frame = 0) const;
@@ -104,6 +112,7 @@ class Scene {
   SettleSummary settle_;
   std::string intended_knot_;
   int actions_ = 0;
+  Vec2 curve_shift_m_ = Vec2::Zero();
 };
 
 // A seed for one cell of a dataset: the same (seed, rope, configuration, index) always
