@@ -134,15 +134,16 @@ void PrintStep(const experiments::StepRecord& s) {
   }
   line << " -> " << s.decision;
   if (!s.action && s.refusals > 0) line << " (" << s.refusals << " refused; first: " << s.first_refusal << ")";
-  if (s.rehearsed > 0) {
-    line << " (rehearsed " << s.rehearsed;
-    if (s.rehearsal_choice > 0) line << ", chose candidate " << s.rehearsal_choice + 1;
-    if (s.rehearsal_choice >= 0)
-      line << "; its twin: " << (s.rehearsal_predicted_untangled ? "untangled, " : "") << s.rehearsal_predicted_crossings
+  const experiments::Rehearsal& rehearsal = s.rehearsal;
+  if (rehearsal.rehearsed > 0) {
+    line << " (rehearsed " << rehearsal.rehearsed;
+    if (rehearsal.choice > 0) line << ", chose candidate " << rehearsal.choice + 1;
+    if (rehearsal.choice >= 0)
+      line << "; its twin: " << (rehearsal.predicted_untangled ? "untangled, " : "") << rehearsal.predicted_crossings
            << " crossings";
     line << ")";
   }
-  if (!s.rehearsal_note.empty()) line << " (" << s.rehearsal_note << ")";
+  if (!rehearsal.note.empty()) line << " (" << rehearsal.note << ")";
   if (s.action) {
     line << ": " << manipulation::Describe(*s.action) << (s.execution_ok ? ", executed" : ", execution failed")
          << ", true crossings now " << s.true_crossings_after;

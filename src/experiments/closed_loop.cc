@@ -535,18 +535,10 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         // The camera where the loop sees it: its intrinsics, and its pose in the frame planned in.
         sim::CameraSetup camera = rendered.camera;
         if (!options.oracle_perception) camera.X_WC = r.perception.table.X_WC.matrix();
-        const Rehearsal rehearsal = Rehearse(candidates, options.oracle_perception ? truth.centerline_W : r.rope_W,
-                                             spec.rope, camera, spec.seed * 104729u + static_cast<std::uint64_t>(frame),
-                                             options);
-        step.rehearsed = rehearsal.rehearsed;
-        step.rehearsal_choice = rehearsal.choice;
-        step.rehearsal_note = rehearsal.note;
-        step.rehearsal_predicted_crossings = rehearsal.predicted_crossings;
-        step.rehearsal_predicted_optimal_moves = rehearsal.predicted_optimal_moves;
-        step.rehearsal_predicted_untangled = rehearsal.predicted_untangled;
-        step.rehearsal_predicted_knot = rehearsal.predicted_knot;
-        if (rehearsal.choice > 0) {
-          const auto chosen = candidates.begin() + rehearsal.choice;
+        step.rehearsal = Rehearse(candidates, options.oracle_perception ? truth.centerline_W : r.rope_W, spec.rope,
+                                  camera, spec.seed * 104729u + static_cast<std::uint64_t>(frame), options);
+        if (step.rehearsal.choice > 0) {
+          const auto chosen = candidates.begin() + step.rehearsal.choice;
           std::rotate(candidates.begin(), chosen, chosen + 1);
         }
       }
@@ -672,15 +664,16 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
               {"attempts", s.attempts},
               {"refusals", s.refusals}};
     if (s.refusals > 0) j["first_refusal"] = s.first_refusal;
-    if (s.rehearsed > 0 || !s.rehearsal_note.empty()) {
-      j["rehearsed"] = s.rehearsed;
-      j["rehearsal_choice"] = s.rehearsal_choice;
-      if (!s.rehearsal_note.empty()) j["rehearsal_note"] = s.rehearsal_note;
-      if (s.rehearsal_choice >= 0)
-        j["rehearsal_predicted"] = {{"crossings", s.rehearsal_predicted_crossings},
-                                    {"optimal_moves", s.rehearsal_predicted_optimal_moves},
-                                    {"untangled", s.rehearsal_predicted_untangled},
-                                    {"knot", s.rehearsal_predicted_knot}};
+    const Rehearsal& rehearsal = s.rehearsal;
+    if (rehearsal.rehearsed > 0 || !rehearsal.note.empty()) {
+      j["rehearsed"] = rehearsal.rehearsed;
+      j["rehearsal_choice"] = rehearsal.choice;
+      if (!rehearsal.note.empty()) j["rehearsal_note"] = rehearsal.note;
+      if (rehearsal.choice >= 0)
+        j["rehearsal_predicted"] = {{"crossings", rehearsal.predicted_crossings},
+                                    {"optimal_moves", rehearsal.predicted_optimal_moves},
+                                    {"untangled", rehearsal.predicted_untangled},
+                                    {"knot", rehearsal.predicted_knot}};
     }
     if (s.action) {
       const manipulation::Action& a = *s.action;
@@ -751,15 +744,15 @@ StepRecord StepFromJson(const JsonReader& r) {
   s.attempts = r.Or<int>("attempts", 0);
   s.refusals = r.Or<int>("refusals", 0);
   if (r.Has("first_refusal")) s.first_refusal = r.As<std::string>("first_refusal");
-  s.rehearsed = r.Or<int>("rehearsed", 0);
-  s.rehearsal_choice = r.Or<int>("rehearsal_choice", -1);
-  s.rehearsal_note = r.Or<std::string>("rehearsal_note", "");
+  s.rehearsal.rehearsed = r.Or<int>("rehearsed", 0);
+  s.rehearsal.choice = r.Or<int>("rehearsal_choice", -1);
+  s.rehearsal.note = r.Or<std::string>("rehearsal_note", "");
   if (r.Has("rehearsal_predicted")) {
     const JsonReader predicted = r.Object("rehearsal_predicted");
-    s.rehearsal_predicted_crossings = predicted.As<int>("crossings");
-    s.rehearsal_predicted_optimal_moves = predicted.As<int>("optimal_moves");
-    s.rehearsal_predicted_untangled = predicted.As<bool>("untangled");
-    s.rehearsal_predicted_knot = predicted.Or<std::string>("knot", "");
+    s.rehearsal.predicted_crossings = predicted.As<int>("crossings");
+    s.rehearsal.predicted_optimal_moves = predicted.As<int>("optimal_moves");
+    s.rehearsal.predicted_untangled = predicted.As<bool>("untangled");
+    s.rehearsal.predicted_knot = predicted.Or<std::string>("knot", "");
   }
   if (r.Has("action")) {
     s.action = manipulation::ActionFromJson(r.Get("action"), r.where() + ".action");

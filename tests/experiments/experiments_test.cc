@@ -234,11 +234,11 @@ TEST(EpisodeJson, ReadsBackWhatItWrites) {
   b.infeasible_reason = "stretch";
   e.steps[1].outcome.status = sim::ActionStatus::kExecuted;
   e.steps[1].outcome.drop_error_m = 0.012;
-  e.steps[0].rehearsed = 3;
-  e.steps[0].rehearsal_choice = 2;
-  e.steps[0].rehearsal_predicted_crossings = 4;
-  e.steps[0].rehearsal_predicted_optimal_moves = 1;
-  e.steps[1].rehearsal_note = "twin not built: rope curve has fewer than 2 points";
+  e.steps[0].rehearsal.rehearsed = 3;
+  e.steps[0].rehearsal.choice = 2;
+  e.steps[0].rehearsal.predicted_crossings = 4;
+  e.steps[0].rehearsal.predicted_optimal_moves = 1;
+  e.steps[1].rehearsal.note = "twin not built: rope curve has fewer than 2 points";
   const nlohmann::json written = EpisodeJson(e);
   const EpisodeResult read = EpisodeFromJson(written, "test");
   EXPECT_EQ(EpisodeJson(read), written);
@@ -246,10 +246,10 @@ TEST(EpisodeJson, ReadsBackWhatItWrites) {
   ASSERT_TRUE(read.steps[0].action.has_value());
   EXPECT_EQ(read.steps[0].action->via_xy_m.size(), 1u);
   EXPECT_EQ(read.steps[1].action->end, 'B');
-  EXPECT_EQ(read.steps[0].rehearsal_choice, 2);
-  EXPECT_EQ(read.steps[0].rehearsal_predicted_optimal_moves, 1);
-  EXPECT_EQ(read.steps[1].rehearsal_note, e.steps[1].rehearsal_note);
-  EXPECT_EQ(read.steps[2].rehearsal_choice, -1);
+  EXPECT_EQ(read.steps[0].rehearsal.choice, 2);
+  EXPECT_EQ(read.steps[0].rehearsal.predicted_optimal_moves, 1);
+  EXPECT_EQ(read.steps[1].rehearsal.note, e.steps[1].rehearsal.note);
+  EXPECT_EQ(read.steps[2].rehearsal.choice, -1);
   EXPECT_FALSE(read.steps[2].action.has_value());
   EXPECT_EQ(Table3Json({read}), Table3Json({e}));
 
@@ -451,11 +451,11 @@ TEST(Rehearse, TheLoopRehearsesOnThePerceivedRopeAndRecordsIt) {
   ASSERT_FALSE(e.steps.empty());
   const StepRecord& first = e.steps.front();
   ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
-  EXPECT_GE(first.rehearsed, 1) << first.rehearsal_note;
-  EXPECT_LE(first.rehearsed, 2);
-  EXPECT_GE(first.rehearsal_choice, 0);
-  EXPECT_LT(first.rehearsal_choice, first.candidates);
-  EXPECT_EQ(EpisodeJson(e)["steps"][0]["rehearsed"], first.rehearsed);
+  EXPECT_GE(first.rehearsal.rehearsed, 1) << first.rehearsal.note;
+  EXPECT_LE(first.rehearsal.rehearsed, 2);
+  EXPECT_GE(first.rehearsal.choice, 0);
+  EXPECT_LT(first.rehearsal.choice, first.candidates);
+  EXPECT_EQ(EpisodeJson(e)["steps"][0]["rehearsed"], first.rehearsal.rehearsed);
 }
 
 // A rope no twin can be made of is a note, not an exception; nothing is chosen.

@@ -93,7 +93,8 @@ struct EpisodeOptions {
   // The move executed first is the one whose twin ended best: untangled, then fewest knots
   // left (prime factors, the fewer of the two closures'), fewest optimal moves left, fewest
   // crossings, then the candidates' order. The rehearsal stops at the first candidate whose
-  // twin came out untangled, with fewer knots, or with as many and fewer optimal moves. 0: off (the candidates' order alone). The twin moves by the same physics as the
+  // twin came out untangled, with fewer knots, or with as many and fewer optimal moves.
+  // 0: off (the candidates' order alone). The twin moves by the same physics as the
   // simulated world, so in simulation it foresees a move better than a robot's model of a
   // real rope would: only the perception's errors and the re-laid rope set them apart.
   int rehearse_candidates = 0;
@@ -117,6 +118,18 @@ struct EpisodeOptions {
 
   // Throws tangled::Error naming the field when an option is out of range.
   void Validate() const;
+};
+
+// What a rehearsal did (EpisodeOptions::rehearse_candidates).
+struct Rehearsal {
+  int rehearsed = 0;   // candidates executed on a twin
+  int choice = -1;     // index into the candidates of the one to execute first (0: the order kept); -1: none executed
+  std::string note;    // why none was: the twin could not be built or judged, or refused every one
+  // What the chosen one left on its twin (when choice >= 0): crossings, optimal moves (-1:
+  // beyond the planner's budget) and whether it was untangled (rigorous test).
+  int predicted_crossings = -1, predicted_optimal_moves = -1;
+  bool predicted_untangled = false;
+  std::string predicted_knot;  // labelled as StepRecord::true_knot is
 };
 
 // What a report needs to show one step (kept when EpisodeOptions::keep_figures).
@@ -170,17 +183,10 @@ struct StepRecord {
   int attempts = 0;    // candidates the simulator was offered for this move
   int refusals = 0;    // of them, refused by the simulator before moving ...
   std::string first_refusal;  // ... and why the first one was
-  // Rehearsal (EpisodeOptions::rehearse_candidates): candidates executed on a twin, the
-  // rank (0-based, in the candidates' order) of the one put first (0: the order kept; -1:
-  // none was executed on a twin), and why not, when none was (Rehearsal::note).
-  int rehearsed = 0;
-  int rehearsal_choice = -1;
-  std::string rehearsal_note;
-  // What the chosen candidate left on its twin (Rehearsal::predicted_*), against which
-  // true_crossings_after and the truth of the next step tell how well the twin foresaw it.
-  int rehearsal_predicted_crossings = -1, rehearsal_predicted_optimal_moves = -1;
-  bool rehearsal_predicted_untangled = false;
-  std::string rehearsal_predicted_knot;
+  // The rehearsal before the move (EpisodeOptions::rehearse_candidates; nothing rehearsed
+  // when off): its choice indexes the step's candidates, and what the chosen one left on
+  // its twin can be set against true_crossings_after and the truth of the next step.
+  Rehearsal rehearsal;
   // The action in the simulator: its table frame T, arc lengths along the true rope.
   Vec3 pick_T = Vec3::Zero(), hold_T = Vec3::Zero();
   Vec2 drop_T = Vec2::Zero();
@@ -231,18 +237,6 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
 // and frame: pick and hold arc lengths, drop, carry height and hold lift. (The loop maps
 // the pick, hold and drop of a perceived action onto the true rope afterwards.)
 sim::PickPlaceAction SimAction(const manipulation::Action& action);
-
-// What a rehearsal did (EpisodeOptions::rehearse_candidates).
-struct Rehearsal {
-  int rehearsed = 0;   // candidates executed on a twin
-  int choice = -1;     // index into the candidates of the one to execute first (0: the order kept); -1: none executed
-  std::string note;    // why none was: the twin could not be built or judged, or refused every one
-  // What the chosen one left on its twin (when choice >= 0): crossings, optimal moves (-1:
-  // beyond the planner's budget) and whether it was untangled (rigorous test).
-  int predicted_crossings = -1, predicted_optimal_moves = -1;
-  bool predicted_untangled = false;
-  std::string predicted_knot;  // as StepRecord::true_knot labels it
-};
 
 // Rehearses `candidates` (best first, planned on `rope_W`, both in one frame W) on twins of
 // `rope_W` made of `rope` (sim::SceneSpec configuration 0, seeded with `seed`), seen by
