@@ -148,6 +148,12 @@ void PrintStep(const experiments::StepRecord& s) {
     line << ": " << manipulation::Describe(*s.action) << (s.execution_ok ? ", executed" : ", execution failed")
          << ", true crossings now " << s.true_crossings_after;
   }
+  const experiments::Rehearsal& foresight = s.foresight;
+  if (foresight.choice == 0)
+    line << " (foreseen: " << (foresight.predicted_untangled ? "untangled" : foresight.predicted_knot) << ", "
+         << foresight.predicted_crossings << " crossings)";
+  else if (!foresight.note.empty())
+    line << " (foresight: " << foresight.note << ")";
   std::cerr << line.str() << "\n" << std::flush;
 }
 
@@ -162,6 +168,7 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
   experiments::EpisodeOptions options = o.loop;
   options.max_moves = o.max_moves;
   options.keep_figures = !o.out.empty();
+  options.Validate();  // before any folder is made
   if (!o.frames.empty()) {
     CreateFolder(o.frames, "frames");
     options.frames_dir = o.frames;
@@ -236,6 +243,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"loop_along_end_piece_min_curl", "--loop-along-min-curl"},
     {"rehearse_candidates", "--rehearse"},
     {"rehearse_per_family", "--rehearse-per-family"},
+    {"foresee", "--foresee/--no-foresee"},
     {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
     {"frames", "--frames"},
 };
@@ -276,6 +284,9 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     fingerprint["rehearse_candidates"] = o.loop.rehearse_candidates;
     fingerprint["rehearse_per_family"] = o.loop.rehearse_per_family;
   }
+  // Written only when on (it does nothing under --oracle-perception), so that a
+  // --no-foresee run resumes the runs from before the option.
+  if (o.loop.foresee && !o.loop.oracle_perception) fingerprint["foresee"] = true;
   return fingerprint;
 }
 
@@ -312,7 +323,8 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
   if (const FingerprintKey* k = FirstDifference(run, fingerprint, false))
     throw Error("--resume: " + o.out + " was run with " + k->option + " " + FingerprintValue(run, k->key) +
                 ", this run has " + FingerprintValue(fingerprint, k->key) +
-                " (resume with the same options, or give another --out)");
+                " (resume with the same options, or give another --out" +
+                (k->key == std::string("foresee") ? "; runs from before foresight resume with --no-foresee)" : ")"));
   std::vector<bool> done(cells.size(), false);
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const std::filesystem::path file = EpisodeFile(o.out, cells[i]);
@@ -737,6 +749,10 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                     "default 0: off)");
     cmd->add_option("--rehearse-per-family", loop->rehearse_per_family,
                     "with --rehearse, at most this many candidates of one move family and crossings (default 2)");
+    cmd->add_flag("--foresee,!--no-foresee", loop->foresee,
+                  "(the default) also execute the first move on a twin of the rope it was planned on, and stop "
+                  "after the move as untangled if the twin came out untangled, whatever is seen then "
+                  "(EpisodeOptions::foresee); --no-foresee reads the frames after it as any other");
     cmd->add_flag("--trust-after-untying,!--always-doubt", loop->trust_after_untying_move,
                   "(the default) right after a move planned to untie the knot seen before it, believe a "
                   "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");

@@ -235,8 +235,8 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
     camera.X_WC = X_twin.matrix() * camera_W.X_WC;
     twin->SetCamera(camera);
   };
-  int refused = 0;
-  std::string first_refusal;
+  int refused = 0, failed = 0;
+  std::string first_refusal, first_failure;
   try {
     build();
     // Knots left, as the closures lifting either end see them (an unidentified one counts
@@ -270,7 +270,8 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
       sim::ActionOutcome outcome;
       try {
         outcome = twin->Execute(move);
-      } catch (const sim::SimulationError&) {
+      } catch (const sim::SimulationError& e) {
+        if (failed++ == 0) first_failure = e.what();
         fresh = false;  // the twin is unusable: rebuilt for the next; this candidate is never chosen
         ++per_family[family.str()];
         ++out.rehearsed;
@@ -307,6 +308,8 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
   }
   if (out.rehearsed == 0 && refused > 0)
     out.note = "the twin refused all " + std::to_string(refused) + " tried (first: " + first_refusal + ")";
+  else if (out.choice < 0 && failed > 0)
+    out.note = "the twin failed in all " + std::to_string(failed) + " moves tried (first: " + first_failure + ")";
   return out;
 }
 
@@ -429,6 +432,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   bool confirming = false;
   // The last executed move was planned to untie the knot seen before it.
   bool expect_untangled = false;
+  // The first move came out untangled on its twin (EpisodeOptions::foresee).
+  bool foreseen_untangled = false;
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
   try {
     while (true) {
@@ -490,6 +495,12 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         if (on_step) on_step(result, result.steps.back());
       };
 
+      if (foreseen_untangled) {  // whatever is seen now
+        result.perceived_untangled = true;
+        push("foreseen untangled");
+        finish("foreseen untangled");
+        break;
+      }
       if (!options.oracle_perception && (!r.ok() || r.rope_W.size() < 2)) {
         if (++failures > options.perception_retries) {
           push("perception failed");
@@ -542,7 +553,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           std::rotate(candidates.begin(), chosen, chosen + 1);
         }
       }
-      for (const manipulation::Action& a : candidates) {
+      for (std::size_t i = 0; i < candidates.size(); ++i) {
+        const manipulation::Action& a = candidates[i];
         if (!a.feasible) break;
         if (options.max_attempts_per_move > 0 && step.attempts >= options.max_attempts_per_move) break;
         ++step.attempts;
@@ -568,6 +580,28 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         }
         step.action = a;
         expect_untangled = options.trust_after_untying_move && MoveUntiesSeenKnot(seen, a);
+        // Foresight of a first move made on a rope seen knotted (not on one seen untangled
+        // and doubted: its twin would start untangled).
+        if (options.foresee && !options.oracle_perception && result.moves == 0 && !seen_unknot) {
+          if (i == 0 && step.rehearsal.choice >= 0) {
+            step.foresight = step.rehearsal;  // rehearsed already, on the same twin
+            step.foresight.rehearsed = 1;
+            step.foresight.choice = 0;
+            step.foresight.note.clear();
+          } else {
+            sim::CameraSetup camera = rendered.camera;
+            camera.X_WC = r.perception.table.X_WC.matrix();
+            EpisodeOptions one = options;
+            one.rehearse_candidates = 1;
+            step.foresight = Rehearse({a}, r.rope_W, spec.rope, camera,
+                                      spec.seed * 130363u + static_cast<std::uint64_t>(frame), one);
+          }
+          // A slipped grasp did not make the move the twin made; a missed drop (hose drops
+          // miss by about 3 cm) did, near enough: the twin was right in 4 of 5 such stops on
+          // fresh seeds 9744 and 9745.
+          foreseen_untangled =
+              step.foresight.choice == 0 && step.foresight.predicted_untangled && !step.outcome.grasp_slipped;
+        }
         step.move_judgement = JudgeMove(a, seen, X_plan, truth, tolerance_m);
         step.move_correct = step.move_judgement == "correct";
         break;
@@ -637,6 +671,18 @@ nlohmann::json FramesIndexJson(const std::vector<EpisodeResult>& episodes) {
   return {{"source", "tangled experiment --frames"}, {"scenes", scenes}};
 }
 
+namespace {
+
+// What a rehearsal's chosen candidate left on its twin.
+nlohmann::json PredictedJson(const Rehearsal& r) {
+  return {{"crossings", r.predicted_crossings},
+          {"optimal_moves", r.predicted_optimal_moves},
+          {"untangled", r.predicted_untangled},
+          {"knot", r.predicted_knot}};
+}
+
+}  // namespace
+
 nlohmann::json EpisodeJson(const EpisodeResult& e) {
   using nlohmann::json;
   json steps = json::array();
@@ -669,11 +715,14 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
       j["rehearsed"] = rehearsal.rehearsed;
       j["rehearsal_choice"] = rehearsal.choice;
       if (!rehearsal.note.empty()) j["rehearsal_note"] = rehearsal.note;
-      if (rehearsal.choice >= 0)
-        j["rehearsal_predicted"] = {{"crossings", rehearsal.predicted_crossings},
-                                    {"optimal_moves", rehearsal.predicted_optimal_moves},
-                                    {"untangled", rehearsal.predicted_untangled},
-                                    {"knot", rehearsal.predicted_knot}};
+      if (rehearsal.choice >= 0) j["rehearsal_predicted"] = PredictedJson(rehearsal);
+    }
+    const Rehearsal& foresight = s.foresight;
+    if (foresight.rehearsed > 0 || !foresight.note.empty()) {
+      json f = {{"rehearsed", foresight.rehearsed}, {"choice", foresight.choice}};
+      if (!foresight.note.empty()) f["note"] = foresight.note;
+      if (foresight.choice >= 0) f["predicted"] = PredictedJson(foresight);
+      j["foresight"] = f;
     }
     if (s.action) {
       const manipulation::Action& a = *s.action;
@@ -716,6 +765,14 @@ knot::Verdict VerdictField(const JsonReader& r, const char* key) {
   return r.Enum(key, {knot::Verdict::kYes, knot::Verdict::kNo, knot::Verdict::kUndecided});
 }
 
+// What a rehearsal's chosen candidate left on its twin (PredictedJson).
+void PredictedFromJson(const JsonReader& predicted, Rehearsal* r) {
+  r->predicted_crossings = predicted.As<int>("crossings");
+  r->predicted_optimal_moves = predicted.As<int>("optimal_moves");
+  r->predicted_untangled = predicted.As<bool>("untangled");
+  r->predicted_knot = predicted.Or<std::string>("knot", "");
+}
+
 // What Table III and the loop's record need is required; bookkeeping fields added over
 // time (piled points, refusals, frame folders, times) default when an older file lacks them.
 StepRecord StepFromJson(const JsonReader& r) {
@@ -747,12 +804,13 @@ StepRecord StepFromJson(const JsonReader& r) {
   s.rehearsal.rehearsed = r.Or<int>("rehearsed", 0);
   s.rehearsal.choice = r.Or<int>("rehearsal_choice", -1);
   s.rehearsal.note = r.Or<std::string>("rehearsal_note", "");
-  if (r.Has("rehearsal_predicted")) {
-    const JsonReader predicted = r.Object("rehearsal_predicted");
-    s.rehearsal.predicted_crossings = predicted.As<int>("crossings");
-    s.rehearsal.predicted_optimal_moves = predicted.As<int>("optimal_moves");
-    s.rehearsal.predicted_untangled = predicted.As<bool>("untangled");
-    s.rehearsal.predicted_knot = predicted.Or<std::string>("knot", "");
+  if (r.Has("rehearsal_predicted")) PredictedFromJson(r.Object("rehearsal_predicted"), &s.rehearsal);
+  if (r.Has("foresight")) {
+    const JsonReader f = r.Object("foresight");
+    s.foresight.rehearsed = f.Or<int>("rehearsed", 0);
+    s.foresight.choice = f.Or<int>("choice", -1);
+    s.foresight.note = f.Or<std::string>("note", "");
+    if (f.Has("predicted")) PredictedFromJson(f.Object("predicted"), &s.foresight);
   }
   if (r.Has("action")) {
     s.action = manipulation::ActionFromJson(r.Get("action"), r.where() + ".action");

@@ -279,6 +279,15 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
            << (s.outcome.target_reached ? ", drop reached" : ", drop missed by " + Num(100 * s.outcome.drop_error_m) + " cm")
            << (s.outcome.rope_in_view ? "" : ", rope left the view") << ".";
     }
+    if (s.foresight.choice == 0) {
+      html << " On a twin of the rope as seen here, the move left " << s.foresight.predicted_crossings
+           << " crossings (" << Escape(s.foresight.predicted_knot) << (s.foresight.predicted_untangled ? ", untangled" : "")
+           << ")" << (s.foresight.predicted_untangled ? ": the loop stops after it." : ": the loop reads the next frame.");
+    } else if (!s.foresight.note.empty()) {
+      html << " No twin foresaw the move (" << Escape(s.foresight.note) << ").";
+    }
+    if (s.decision == "foreseen untangled")
+      html << " The move before this frame untied its twin, so the loop stops here whatever it sees.";
     html << "</p>\n";
     if (!s.figures) continue;
     const StepFigures& f = *s.figures;

@@ -70,6 +70,8 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_EQ(RunCli("untangle --trust-untangled").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --always-doubt --seeds 0").exit_code, 1);
   EXPECT_EQ(RunCli("untangle --always-doubt").exit_code, 1);
+  EXPECT_EQ(RunCli("experiment --foresee --seeds 0").exit_code, 1);
+  EXPECT_EQ(RunCli("experiment --no-foresee --seeds 0").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --ropes silk").exit_code, 1);
   const auto rehearse = RunCli("untangle --knot 1 --rehearse -1");
   EXPECT_EQ(rehearse.exit_code, 1);
@@ -80,6 +82,8 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   const auto dir = FreshDir("experiment_bad_rehearse");
   EXPECT_EQ(RunCli("experiment --rehearse 101 --out " + (dir / "run").string()).exit_code, 1);
   EXPECT_FALSE(std::filesystem::exists(dir / "run"));  // refused before the folder is made
+  EXPECT_EQ(RunCli("untangle --knot 1 --rehearse 101 --frames " + (dir / "frames").string()).exit_code, 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "frames"));
 }
 
 // action-trials refuses, before running any trial, what would otherwise give no trials or
@@ -145,6 +149,7 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   EXPECT_EQ(j["episodes"], 1);
   EXPECT_EQ(j["robust_untangled"], true);  // the default; --trust-untangled turns it off
   EXPECT_EQ(j["trust_after_untying_move"], true);  // the default; --always-doubt turns it off
+  EXPECT_EQ(j["foresee"], true);                    // the default; --no-foresee turns it off
   EXPECT_TRUE(j["by_rope"].contains("power"));
   for (const char* key : {"node_inference", "rope_inference", "move_inference", "move_execution", "untangled"})
     EXPECT_TRUE(j["average"].contains(key)) << key;

@@ -437,17 +437,22 @@ TEST(Rehearse, PassesOverAMoveThatDoesNothingForOneThatUntiesTheRope) {
   EXPECT_GE(untied, need) << "of " << ropes.size();
 }
 
-// The loop rehearses before it moves, on the perceived rope, and says so in its record.
-TEST(Rehearse, TheLoopRehearsesOnThePerceivedRopeAndRecordsIt) {
-  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its rehearsals; the other tests cover the memory";
+// One move of the loop on a loose overhand in nylon (dev seed 4344).
+EpisodeResult OneMoveOnAnOverhand(EpisodeOptions options) {
   sim::SceneSpec spec;
   spec.rope = sim::RopeType::kNylon;
   spec.configuration = 1;
   spec.seed = sim::CellSeed(4344, spec.rope, 1, 0);
-  EpisodeOptions options;
   options.max_moves = 1;
+  return RunEpisode(spec, inference::DefaultModel(), {}, options);
+}
+
+// The loop rehearses before it moves, on the perceived rope, and says so in its record.
+TEST(Rehearse, TheLoopRehearsesOnThePerceivedRopeAndRecordsIt) {
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its rehearsals; the other tests cover the memory";
+  EpisodeOptions options;
   options.rehearse_candidates = 2;
-  const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  const EpisodeResult e = OneMoveOnAnOverhand(options);
   ASSERT_FALSE(e.steps.empty());
   const StepRecord& first = e.steps.front();
   ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
@@ -471,6 +476,21 @@ TEST(Rehearse, ARopeNoTwinCanBeMadeOfIsANote) {
   EXPECT_NE(r.note.find("twin not built"), std::string::npos) << r.note;
 }
 
+// Three kinks in a row, seen untangled: O1 U1 O2 U2 O3 U3.
+knot::RopeKnotSummary ThreeKinks() {
+  knot::RopeKnotSummary kinks;
+  for (int k = 0; k < 3; ++k) {
+    knot::RopeCrossing x;
+    x.label = k + 1;
+    x.s_over_m = 0.1 + 0.2 * k;
+    x.s_under_m = 0.2 + 0.2 * k;
+    x.sign = k % 2 == 0 ? 1 : -1;
+    kinks.crossings.push_back(x);
+  }
+  kinks.untangled_rigorous = knot::Verdict::kYes;
+  return kinks;
+}
+
 // A seen "untangled" is doubted when one wrong over/under makes it a knot.
 TEST(RobustUntangled, AnUnknotOneSwitchFromATrefoilIsDoubtedThreeKinksAreNot) {
   const knot::RopeKnotSummary overhand = knot::AnalyzeRope(test_ropes::OverhandRope());
@@ -490,17 +510,43 @@ TEST(RobustUntangled, AnUnknotOneSwitchFromATrefoilIsDoubtedThreeKinksAreNot) {
   ASSERT_EQ(curl.untangled_rigorous, knot::Verdict::kYes);
   EXPECT_TRUE(UntangledDespiteOneSwitch(curl));  // fewer than three crossings
 
-  knot::RopeKnotSummary kinks;  // three kinks in a row: O1 U1 O2 U2 O3 U3, unknotted however judged
-  for (int k = 0; k < 3; ++k) {
-    knot::RopeCrossing x;
-    x.label = k + 1;
-    x.s_over_m = 0.1 + 0.2 * k;
-    x.s_under_m = 0.2 + 0.2 * k;
-    x.sign = k % 2 == 0 ? 1 : -1;
-    kinks.crossings.push_back(x);
+  EXPECT_TRUE(UntangledDespiteOneSwitch(ThreeKinks()));  // unknotted however judged
+}
+
+// With foresight on, the first move is also executed on a twin of the rope it was planned
+// on, the step records what the twin was left with (or why there was none), and a twin
+// that came out untangled ends the episode there.
+TEST(Foresight, TheLoopForeseesTheExecutedMoveAndRecordsIt) {
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twin; the other tests cover the memory";
+  EpisodeOptions options;  // foresight on: the default
+  const EpisodeResult e = OneMoveOnAnOverhand(options);
+  ASSERT_FALSE(e.steps.empty());
+  const StepRecord& first = e.steps.front();
+  ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
+  ASSERT_EQ(first.foresight.choice, 0) << first.foresight.note;
+  EXPECT_EQ(first.foresight.rehearsed, 1);
+  EXPECT_GE(first.foresight.predicted_crossings, 0);
+  EXPECT_FALSE(first.foresight.predicted_knot.empty());
+  EXPECT_EQ(first.rehearsal.rehearsed, 0);  // foresight is not a rehearsal of candidates
+  ASSERT_GE(e.steps.size(), 2u);
+  if (first.foresight.predicted_untangled) {
+    EXPECT_EQ(e.steps[1].decision, "foreseen untangled");
+    EXPECT_EQ(e.stop_reason, "foreseen untangled");
+    EXPECT_TRUE(e.perceived_untangled);
+  } else {
+    EXPECT_NE(e.steps[1].decision, "foreseen untangled");
   }
-  kinks.untangled_rigorous = knot::Verdict::kYes;
-  EXPECT_TRUE(UntangledDespiteOneSwitch(kinks));
+  const nlohmann::json j = EpisodeJson(e);
+  EXPECT_EQ(j["steps"][0]["foresight"]["predicted"]["untangled"], first.foresight.predicted_untangled);
+  const EpisodeResult back = EpisodeFromJson(j, "episode");
+  EXPECT_EQ(back.steps[0].foresight.predicted_knot, first.foresight.predicted_knot);
+  EXPECT_EQ(back.steps[0].foresight.predicted_crossings, first.foresight.predicted_crossings);
+  // Off, nothing is foreseen and the JSON has no key.
+  options.foresee = false;
+  const EpisodeResult plain = OneMoveOnAnOverhand(options);
+  ASSERT_FALSE(plain.steps.empty());
+  EXPECT_EQ(plain.steps.front().foresight.rehearsed, 0);
+  EXPECT_FALSE(EpisodeJson(plain)["steps"][0].contains("foresight"));
 }
 
 // A move is "planned to untie" the knot seen when the diagram without its crossings is
@@ -583,7 +629,8 @@ TEST(ClosedLoop, ARopeWithoutCrossingsIsSeenUntangledAndNotTouched) {
 }
 
 TEST(ClosedLoop, EpisodesOnKnotsEndWithAReasonAndTheirStepsAreJudgedOnTheTruth) {
-  const std::set<std::string> reasons = {"untangled", "move limit", "no feasible action", "no candidate action", "tight knot"};
+  const std::set<std::string> reasons = {"untangled",          "foreseen untangled", "move limit",
+                                         "no feasible action", "no candidate action", "tight knot"};
   for (int configuration : {1, 4}) {
     sim::SceneSpec spec;
     spec.configuration = configuration;

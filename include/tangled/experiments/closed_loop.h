@@ -101,6 +101,25 @@ struct EpisodeOptions {
   // At most this many of those candidates per move family (manipulation::MoveFamily) and
   // crossings removed: the best candidates are often variants of one move.
   int rehearse_per_family = 2;
+  // Foresight: the first move is also executed on a twin of the rope seen on the frame it
+  // was planned on (the first frame unless that was retaken: a settled layout, which
+  // perception most often gets right, Table II), as a rehearsal of that one move, when that
+  // rope was seen knotted. If the twin came out untangled, the loop stops after the
+  // move as untangled ("foreseen untangled"; the frame after it is still perceived and
+  // recorded) instead of believing or doubting what it sees then, unless the real grasp
+  // slipped: perception after a move is biased both ways (dev seed 871, configurations 1-3: of the frames after a
+  // move, 24 of 30 whose true rope was knotted were seen untangled, 7 of 66 untangled
+  // ones knotted), and a second frame repeats its errors. On configurations 1-6 of that
+  // seed the twin of the first move came out untangled 45 times, and the true rope was
+  // then untangled 44 times; it kept a knot 14 times, of which the true rope kept it only
+  // 8, so a kept knot is not acted on (doubting the rope seen untangled then lost 2 and
+  // gained 1). Where no twin is made (a note), the loop goes on as without.
+  // About 3 s per episode on nylon, 10 s on hose. On by default: on fresh seeds 9744 and
+  // 9745 (100 episodes) 51 -> 56 untangled (+7/-2 episode by episode), configurations 1-6
+  // 49 -> 54 of 60, wrong "untangled" stops 3 -> 5, moves 329 -> 270 (docs/RESULTS.md);
+  // false: the CLI's --no-foresee. The twin moves by the simulator's own physics: a
+  // robot's model of a real rope would foresee less well.
+  bool foresee = true;
   inference::InferOptions infer;
   // The rope diameter and the workspace are set per step from the perception.
   manipulation::CandidateOptions candidates;
@@ -175,7 +194,7 @@ struct StepRecord {
   // Rope points above EpisodeOptions::pile_height_diameters (strands piled three high).
   int piled_points = 0;
 
-  // What the loop decided: "move", "confirm untangled", "untangled", "move limit",
+  // What the loop decided: "move", "confirm untangled", "untangled", "foreseen untangled", "move limit",
   // "no feasible action", "tight knot", "perception failed", "retry perception".
   std::string decision;
   int candidates = 0;  // candidate actions generated (feasible or not)
@@ -187,6 +206,10 @@ struct StepRecord {
   // when off): its choice indexes the step's candidates, and what the chosen one left on
   // its twin can be set against true_crossings_after and the truth of the next step.
   Rehearsal rehearsal;
+  // The first move on a twin of the rope it was planned on (EpisodeOptions::foresee;
+  // nothing rehearsed when off or on later moves): choice 0 when the twin moved, its
+  // predicted_* what it left.
+  Rehearsal foresight;
   // The action in the simulator: its table frame T, arc lengths along the true rope.
   Vec3 pick_T = Vec3::Zero(), hold_T = Vec3::Zero();
   Vec2 drop_T = Vec2::Zero();
