@@ -542,12 +542,14 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           options.oracle_perception ? PlanOnTruth(truth, rendered, d_true, actions, options.candidates)
                                     : PlanActions(r, rendered.cloud, actions, options.candidates);
       step.candidates = static_cast<int>(candidates.size());
+      // For a twin (rehearsal, foresight): the rope planned on, and the camera where the loop
+      // sees it: its intrinsics, and its pose in the frame planned in.
+      const Polyline3& rope_planned = options.oracle_perception ? truth.centerline_W : r.rope_W;
+      sim::CameraSetup camera_planned = rendered.camera;
+      if (!options.oracle_perception) camera_planned.X_WC = r.perception.table.X_WC.matrix();
       if (options.rehearse_candidates > 0 && !candidates.empty() && candidates.front().feasible) {
-        // The camera where the loop sees it: its intrinsics, and its pose in the frame planned in.
-        sim::CameraSetup camera = rendered.camera;
-        if (!options.oracle_perception) camera.X_WC = r.perception.table.X_WC.matrix();
-        step.rehearsal = Rehearse(candidates, options.oracle_perception ? truth.centerline_W : r.rope_W, spec.rope,
-                                  camera, spec.seed * 104729u + static_cast<std::uint64_t>(frame), options);
+        step.rehearsal = Rehearse(candidates, rope_planned, spec.rope, camera_planned,
+                                  spec.seed * 104729u + static_cast<std::uint64_t>(frame), options);
         if (step.rehearsal.choice > 0) {
           const auto chosen = candidates.begin() + step.rehearsal.choice;
           std::rotate(candidates.begin(), chosen, chosen + 1);
@@ -589,11 +591,9 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
             step.foresight.choice = 0;
             step.foresight.note.clear();
           } else {
-            sim::CameraSetup camera = rendered.camera;
-            camera.X_WC = r.perception.table.X_WC.matrix();
             EpisodeOptions one = options;
             one.rehearse_candidates = 1;
-            step.foresight = Rehearse({a}, r.rope_W, spec.rope, camera,
+            step.foresight = Rehearse({a}, rope_planned, spec.rope, camera_planned,
                                       spec.seed * 130363u + static_cast<std::uint64_t>(frame), one);
           }
           // A slipped grasp did not make the move the twin made; a missed drop (hose drops

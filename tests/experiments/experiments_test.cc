@@ -476,21 +476,6 @@ TEST(Rehearse, ARopeNoTwinCanBeMadeOfIsANote) {
   EXPECT_NE(r.note.find("twin not built"), std::string::npos) << r.note;
 }
 
-// Three kinks in a row, seen untangled: O1 U1 O2 U2 O3 U3.
-knot::RopeKnotSummary ThreeKinks() {
-  knot::RopeKnotSummary kinks;
-  for (int k = 0; k < 3; ++k) {
-    knot::RopeCrossing x;
-    x.label = k + 1;
-    x.s_over_m = 0.1 + 0.2 * k;
-    x.s_under_m = 0.2 + 0.2 * k;
-    x.sign = k % 2 == 0 ? 1 : -1;
-    kinks.crossings.push_back(x);
-  }
-  kinks.untangled_rigorous = knot::Verdict::kYes;
-  return kinks;
-}
-
 // A seen "untangled" is doubted when one wrong over/under makes it a knot.
 TEST(RobustUntangled, AnUnknotOneSwitchFromATrefoilIsDoubtedThreeKinksAreNot) {
   const knot::RopeKnotSummary overhand = knot::AnalyzeRope(test_ropes::OverhandRope());
@@ -510,7 +495,17 @@ TEST(RobustUntangled, AnUnknotOneSwitchFromATrefoilIsDoubtedThreeKinksAreNot) {
   ASSERT_EQ(curl.untangled_rigorous, knot::Verdict::kYes);
   EXPECT_TRUE(UntangledDespiteOneSwitch(curl));  // fewer than three crossings
 
-  EXPECT_TRUE(UntangledDespiteOneSwitch(ThreeKinks()));  // unknotted however judged
+  knot::RopeKnotSummary kinks;  // three kinks in a row: O1 U1 O2 U2 O3 U3, unknotted however judged
+  for (int k = 0; k < 3; ++k) {
+    knot::RopeCrossing x;
+    x.label = k + 1;
+    x.s_over_m = 0.1 + 0.2 * k;
+    x.s_under_m = 0.2 + 0.2 * k;
+    x.sign = k % 2 == 0 ? 1 : -1;
+    kinks.crossings.push_back(x);
+  }
+  kinks.untangled_rigorous = knot::Verdict::kYes;
+  EXPECT_TRUE(UntangledDespiteOneSwitch(kinks));
 }
 
 // With foresight on, the first move is also executed on a twin of the rope it was planned
