@@ -150,10 +150,11 @@ void PrintStep(const experiments::StepRecord& s) {
   }
   const experiments::Rehearsal& foresight = s.foresight;
   if (foresight.choice == 0)
-    line << " (foreseen: " << (foresight.predicted_untangled ? "untangled" : foresight.predicted_knot) << ", "
+    line << (s.planned_on_twin ? " (planned on the twin; it now: " : " (foreseen: ")
+         << (foresight.predicted_untangled ? "untangled" : foresight.predicted_knot) << ", "
          << foresight.predicted_crossings << " crossings)";
   else if (!foresight.note.empty())
-    line << " (foresight: " << foresight.note << ")";
+    line << (s.planned_on_twin ? " (planned on the twin; dropped: " : " (foresight: ") << foresight.note << ")";
   std::cerr << line.str() << "\n" << std::flush;
 }
 
@@ -244,6 +245,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"rehearse_candidates", "--rehearse"},
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
+    {"follow_twin", "--follow-twin"},
     {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
     {"frames", "--frames"},
 };
@@ -287,6 +289,7 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   // Written only when on (it does nothing under --oracle-perception), so that a
   // --no-foresee run resumes the runs from before the option.
   if (o.loop.foresee && !o.loop.oracle_perception) fingerprint["foresee"] = true;
+  if (o.loop.follow_twin && o.loop.foresee && !o.loop.oracle_perception) fingerprint["follow_twin"] = true;
   return fingerprint;
 }
 
@@ -753,6 +756,10 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "(the default) also execute the first move on a twin of the rope it was planned on, and stop "
                   "after the move as untangled if the twin came out untangled, whatever is seen then "
                   "(EpisodeOptions::foresee); --no-foresee reads the frames after it as any other");
+    cmd->add_flag("--follow-twin", loop->follow_twin,
+                  "when the first move's twin kept a knot, plan every later move on that twin as the moves "
+                  "leave it, and stop once a move untangles it (EpisodeOptions::follow_twin; needs foresight; "
+                  "off by default)");
     cmd->add_flag("--trust-after-untying,!--always-doubt", loop->trust_after_untying_move,
                   "(the default) right after a move planned to untie the knot seen before it, believe a "
                   "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");

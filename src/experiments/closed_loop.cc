@@ -111,6 +111,8 @@ void EpisodeOptions::Validate() const {
   if (!(pile_height_diameters > 2) || !std::isfinite(pile_height_diameters))
     throw Error(FieldError("pile_height_diameters", pile_height_diameters, "> 2 (two strands crossing reach 2)"));
   if (pile_min_points < 0) throw Error(FieldError("pile_min_points", pile_min_points, ">= 0"));
+  if (follow_twin && !foresee)
+    throw Error("EpisodeOptions::follow_twin needs foresee: the twin followed is the first move's (drop --no-foresee)");
   if (!frames_dir.empty() && (frames_prefix.empty() || std::filesystem::path(frames_prefix).is_absolute()))
     throw Error("EpisodeOptions::frames_prefix = '" + frames_prefix + "'; must be a relative folder name");
   if (!(match_tolerance_diameters > 0) || !std::isfinite(match_tolerance_diameters))
@@ -208,8 +210,10 @@ sim::PickPlaceAction MapAction(const manipulation::Action& a, const Eigen::Isome
 }  // namespace
 
 Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Polyline3& rope_W, sim::RopeType rope,
-                   const sim::CameraSetup& camera_W, std::uint64_t seed, const EpisodeOptions& options) {
+                   const sim::CameraSetup& camera_W, std::uint64_t seed, const EpisodeOptions& options,
+                   TwinScene* keep) {
   Rehearsal out;
+  if (keep) *keep = {};
   if (options.rehearse_candidates <= 0) return out;
   if (rope_W.size() >= 2 &&
       knot::FindRopeCrossings(rope_W).size() > static_cast<std::size_t>(inference::kMaxAnalysedCrossings)) {
@@ -257,6 +261,7 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
     std::optional<Key> best;
     std::map<std::string, int> per_family;
     bool fresh = true;  // the twin has not moved since it was built
+    int last_executed = -1;  // the candidate the twin's state is the outcome of
     for (std::size_t i = 0; i < candidates.size() && out.rehearsed < options.rehearse_candidates; ++i) {
       const manipulation::Action& a = candidates[i];
       if (!a.feasible) break;
@@ -264,7 +269,10 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
       family << manipulation::MoveFamily(a);
       for (int label : a.removes) family << ' ' << label;
       if (per_family[family.str()] >= options.rehearse_per_family) continue;
-      if (!fresh) build();
+      if (!fresh) {
+        build();
+        last_executed = -1;
+      }
       const sim::PickPlaceAction move =
           MapAction(a, X_twin, twin->physics().JointPoints(), twin->physics().rope_length_m());
       sim::ActionOutcome outcome;
@@ -272,7 +280,8 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
         outcome = twin->Execute(move);
       } catch (const sim::SimulationError& e) {
         if (failed++ == 0) first_failure = e.what();
-        fresh = false;  // the twin is unusable: rebuilt for the next; this candidate is never chosen
+        fresh = false;
+        last_executed = -1;  // the twin is unusable: rebuilt for the next; this candidate is never chosen
         ++per_family[family.str()];
         ++out.rehearsed;
         continue;
@@ -282,6 +291,7 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
         continue;
       }
       fresh = false;
+      last_executed = static_cast<int>(i);
       ++per_family[family.str()];
       ++out.rehearsed;
       const knot::RopeKnotSummary after = twin->Truth().knot;
@@ -301,6 +311,10 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
           (knots == knots_before && optimal_before >= 0 && after.optimal_moves >= 0 &&
            after.optimal_moves < optimal_before))
         break;
+    }
+    if (keep && out.choice >= 0 && out.choice == last_executed) {
+      keep->scene = std::move(twin);
+      keep->X_twin_W = X_twin;
     }
   } catch (const Error& e) {  // SimulationError included: the twin could not be built or judged
     out.note = std::string(twin ? "twin failed: " : "twin not built: ") + e.what();
@@ -398,6 +412,36 @@ std::string JudgeMove(const manipulation::Action& action, const knot::RopeKnotSu
   return "unknown move";
 }
 
+namespace {
+
+// `a`, planned on the rope of the twin the loop follows (in the twin's frame), made on that
+// twin too, after the scene made it: what it left there (choice 0), or a note.
+Rehearsal MoveTwin(TwinScene& twin, const manipulation::Action& a) {
+  Rehearsal out;
+  sim::Scene& model = *twin.scene;
+  const sim::PickPlaceAction move = MapAction(a, Eigen::Isometry3d::Identity(), model.physics().JointPoints(),
+                                              model.physics().rope_length_m());
+  out.rehearsed = 1;
+  try {
+    const sim::ActionOutcome outcome = model.Execute(move);
+    if (outcome.status != sim::ActionStatus::kExecuted) {
+      out.note = "the twin refused the move the scene made: " + outcome.reason;
+      return out;
+    }
+    const knot::RopeKnotSummary after = model.Truth().knot;
+    out.choice = 0;
+    out.predicted_crossings = static_cast<int>(after.crossings.size());
+    out.predicted_optimal_moves = after.optimal_moves;
+    out.predicted_untangled = after.untangled_rigorous == knot::Verdict::kYes;
+    out.predicted_knot = KnotLabel(after);
+  } catch (const Error& e) {  // SimulationError included
+    out.note = std::string("twin failed: ") + e.what();
+  }
+  return out;
+}
+
+}  // namespace
+
 EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& model,
                          const manipulation::ActionModel& actions, const EpisodeOptions& options,
                          const StepCallback& on_step) {
@@ -432,8 +476,13 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   bool confirming = false;
   // The last executed move was planned to untie the knot seen before it.
   bool expect_untangled = false;
-  // The first move came out untangled on its twin (EpisodeOptions::foresee).
+  // The last move came out untangled on its twin (EpisodeOptions::foresee: the first
+  // move's; follow_twin: any move's).
   bool foreseen_untangled = false;
+  // The twin the loop follows (EpisodeOptions::follow_twin), and where its table frame lies
+  // in the scene's (the frame the first move was planned in, then the twin's shift).
+  TwinScene followed;
+  Eigen::Isometry3d X_T_twin = Eigen::Isometry3d::Identity();
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
   try {
     while (true) {
@@ -501,7 +550,18 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         finish("foreseen untangled");
         break;
       }
-      if (!options.oracle_perception && (!r.ok() || r.rope_W.size() < 2)) {
+      // The twin followed, as it lies now (knotted: the loop stops after a move that
+      // untangled it); one that cannot be judged is dropped.
+      sim::SceneTruth twin_truth;
+      if (followed.scene) {
+        try {
+          twin_truth = followed.scene->Truth();
+        } catch (const Error&) {  // SimulationError included
+          followed = {};
+        }
+      }
+      const bool on_twin = followed.scene != nullptr;
+      if (!on_twin && !options.oracle_perception && (!r.ok() || r.rope_W.size() < 2)) {
         if (++failures > options.perception_retries) {
           push("perception failed");
           finish("perception failed: " + step.perception_status);
@@ -513,14 +573,15 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       failures = 0;
       step.piled_points = r.ok() ? PiledPoints(r.perception, options.pile_height_diameters) : 0;
       const bool piled = options.pile_min_points > 0 && step.piled_points >= options.pile_min_points;
-      // The rope and its knot the loop decides on: the perceived ones, or the truth.
-      const knot::RopeKnotSummary& seen = options.oracle_perception ? truth.knot : r.knot;
-      const Eigen::Isometry3d X_plan = options.oracle_perception ? Eigen::Isometry3d::Identity() : X_TW;
+      // The rope and its knot the loop decides on: the perceived ones, the truth, or the
+      // twin it follows.
+      const knot::RopeKnotSummary& seen = on_twin ? twin_truth.knot : options.oracle_perception ? truth.knot : r.knot;
+      const Eigen::Isometry3d X_plan = on_twin ? X_T_twin : options.oracle_perception ? Eigen::Isometry3d::Identity() : X_TW;
       const bool seen_unknot = seen.untangled_rigorous == knot::Verdict::kYes;
       // Seen untangled but one switched crossing from a knot: act on the crossings first.
-      const bool doubtful = options.robust_untangled && !options.oracle_perception && seen_unknot &&
+      const bool doubtful = options.robust_untangled && !options.oracle_perception && !on_twin && seen_unknot &&
                             !piled && !expect_untangled && !UntangledDespiteOneSwitch(seen);
-      const bool seen_untangled = seen_unknot && (options.oracle_perception || !piled) && !doubtful;
+      const bool seen_untangled = seen_unknot && (options.oracle_perception || on_twin || !piled) && !doubtful;
       if (seen_untangled) {
         if (options.confirm_untangled && !confirming && !options.oracle_perception) {
           confirming = true;
@@ -538,16 +599,25 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         finish("move limit");
         break;
       }
-      std::vector<manipulation::Action> candidates =
-          options.oracle_perception ? PlanOnTruth(truth, rendered, d_true, actions, options.candidates)
-                                    : PlanActions(r, rendered.cloud, actions, options.candidates);
+      std::vector<manipulation::Action> candidates;
+      if (on_twin) {  // the workspace: the part of the twin's table its camera (the loop's) sees
+        try {
+          candidates = PlanOnTruth(twin_truth, followed.scene->Render(0), followed.scene->rope().diameter_m, actions,
+                                   options.candidates);
+        } catch (const Error&) {  // no candidates: the twin is dropped below
+        }
+      }
+      else if (options.oracle_perception)
+        candidates = PlanOnTruth(truth, rendered, d_true, actions, options.candidates);
+      else
+        candidates = PlanActions(r, rendered.cloud, actions, options.candidates);
       step.candidates = static_cast<int>(candidates.size());
       // For a twin (rehearsal, foresight): the rope planned on, and the camera where the loop
       // sees it: its intrinsics, and its pose in the frame planned in.
       const Polyline3& rope_planned = options.oracle_perception ? truth.centerline_W : r.rope_W;
       sim::CameraSetup camera_planned = rendered.camera;
       if (!options.oracle_perception) camera_planned.X_WC = r.perception.table.X_WC.matrix();
-      if (options.rehearse_candidates > 0 && !candidates.empty() && candidates.front().feasible) {
+      if (options.rehearse_candidates > 0 && !on_twin && !candidates.empty() && candidates.front().feasible) {
         step.rehearsal = Rehearse(candidates, rope_planned, spec.rope, camera_planned,
                                   spec.seed * 104729u + static_cast<std::uint64_t>(frame), options);
         if (step.rehearsal.choice > 0) {
@@ -584,8 +654,19 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         expect_untangled = options.trust_after_untying_move && MoveUntiesSeenKnot(seen, a);
         // Foresight of a first move made on a rope seen knotted (not on one seen untangled
         // and doubted: its twin would start untangled).
-        if (options.foresee && !options.oracle_perception && result.moves == 0 && !seen_unknot) {
-          if (i == 0 && step.rehearsal.choice >= 0) {
+        if (on_twin) {
+          step.planned_on_twin = true;
+          step.foresight = MoveTwin(followed, a);
+          if (step.foresight.choice != 0 || step.outcome.grasp_slipped) {
+            followed = {};  // the twin no longer lies as the rope does: back to the frames
+          } else {
+            foreseen_untangled = step.foresight.predicted_untangled;
+          }
+        } else if (options.foresee && !options.oracle_perception && result.moves == 0 && !seen_unknot) {
+          // Foresight of the first move.
+          // (A rehearsal's twin is of its last candidate, not necessarily this one: a twin
+          // to follow is made for this move alone.)
+          if (i == 0 && step.rehearsal.choice >= 0 && !options.follow_twin) {
             step.foresight = step.rehearsal;  // rehearsed already, on the same twin
             step.foresight.rehearsed = 1;
             step.foresight.choice = 0;
@@ -594,19 +675,29 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
             EpisodeOptions one = options;
             one.rehearse_candidates = 1;
             step.foresight = Rehearse({a}, rope_planned, spec.rope, camera_planned,
-                                      spec.seed * 130363u + static_cast<std::uint64_t>(frame), one);
+                                      spec.seed * 130363u + static_cast<std::uint64_t>(frame), one,
+                                      options.follow_twin ? &followed : nullptr);
           }
           // A slipped grasp did not make the move the twin made; a missed drop (hose drops
           // miss by about 3 cm) did, near enough: the twin was right in 4 of 5 such stops on
           // fresh seeds 9744 and 9745.
           foreseen_untangled =
               step.foresight.choice == 0 && step.foresight.predicted_untangled && !step.outcome.grasp_slipped;
+          if (foreseen_untangled || step.outcome.grasp_slipped) followed = {};
+          // rope_planned's frame is X_plan's: the twin's table frame maps into the scene's.
+          if (followed.scene) X_T_twin = X_plan * followed.X_twin_W.inverse();
         }
         step.move_judgement = JudgeMove(a, seen, X_plan, truth, tolerance_m);
         step.move_correct = step.move_judgement == "correct";
         break;
       }
       if (!step.action) {
+        if (on_twin) {
+          // No move of the twin's rope the scene would make: read the frames again.
+          followed = {};
+          push("no move on the twin");
+          continue;
+        }
         if (doubtful) {
           // Nothing the loop could do to the crossings it doubted: the rope is as untangled
           // as it can tell.
@@ -721,6 +812,7 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
     if (foresight.rehearsed > 0 || !foresight.note.empty()) {
       json f = {{"rehearsed", foresight.rehearsed}, {"choice", foresight.choice}};
       if (!foresight.note.empty()) f["note"] = foresight.note;
+      if (s.planned_on_twin) f["planned_on_twin"] = true;
       if (foresight.choice >= 0) f["predicted"] = PredictedJson(foresight);
       j["foresight"] = f;
     }
@@ -810,6 +902,7 @@ StepRecord StepFromJson(const JsonReader& r) {
     s.foresight.rehearsed = f.Or<int>("rehearsed", 0);
     s.foresight.choice = f.Or<int>("choice", -1);
     s.foresight.note = f.Or<std::string>("note", "");
+    s.planned_on_twin = f.Or<bool>("planned_on_twin", false);
     if (f.Has("predicted")) PredictedFromJson(f.Object("predicted"), &s.foresight);
   }
   if (r.Has("action")) {

@@ -279,7 +279,16 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
            << (s.outcome.target_reached ? ", drop reached" : ", drop missed by " + Num(100 * s.outcome.drop_error_m) + " cm")
            << (s.outcome.rope_in_view ? "" : ", rope left the view") << ".";
     }
-    if (s.foresight.choice == 0) {
+    if (s.planned_on_twin) {
+      html << " The move was planned on the twin the loop follows (the first move's, as the moves left it), not on this frame";
+      if (s.foresight.choice == 0)
+        html << "; there it left " << s.foresight.predicted_crossings << " crossings ("
+             << Escape(s.foresight.predicted_knot) << (s.foresight.predicted_untangled ? ", untangled" : "") << ")"
+             << (s.foresight.predicted_untangled && !s.outcome.grasp_slipped ? ": the loop stops after it."
+                 : s.outcome.grasp_slipped ? "; the scene's grasp slipped, so the loop reads the frames again." : ".");
+      else
+        html << "; the twin could not follow (" << Escape(s.foresight.note) << "): the loop reads the frames again.";
+    } else if (s.foresight.choice == 0) {
       html << " On a twin of the rope as seen here, the move left " << s.foresight.predicted_crossings
            << " crossings (" << Escape(s.foresight.predicted_knot) << (s.foresight.predicted_untangled ? ", untangled" : "")
            << ")" << (s.foresight.predicted_untangled ? ": the loop stops after it." : ": the loop reads the next frame.");

@@ -270,14 +270,26 @@ std::string KnotTable::MirrorName(const std::string& name) const {
 }
 
 int PrimeFactorCount(const std::string& name) {
-  if (name.empty() || name == "unknown") return -1;
-  if (name == "unknot") return 0;
   int fewest = -1;
   for (const std::string& alt : Split(name, '|')) {
-    const int n = alt == "unknot" ? 0 : static_cast<int>(Split(alt, '#').size());
+    const auto factors = PrimeFactors(alt);
+    if (!factors) continue;
+    const int n = static_cast<int>(factors->size());
     if (fewest < 0 || n < fewest) fewest = n;
   }
   return fewest;
+}
+
+std::optional<std::vector<std::string>> PrimeFactors(const std::string& name) {
+  if (name.empty() || name == "unknown" || name.find('|') != std::string::npos) return std::nullopt;
+  std::vector<std::string> factors;
+  if (name == "unknot") return factors;
+  for (std::string f : Split(name, '#')) {
+    if (!f.empty() && f.back() == '*') f.pop_back();
+    factors.push_back(f);
+  }
+  std::sort(factors.begin(), factors.end());
+  return factors;
 }
 
 bool KnotTable::SameUpToMirror(const std::string& a, const std::string& b) const {

@@ -10,6 +10,7 @@
 #include "tangled/core/error.h"
 #include "tangled/core/json.h"
 #include "tangled/knot/analysis.h"
+#include "tangled/knot/knot_table.h"
 #include "tangled/knot/reidemeister.h"
 #include "rope_curve.h"
 
@@ -375,19 +376,9 @@ class CandidateBuilder {
     return removed.size() == 1 && std::find(listed.begin(), listed.end(), removed[0]) != listed.end();
   }
 
-  // "3_1#4_1*" -> {"3_1", "4_1"}, sorted; {} for the unknot or an unidentified knot.
+  // The prime factors of a knot type; {} for the unknot or an unidentified knot.
   static std::vector<std::string> Factors(const std::string& knot_name) {
-    std::vector<std::string> factors;
-    if (knot_name.empty() || knot_name == "unknot" || knot_name == "unknown" ||
-        knot_name.find('|') != std::string::npos)
-      return factors;
-    std::stringstream in(knot_name);
-    for (std::string f; std::getline(in, f, '#');) {
-      if (!f.empty() && f.back() == '*') f.pop_back();
-      factors.push_back(f);
-    }
-    std::sort(factors.begin(), factors.end());
-    return factors;
+    return knot::PrimeFactors(knot_name).value_or(std::vector<std::string>{});
   }
 
   Action MakeAction(const MoveSite& site, const MoveSite::Hold& hold, const Vec2& drop_xy, double on_plan,

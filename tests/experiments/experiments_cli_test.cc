@@ -72,6 +72,10 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_EQ(RunCli("untangle --always-doubt").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --foresee --seeds 0").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --no-foresee --seeds 0").exit_code, 1);
+  EXPECT_EQ(RunCli("experiment --follow-twin --seeds 0").exit_code, 1);
+  const auto follow = RunCli("untangle --knot 1 --follow-twin --no-foresee");
+  EXPECT_EQ(follow.exit_code, 1);
+  EXPECT_NE(follow.err.find("follow_twin needs foresee"), std::string::npos) << follow.err;
   EXPECT_EQ(RunCli("experiment --ropes silk").exit_code, 1);
   const auto rehearse = RunCli("untangle --knot 1 --rehearse -1");
   EXPECT_EQ(rehearse.exit_code, 1);

@@ -544,6 +544,49 @@ TEST(Foresight, TheLoopForeseesTheExecutedMoveAndRecordsIt) {
   EXPECT_FALSE(EpisodeJson(plain)["steps"][0].contains("foresight"));
 }
 
+// Following the twin: on a granny, whose first move leaves a knot on its twin, the second
+// move is planned on that twin and made on it too; the step says so, in its JSON as well,
+// and a twin the moves untangled ends the episode. Without foresight there is no twin.
+TEST(FollowTwin, TheMoveAfterTheFirstIsPlannedOnTheTwinAndMadeOnIt) {
+  EpisodeOptions options;
+  options.follow_twin = true;
+  options.foresee = false;
+  EXPECT_THROW(options.Validate(), Error);
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twin; the other tests cover the memory";
+  options.foresee = true;
+  options.max_moves = 2;
+  sim::SceneSpec spec;
+  spec.rope = sim::RopeType::kNylon;
+  spec.configuration = 8;  // granny
+  spec.seed = sim::CellSeed(4344, spec.rope, 8, 0);
+  const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  ASSERT_GE(e.steps.size(), 2u) << e.stop_reason;
+  const StepRecord& first = e.steps[0];
+  ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
+  ASSERT_EQ(first.foresight.choice, 0) << first.foresight.note;
+  ASSERT_FALSE(first.foresight.predicted_untangled) << "one move untied a granny's twin";
+  EXPECT_FALSE(first.planned_on_twin);  // planned on the frame, foreseen on a twin
+  const StepRecord& second = e.steps[1];
+  ASSERT_TRUE(second.action.has_value()) << second.decision;
+  EXPECT_TRUE(second.planned_on_twin);
+  EXPECT_EQ(second.foresight.rehearsed, 1);
+  EXPECT_GT(second.candidates, 0);
+  if (second.foresight.choice == 0) {  // the twin made the move: what it left is recorded
+    EXPECT_GE(second.foresight.predicted_crossings, 0);
+    EXPECT_FALSE(second.foresight.predicted_knot.empty());
+    if (second.foresight.predicted_untangled && !second.outcome.grasp_slipped) {
+      ASSERT_GE(e.steps.size(), 3u);
+      EXPECT_EQ(e.steps[2].decision, "foreseen untangled");
+    }
+  } else {
+    EXPECT_FALSE(second.foresight.note.empty());
+  }
+  const nlohmann::json j = EpisodeJson(e);
+  EXPECT_TRUE(j["steps"][1]["foresight"].value("planned_on_twin", false));
+  EXPECT_FALSE(j["steps"][0]["foresight"].contains("planned_on_twin"));
+  EXPECT_TRUE(EpisodeFromJson(j, "episode").steps[1].planned_on_twin);
+}
+
 // A move is "planned to untie" the knot seen when the diagram without its crossings is
 // untangled: taking a trefoil's crossings off a trefoil with a kink beyond it is; taking
 // the kink off is not; nothing is on a rope seen untangled or with labels it lacks.

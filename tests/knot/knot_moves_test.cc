@@ -135,6 +135,10 @@ TEST(KnotNames, PrimeFactorCountCountsTheSummandsOfIdentifiedKnots) {
   EXPECT_EQ(PrimeFactorCount(AnalyzeClosedDiagram(TableDiagram("5_1")).knot), 1);
   EXPECT_EQ(PrimeFactorCount("unknot"), 0);
   EXPECT_EQ(PrimeFactorCount("3_1#4_1|8_20"), 1);  // alternatives: the fewest
+  EXPECT_EQ(PrimeFactors("4_1*#3_1"), (std::vector<std::string>{"3_1", "4_1"}));  // mirrors alike, sorted
+  EXPECT_EQ(PrimeFactors("unknot"), std::vector<std::string>{});
+  EXPECT_FALSE(PrimeFactors("unknown").has_value());
+  EXPECT_FALSE(PrimeFactors("3_1|4_1").has_value());
   EXPECT_EQ(PrimeFactorCount("unknown"), -1);
   EXPECT_EQ(PrimeFactorCount(""), -1);
 }

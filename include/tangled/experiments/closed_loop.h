@@ -120,6 +120,18 @@ struct EpisodeOptions {
   // false: the CLI's --no-foresee. The twin moves by the simulator's own physics: a
   // robot's model of a real rope would foresee less well.
   bool foresee = true;
+  // Following the twin: when the first move's twin (foresight) kept a knot, that twin, as
+  // the move left it, becomes the loop's model of the rope. Each later move is planned on
+  // the model's rope (its simulated truth, as oracle_perception plans on the scene's),
+  // mapped into the table frame the first frame was perceived in, executed on the scene,
+  // then on the model; the loop stops after a move that left the model untangled
+  // ("foreseen untangled"). The frames are still perceived and judged, but not decided
+  // on: after a move they are wrong more often than a twin of the frame before (dev seed
+  // 871, above). The model is dropped, and the loop goes back to its frames, when it
+  // cannot make a move the scene made (a refusal, a physics failure) or the scene's grasp
+  // slipped. Needs foresee. A robot's model of a real rope would follow it less well than
+  // this twin, which moves by the simulated world's own physics.
+  bool follow_twin = false;
   inference::InferOptions infer;
   // The rope diameter and the workspace are set per step from the perception.
   manipulation::CandidateOptions candidates;
@@ -195,10 +207,10 @@ struct StepRecord {
   int piled_points = 0;
 
   // What the loop decided: "move", "confirm untangled", "untangled", "foreseen untangled", "move limit",
-  // "no feasible action", "tight knot", "perception failed", "retry perception".
+  // "no feasible action", "tight knot", "perception failed", "retry perception", "no move on the twin".
   std::string decision;
   int candidates = 0;  // candidate actions generated (feasible or not)
-  std::optional<manipulation::Action> action;  // the action executed (perceived frame W)
+  std::optional<manipulation::Action> action;  // the action executed (perceived frame W; the twin's table frame when planned_on_twin)
   int attempts = 0;    // candidates the simulator was offered for this move
   int refusals = 0;    // of them, refused by the simulator before moving ...
   std::string first_refusal;  // ... and why the first one was
@@ -207,9 +219,12 @@ struct StepRecord {
   // its twin can be set against true_crossings_after and the truth of the next step.
   Rehearsal rehearsal;
   // The first move on a twin of the rope it was planned on (EpisodeOptions::foresee;
-  // nothing rehearsed when off or on later moves): choice 0 when the twin moved, its
-  // predicted_* what it left.
+  // nothing rehearsed when off or on later moves), or a later move on the twin followed
+  // (planned_on_twin): choice 0 when the twin moved, its predicted_* what it left.
   Rehearsal foresight;
+  // The move was planned on the twin the loop follows (EpisodeOptions::follow_twin), and
+  // `foresight` says what it left there.
+  bool planned_on_twin = false;
   // The action in the simulator: its table frame T, arc lengths along the true rope.
   Vec3 pick_T = Vec3::Zero(), hold_T = Vec3::Zero();
   Vec2 drop_T = Vec2::Zero();
@@ -261,15 +276,25 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
 // the pick, hold and drop of a perceived action onto the true rope afterwards.)
 sim::PickPlaceAction SimAction(const manipulation::Action& action);
 
+// A twin of a rope (a configuration-0 scene built from it) and where it lies: a point p of
+// the rope's frame W lies at X_twin_W * p in the twin's table frame.
+struct TwinScene {
+  std::unique_ptr<sim::Scene> scene;
+  Eigen::Isometry3d X_twin_W = Eigen::Isometry3d::Identity();
+};
+
 // Rehearses `candidates` (best first, planned on `rope_W`, both in one frame W) on twins of
 // `rope_W` made of `rope` (sim::SceneSpec configuration 0, seeded with `seed`), seen by
 // `camera_W` (the camera's pose in W: the twin refuses the moves that would leave its
 // view): see EpisodeOptions::rehearse_candidates. Twin failures (a curve the table cannot
 // hold, a physics failure) end up in the note or leave the candidate unchosen, never in an
 // exception. Ropes of more crossings than inference::kMaxAnalysedCrossings get no twin (their
-// analysis alone could take minutes).
+// analysis alone could take minutes). With `keep`, the twin of the chosen candidate, as
+// that move left it, is moved into *keep when it was the last one tried (always with one
+// candidate); *keep is left empty otherwise.
 Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Polyline3& rope_W, sim::RopeType rope,
-                   const sim::CameraSetup& camera_W, std::uint64_t seed, const EpisodeOptions& options);
+                   const sim::CameraSetup& camera_W, std::uint64_t seed, const EpisodeOptions& options,
+                   TwinScene* keep = nullptr);
 
 // Rope points of `perceived` higher above the table than `height_diameters` times the
 // perceived rope diameter.

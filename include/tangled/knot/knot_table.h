@@ -5,6 +5,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -87,5 +88,9 @@ class KnotTable {
 // The prime factors of a knot named as the table names it ("3_1#4_1*": 2, "5_1": 1,
 // "unknot": 0); for alternatives ("a|b") the fewest of any; -1 for "unknown" or "".
 int PrimeFactorCount(const std::string& name);
+// The prime factors themselves, mirror images alike ("3_1#4_1*": {"3_1", "4_1"}), sorted;
+// {} for "unknot", and std::nullopt where the name does not say them ("unknown", "",
+// alternatives "a|b").
+std::optional<std::vector<std::string>> PrimeFactors(const std::string& name);
 
 }  // namespace tangled::knot
