@@ -246,6 +246,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
     {"follow_twin", "--follow-twin"},
+    {"foresee_candidates", "--foresee-candidates"},
     {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
     {"frames", "--frames"},
 };
@@ -290,6 +291,8 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   // --no-foresee run resumes the runs from before the option.
   if (o.loop.foresee && !o.loop.oracle_perception) fingerprint["foresee"] = true;
   if (o.loop.follow_twin && o.loop.foresee && !o.loop.oracle_perception) fingerprint["follow_twin"] = true;
+  if (o.loop.foresee_candidates > 1 && o.loop.foresee && !o.loop.oracle_perception)
+    fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
   return fingerprint;
 }
 
@@ -756,6 +759,10 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "(the default) also execute the first move on a twin of the rope it was planned on, and stop "
                   "after the move as untangled if the twin came out untangled, whatever is seen then "
                   "(EpisodeOptions::foresee); --no-foresee reads the frames after it as any other");
+    cmd->add_option("--foresee-candidates", loop->foresee_candidates,
+                    "with foresight, choose the first move among up to N feasible candidates (one per move family "
+                    "and crossings) by what they leave on twins of the rope, untangled first "
+                    "(EpisodeOptions::foresee_candidates; default 1: the best-scored one alone)");
     cmd->add_flag("--follow-twin", loop->follow_twin,
                   "when the first move's twin kept a knot, plan every later move on that twin as the moves "
                   "leave it, and stop once a move untangles it (EpisodeOptions::follow_twin; needs foresight; "

@@ -111,6 +111,8 @@ void EpisodeOptions::Validate() const {
   if (!(pile_height_diameters > 2) || !std::isfinite(pile_height_diameters))
     throw Error(FieldError("pile_height_diameters", pile_height_diameters, "> 2 (two strands crossing reach 2)"));
   if (pile_min_points < 0) throw Error(FieldError("pile_min_points", pile_min_points, ">= 0"));
+  if (foresee_candidates < 1 || foresee_candidates > 20)
+    throw Error(FieldError("foresee_candidates", foresee_candidates, "in 1..20"));
   if (follow_twin && !foresee)
     throw Error("EpisodeOptions::follow_twin needs foresee: the twin followed is the first move's (drop --no-foresee)");
   if (!frames_dir.empty() && (frames_prefix.empty() || std::filesystem::path(frames_prefix).is_absolute()))
@@ -617,9 +619,20 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       const Polyline3& rope_planned = options.oracle_perception ? truth.centerline_W : r.rope_W;
       sim::CameraSetup camera_planned = rendered.camera;
       if (!options.oracle_perception) camera_planned.X_WC = r.perception.table.X_WC.matrix();
-      if (options.rehearse_candidates > 0 && !on_twin && !candidates.empty() && candidates.front().feasible) {
+      // The first move on a rope seen knotted, chosen on twins (EpisodeOptions::foresee_candidates).
+      const bool choose_first = options.foresee && options.foresee_candidates > options.rehearse_candidates &&
+                                options.foresee_candidates > 1 && !options.oracle_perception && !on_twin &&
+                                result.moves == 0 && !seen_unknot;
+      if ((options.rehearse_candidates > 0 || choose_first) && !on_twin && !candidates.empty() &&
+          candidates.front().feasible) {
+        EpisodeOptions first;
+        if (choose_first) {
+          first = options;
+          first.rehearse_candidates = options.foresee_candidates;
+          first.rehearse_per_family = 1;
+        }
         step.rehearsal = Rehearse(candidates, rope_planned, spec.rope, camera_planned,
-                                  spec.seed * 104729u + static_cast<std::uint64_t>(frame), options);
+                                  spec.seed * 104729u + static_cast<std::uint64_t>(frame), choose_first ? first : options);
         if (step.rehearsal.choice > 0) {
           const auto chosen = candidates.begin() + step.rehearsal.choice;
           std::rotate(candidates.begin(), chosen, chosen + 1);

@@ -73,6 +73,9 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_EQ(RunCli("experiment --foresee --seeds 0").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --no-foresee --seeds 0").exit_code, 1);
   EXPECT_EQ(RunCli("experiment --follow-twin --seeds 0").exit_code, 1);
+  const auto candidates = RunCli("untangle --knot 1 --foresee-candidates 0");
+  EXPECT_EQ(candidates.exit_code, 1);
+  EXPECT_NE(candidates.err.find("foresee_candidates"), std::string::npos) << candidates.err;
   const auto follow = RunCli("untangle --knot 1 --follow-twin --no-foresee");
   EXPECT_EQ(follow.exit_code, 1);
   EXPECT_NE(follow.err.find("follow_twin needs foresee"), std::string::npos) << follow.err;

@@ -544,6 +544,30 @@ TEST(Foresight, TheLoopForeseesTheExecutedMoveAndRecordsIt) {
   EXPECT_FALSE(EpisodeJson(plain)["steps"][0].contains("foresight"));
 }
 
+// With foresee_candidates > 1 the first move is chosen on twins: up to that many are
+// tried, the chosen one is executed first, and its twin is the foresight (not another).
+TEST(Foresight, TheFirstMoveIsChosenAmongCandidatesOnTwins) {
+  EpisodeOptions options;
+  options.foresee_candidates = 0;
+  EXPECT_THROW(options.Validate(), Error);
+  options.foresee_candidates = 21;
+  EXPECT_THROW(options.Validate(), Error);
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twins; the other tests cover the memory";
+  options.foresee_candidates = 3;
+  const EpisodeResult e = OneMoveOnAnOverhand(options);
+  ASSERT_FALSE(e.steps.empty());
+  const StepRecord& first = e.steps.front();
+  ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
+  ASSERT_GE(first.rehearsal.choice, 0) << first.rehearsal.note;
+  EXPECT_GE(first.rehearsal.rehearsed, 1);
+  EXPECT_LE(first.rehearsal.rehearsed, 3);
+  EXPECT_EQ(first.attempts, 1);  // the chosen one went first and was made
+  EXPECT_EQ(first.foresight.choice, 0);
+  EXPECT_EQ(first.foresight.predicted_knot, first.rehearsal.predicted_knot);
+  EXPECT_EQ(first.foresight.predicted_crossings, first.rehearsal.predicted_crossings);
+  EXPECT_EQ(first.foresight.predicted_untangled, first.rehearsal.predicted_untangled);
+}
+
 // Following the twin: on a granny, whose first move leaves a knot on its twin, the second
 // move is planned on that twin and made on it too; the step says so, in its JSON as well,
 // and a twin the moves untangled ends the episode. Without foresight there is no twin.

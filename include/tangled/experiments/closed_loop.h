@@ -120,6 +120,13 @@ struct EpisodeOptions {
   // false: the CLI's --no-foresee. The twin moves by the simulator's own physics: a
   // robot's model of a real rope would foresee less well.
   bool foresee = true;
+  // The first move's foresight also chooses it: up to this many feasible candidates, best
+  // first and one per move family and crossings, are tried on twins of the rope
+  // (Rehearse's ranking and early stop), the one whose twin ended best is made, and its
+  // twin is the foresight. 1: the first feasible candidate alone. (With rehearse_candidates
+  // larger, the rehearsal decides.) On an overhand with a twist loop the loop carried over
+  // one end unties the twin and over the other keeps the knot.
+  int foresee_candidates = 1;
   // Following the twin: when the first move's twin (foresight) kept a knot, that twin, as
   // the move left it, becomes the loop's model of the rope. Each later move is planned on
   // the model's rope (its simulated truth, as oracle_perception plans on the scene's),
