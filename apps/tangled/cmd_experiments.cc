@@ -287,12 +287,13 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     fingerprint["rehearse_candidates"] = o.loop.rehearse_candidates;
     fingerprint["rehearse_per_family"] = o.loop.rehearse_per_family;
   }
-  // Written only when on (it does nothing under --oracle-perception), so that a
-  // --no-foresee run resumes the runs from before the option.
-  if (o.loop.foresee && !o.loop.oracle_perception) fingerprint["foresee"] = true;
-  if (o.loop.follow_twin && o.loop.foresee && !o.loop.oracle_perception) fingerprint["follow_twin"] = true;
-  if (o.loop.foresee_candidates > 1 && o.loop.foresee && !o.loop.oracle_perception)
-    fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
+  // Written only when on (foresight does nothing under --oracle-perception, nor its options
+  // without it), so that a --no-foresee run resumes the runs from before the option.
+  if (o.loop.foresee && !o.loop.oracle_perception) {
+    fingerprint["foresee"] = true;
+    if (o.loop.follow_twin) fingerprint["follow_twin"] = true;
+    if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
+  }
   return fingerprint;
 }
 

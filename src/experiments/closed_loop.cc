@@ -264,6 +264,7 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
     std::map<std::string, int> per_family;
     bool fresh = true;  // the twin has not moved since it was built
     int last_executed = -1;  // the candidate the twin's state is the outcome of
+    sim::SceneTruth last_truth;  // ... and its truth
     for (std::size_t i = 0; i < candidates.size() && out.rehearsed < options.rehearse_candidates; ++i) {
       const manipulation::Action& a = candidates[i];
       if (!a.feasible) break;
@@ -296,7 +297,8 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
       last_executed = static_cast<int>(i);
       ++per_family[family.str()];
       ++out.rehearsed;
-      const knot::RopeKnotSummary after = twin->Truth().knot;
+      last_truth = twin->Truth();
+      const knot::RopeKnotSummary& after = last_truth.knot;
       const bool untangled = after.untangled_rigorous == knot::Verdict::kYes;
       const int optimal = after.optimal_moves >= 0 ? after.optimal_moves : 1000;
       const int knots = knots_left(after);
@@ -317,6 +319,7 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
     if (keep && out.choice >= 0 && out.choice == last_executed) {
       keep->scene = std::move(twin);
       keep->X_twin_W = X_twin;
+      keep->truth = std::move(last_truth);
     }
   } catch (const Error& e) {  // SimulationError included: the twin could not be built or judged
     out.note = std::string(twin ? "twin failed: " : "twin not built: ") + e.what();
@@ -430,7 +433,8 @@ Rehearsal MoveTwin(TwinScene& twin, const manipulation::Action& a) {
       out.note = "the twin refused the move the scene made: " + outcome.reason;
       return out;
     }
-    const knot::RopeKnotSummary after = model.Truth().knot;
+    twin.truth = model.Truth();
+    const knot::RopeKnotSummary& after = twin.truth.knot;
     out.choice = 0;
     out.predicted_crossings = static_cast<int>(after.crossings.size());
     out.predicted_optimal_moves = after.optimal_moves;
@@ -553,16 +557,9 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         break;
       }
       // The twin followed, as it lies now (knotted: the loop stops after a move that
-      // untangled it); one that cannot be judged is dropped.
-      sim::SceneTruth twin_truth;
-      if (followed.scene) {
-        try {
-          twin_truth = followed.scene->Truth();
-        } catch (const Error&) {  // SimulationError included
-          followed = {};
-        }
-      }
+      // untangled it); a copy, since the twin may be dropped during the step.
       const bool on_twin = followed.scene != nullptr;
+      const sim::SceneTruth twin_truth = on_twin ? followed.truth : sim::SceneTruth{};
       if (!on_twin && !options.oracle_perception && (!r.ok() || r.rope_W.size() < 2)) {
         if (++failures > options.perception_retries) {
           push("perception failed");
@@ -625,14 +622,14 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
                                 result.moves == 0 && !seen_unknot;
       if ((options.rehearse_candidates > 0 || choose_first) && !on_twin && !candidates.empty() &&
           candidates.front().feasible) {
-        EpisodeOptions first;
+        std::optional<EpisodeOptions> first;
         if (choose_first) {
           first = options;
-          first.rehearse_candidates = options.foresee_candidates;
-          first.rehearse_per_family = 1;
+          first->rehearse_candidates = options.foresee_candidates;
+          first->rehearse_per_family = 1;
         }
         step.rehearsal = Rehearse(candidates, rope_planned, spec.rope, camera_planned,
-                                  spec.seed * 104729u + static_cast<std::uint64_t>(frame), choose_first ? first : options);
+                                  spec.seed * 104729u + static_cast<std::uint64_t>(frame), first ? *first : options);
         if (step.rehearsal.choice > 0) {
           const auto chosen = candidates.begin() + step.rehearsal.choice;
           std::rotate(candidates.begin(), chosen, chosen + 1);
@@ -665,8 +662,6 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         }
         step.action = a;
         expect_untangled = options.trust_after_untying_move && MoveUntiesSeenKnot(seen, a);
-        // Foresight of a first move made on a rope seen knotted (not on one seen untangled
-        // and doubted: its twin would start untangled).
         if (on_twin) {
           step.planned_on_twin = true;
           step.foresight = MoveTwin(followed, a);
@@ -676,7 +671,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
             foreseen_untangled = step.foresight.predicted_untangled;
           }
         } else if (options.foresee && !options.oracle_perception && result.moves == 0 && !seen_unknot) {
-          // Foresight of the first move.
+          // Foresight of a first move made on a rope seen knotted (not on one seen untangled
+          // and doubted: its twin would start untangled).
           // (A rehearsal's twin is of its last candidate, not necessarily this one: a twin
           // to follow is made for this move alone.)
           if (i == 0 && step.rehearsal.choice >= 0 && !options.follow_twin) {

@@ -284,10 +284,12 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
 sim::PickPlaceAction SimAction(const manipulation::Action& action);
 
 // A twin of a rope (a configuration-0 scene built from it) and where it lies: a point p of
-// the rope's frame W lies at X_twin_W * p in the twin's table frame.
+// the rope's frame W lies at X_twin_W * p in the twin's table frame. `truth` is the scene's
+// as the last move left it (kept so that it is computed once per move).
 struct TwinScene {
   std::unique_ptr<sim::Scene> scene;
   Eigen::Isometry3d X_twin_W = Eigen::Isometry3d::Identity();
+  sim::SceneTruth truth;
 };
 
 // Rehearses `candidates` (best first, planned on `rope_W`, both in one frame W) on twins of
