@@ -242,6 +242,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"trust_after_untying_move", "--trust-after-untying/--always-doubt"},
     {"loop_along_end_piece", "--loop-along-end-piece"},
     {"loop_along_end_piece_min_curl", "--loop-along-min-curl"},
+    {"thread_back", "--thread-back"},
     {"rehearse_candidates", "--rehearse"},
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
@@ -283,6 +284,7 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   if (o.loop.candidates.loop_along_end_piece) fingerprint["loop_along_end_piece"] = true;
   if (o.loop.candidates.loop_along_end_piece && o.loop.candidates.loop_along_end_piece_min_curl > 0)
     fingerprint["loop_along_end_piece_min_curl"] = o.loop.candidates.loop_along_end_piece_min_curl;
+  if (o.loop.candidates.thread_back) fingerprint["thread_back"] = true;
   if (o.loop.rehearse_candidates > 0) {
     fingerprint["rehearse_candidates"] = o.loop.rehearse_candidates;
     fingerprint["rehearse_per_family"] = o.loop.rehearse_per_family;
@@ -539,6 +541,7 @@ struct TrialsCliOptions {
   double pull_factor = 1.0, lift_m = 0.05;
   bool loop_along_end_piece = false;
   double loop_along_min_curl = 0;
+  bool thread_back = false;
   bool twin = false;
   bool json = false;
 };
@@ -584,6 +587,8 @@ int RunTrials(const TrialsCliOptions& o) {
       throw Error("--families: '" + f + "' is named twice");
     if (f.rfind("loop_along_", 0) == 0 && !o.loop_along_end_piece)
       throw Error("--families: '" + f + "' needs --loop-along-end-piece (the family is off without it)");
+    if (f.rfind("thread_back_", 0) == 0 && !o.thread_back)
+      throw Error("--families: '" + f + "' needs --thread-back (the family is off without it)");
   }
   options.twin = o.twin;
   options.film = !o.film.empty();
@@ -595,6 +600,7 @@ int RunTrials(const TrialsCliOptions& o) {
   options.candidates.lift_height_m = o.lift_m;
   options.candidates.loop_along_end_piece = o.loop_along_end_piece;
   options.candidates.loop_along_end_piece_min_curl = o.loop_along_min_curl;
+  options.candidates.thread_back = o.thread_back;
   manipulation::Validate(options.candidates);
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   std::vector<std::vector<experiments::ActionTrial>> trials(cells.size());
@@ -750,6 +756,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--loop-along-min-curl", loop->candidates.loop_along_end_piece_min_curl,
                     "with --loop-along-end-piece, also on any rope at an end piece at least this many times "
                     "longer than its chord (a tip lying back by its knot; default 0: never)");
+    cmd->add_flag("--thread-back", loop->candidates.thread_back,
+                  "also offer each node deletion as the end threaded back beneath its lifted loop "
+                  "(CandidateOptions::thread_back; off by default)");
     cmd->add_option("--rehearse", loop->rehearse_candidates,
                     "before each move, try up to N of the best feasible candidates on a simulated twin of the rope "
                     "as perceived and execute the one whose twin ended best (EpisodeOptions::rehearse_candidates; "
@@ -843,6 +852,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "loop_along_A / loop_along_B)");
     cmd->add_option("--loop-along-min-curl", o->loop_along_min_curl,
                     "with --loop-along-end-piece, also at end pieces this many times longer than their chord");
+    cmd->add_flag("--thread-back", o->thread_back,
+                  "also offer each end threaded back beneath its lifted loop (family thread_back_A / "
+                  "thread_back_B)");
     cmd->add_flag("--twin", o->twin,
                   "also execute each trial on a twin re-laid from the true rope (as --rehearse does) and count how "
                   "often the twin foresaw the scene's outcome");

@@ -399,6 +399,13 @@ std::string JudgeMove(const manipulation::Action& action, const knot::RopeKnotSu
       for (char end : {'A', 'B'}) {
         const NodeDeletion deletion = NodeDeletionAt(code, end);
         if (deletion.removed != true_ids) continue;
+        if (action.thread_back) {
+          // The picked point must lie on the end piece, between the tip and the crossing.
+          const double s_under = cx(deletion.under).s_under_m;
+          if (end == 'A' ? pick_s < s_under : pick_s > s_under) return "correct";
+          why = "the pick point is not on the end piece";
+          continue;
+        }
         if (action.loop_over_end) {
           // The pick point must lie on the loop the end passes through: the over strand
           // of that crossing, within a few diameters of it.

@@ -43,6 +43,7 @@ struct MoveSite {
   std::vector<double> rotations_rad;  // of the drop offset; empty: CandidateOptions::drop_rotations_rad
   std::vector<double> scales;         // of the drop offset; empty: the scales Build passes
   bool loop_over_end = false;         // Action::loop_over_end
+  bool thread_back = false;           // Action::thread_back
   int rank_class = 1;                 // Action::rank_class
   std::vector<Vec2> via_xy;           // Action::via_xy_m
   Vec2 base_xy = Vec2::Zero();    // the drop is base + R(θ) · offset · scale
@@ -87,7 +88,7 @@ class CandidateBuilder {
     const bool any_feasible = std::any_of(actions.begin(), actions.end(), [](const Action& a) { return a.feasible; });
     if (!any_feasible)
       for (std::size_t i = 0; i < sites.size(); ++i)
-        if (sites[i].type == MoveType::kNodeDeletion && !sites[i].loop_over_end) {
+        if (sites[i].type == MoveType::kNodeDeletion && !sites[i].loop_over_end && !sites[i].thread_back) {
           MoveSite partial = sites[i];
           partial.scales.clear();
           add(partial, on_plan[i], options_.partial_pull_scales);
@@ -99,6 +100,13 @@ class CandidateBuilder {
     std::stable_sort(actions.begin(), actions.end(), [straight_first](const Action& a, const Action& b) {
       if (a.feasible != b.feasible) return a.feasible;
       if (a.feasible && a.rank_class != b.rank_class) return a.rank_class < b.rank_class;
+      if (a.feasible && a.rank_class == 0 && (a.thread_back || b.thread_back)) {
+        if (a.thread_back != b.thread_back) return a.thread_back;
+        // The shorter end piece first: its tip has less far to go.
+        const double pa = a.moved_end_s_m - a.moved_begin_s_m, pb = b.moved_end_s_m - b.moved_begin_s_m;
+        if (pa != pb) return pa < pb;
+        return a.score > b.score;
+      }
       if (a.feasible && straight_first && a.rank_class == 0) {
         const bool sa = a.loop_over_end && a.drop_rotation_rad == 0, sb = b.loop_over_end && b.drop_rotation_rad == 0;
         if (sa != sb) return sa;
@@ -265,6 +273,39 @@ class CandidateBuilder {
       sites->push_back(site);
     }
     if (options_.loop_over_end) AddLoopOverEnd(end, site.removes_ids, c, sites);
+    if (options_.thread_back) AddThreadBack(end, site.removes_ids, c, sites);
+  }
+
+  // The node deletion done by the end itself (Action::thread_back): the over strand of the
+  // end's first under-crossing `under` lifted, the tip carried low to that crossing, beneath
+  // the lifted strand and on past it along the end piece's direction there.
+  void AddThreadBack(char end, const std::vector<int>& removes_ids, const knot::RopeCrossing& under,
+                     std::vector<MoveSite>* sites) const {
+    const double length = curve_.length();
+    const double sign = end == 'A' ? 1.0 : -1.0;
+    const double tip_s = end == 'A' ? 0.0 : length;
+    const double end_piece = std::abs(under.s_under_m - tip_s);
+    // The way the end piece runs through the crossing, from its tip into the knot.
+    const Vec2 through = curve_.TangentAt(under.s_under_m) * sign;
+    MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
+    site.thread_back = true;
+    site.pick_s = tip_s + sign * options_.loop_over_end_hold_diameters * d_;
+    if (site.pick_s < 0 || site.pick_s > length || sign * (under.s_under_m - site.pick_s) < clear_m_) return;
+    site.via_xy = {under.p_xy_m - through * clear_m_, under.p_xy_m + through * clear_m_};
+    site.base_xy = site.via_xy.back();
+    site.offset_xy = through * end_piece;
+    site.scales = options_.thread_back_scales;
+    site.rotations_rad = options_.thread_back_rotations_rad;
+    site.after_dir = through;
+    site.moved_begin = end == 'A' ? 0.0 : under.s_under_m;
+    site.moved_end = end == 'A' ? under.s_under_m : length;
+    site.carry_height_m = std::max(options_.under_pass_height_m, options_.thread_back_height_diameters * d_);
+    site.rank_class = options_.thread_back_first ? 0 : 1;
+    for (double lift : options_.thread_back_hold_lifts_m) {
+      AddHold(under.s_over_m - clear_m_, &site, lift);
+      AddHold(under.s_over_m + clear_m_, &site, lift);
+    }
+    if (!site.holds.empty()) sites->push_back(site);
   }
 
   // The node deletion the other way round: the end's tip held, the over strand of its
@@ -396,6 +437,7 @@ class CandidateBuilder {
     a.lift_height_m = site.carry_height_m > 0 ? site.carry_height_m : options_.lift_height_m;
     a.hold_lift_m = hold.lift_m;
     a.loop_over_end = site.loop_over_end;
+    a.thread_back = site.thread_back;
     a.rank_class = site.rank_class;
     a.drop_rotation_rad = rotation_rad;
     a.via_xy_m = site.via_xy;
@@ -470,6 +512,7 @@ std::string Describe(const Action& a) {
   for (int label : a.removes) out << ' ' << label;
   out << ")";
   if (a.loop_over_end) out << ", the loop carried over the held end";
+  if (a.thread_back) out << ", the end threaded back beneath its lifted loop";
   if (a.hold_lift_m > 0) out << ", held strand lifted " << std::lround(a.hold_lift_m * 100) << " cm";
   return out.str();
 }
@@ -477,6 +520,7 @@ std::string Describe(const Action& a) {
 std::string MoveFamily(const Action& a) {
   if (a.type != MoveType::kNodeDeletion) return ToString(a.type);
   const std::string end(1, a.end ? a.end : '?');
+  if (a.thread_back) return "thread_back_" + end;
   if (!a.loop_over_end) return "pull_" + end;
   if (!a.via_xy_m.empty()) return "loop_along_" + end;
   return (a.drop_rotation_rad == 0 ? "loop_straight_" : "loop_rotated_") + end;
@@ -485,7 +529,7 @@ std::string MoveFamily(const Action& a) {
 const std::vector<std::string>& MoveFamilyNames() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> n = {ToString(MoveType::kReidemeisterI), ToString(MoveType::kReidemeisterII)};
-    for (const char* family : {"pull_", "loop_straight_", "loop_rotated_", "loop_along_"})
+    for (const char* family : {"pull_", "loop_straight_", "loop_rotated_", "loop_along_", "thread_back_"})
       for (const char* end : {"A", "B"}) n.push_back(std::string(family) + end);
     return n;
   }();
@@ -508,6 +552,7 @@ nlohmann::json ActionJson(const Action& a) {
                       {"chi", chi},
                       {"feasible", a.feasible},
                       {"loop_over_end", a.loop_over_end},
+                      {"thread_back", a.thread_back},
                       {"drop_rotation_rad", a.drop_rotation_rad},
                       {"family", MoveFamily(a)},
                       {"description", Describe(a)}};
@@ -568,6 +613,20 @@ void Validate(const CandidateOptions& o) {
     fail("loop_over_end_lift_m", o.loop_over_end_lift_m, "in (0, 0.25]");
   if (!(o.loop_over_end_hold_diameters >= 0 && o.loop_over_end_hold_diameters <= 20))
     fail("loop_over_end_hold_diameters", o.loop_over_end_hold_diameters, "in [0, 20]");
+  for (double lift : o.thread_back_hold_lifts_m)
+    if (!(lift > 0 && lift <= 0.25)) fail("thread_back_hold_lifts_m[]", lift, "in (0, 0.25]");
+  if (o.thread_back && o.thread_back_hold_lifts_m.empty())
+    throw Error("CandidateOptions::thread_back_hold_lifts_m is empty; give at least one");
+  if (!(o.thread_back_height_diameters > 0 && o.thread_back_height_diameters <= 10))
+    fail("thread_back_height_diameters", o.thread_back_height_diameters, "in (0, 10]");
+  for (double s : o.thread_back_scales)
+    if (!(s > 0 && s <= 3)) fail("thread_back_scales[]", s, "in (0, 3]");
+  if (o.thread_back && o.thread_back_scales.empty())
+    throw Error("CandidateOptions::thread_back_scales is empty; give at least one");
+  for (double r : o.thread_back_rotations_rad)
+    if (!(std::abs(r) <= 1.6)) fail("thread_back_rotations_rad[]", r, "in [-1.6, 1.6]");
+  if (o.thread_back && o.thread_back_rotations_rad.empty())
+    throw Error("CandidateOptions::thread_back_rotations_rad is empty; give at least one");
   if (o.plan_max_states < 1) fail("plan_max_states", o.plan_max_states, ">= 1");
 }
 
@@ -698,6 +757,8 @@ Action ActionFromJson(const nlohmann::json& j, const std::string& where) {
   a.feasible = r.As<bool>("feasible");
   // Written since those moves existed; older files mean neither.
   a.loop_over_end = r.Or<bool>("loop_over_end", false);
+  a.thread_back = r.Or<bool>("thread_back", false);
+  if (a.loop_over_end && a.thread_back) throw Error(where + ": \"loop_over_end\" and \"thread_back\" are both true");
   a.drop_rotation_rad = r.Or<double>("drop_rotation_rad", 0.0);
   if (r.Has("via_m")) {
     const nlohmann::json& via = r.Get("via_m");

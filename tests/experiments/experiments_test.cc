@@ -47,14 +47,19 @@ manipulation::CandidateOptions Options() {
 }
 
 TEST(JudgeMove, EveryCandidateOfAPerfectPerceptionIsCorrect) {
+  manipulation::CandidateOptions options = Options();
+  options.thread_back = true;  // the end threaded back beneath its loop as well
+  int threaded = 0;
   for (const Polyline3& rope : {test_ropes::OverhandRope(), test_ropes::CurlRope(), test_ropes::BigonRope()}) {
     const sim::SceneTruth truth = TruthOf(rope);
-    const auto actions = manipulation::CandidateActions(rope, truth.knot, {}, Options());
+    const auto actions = manipulation::CandidateActions(rope, truth.knot, {}, options);
     ASSERT_FALSE(actions.empty());
+    for (const Action& a : actions) threaded += a.thread_back;
     for (const Action& a : actions)
       EXPECT_EQ(JudgeMove(a, truth.knot, Eigen::Isometry3d::Identity(), truth, 0.024), "correct")
           << manipulation::ToString(a.type);
   }
+  EXPECT_GT(threaded, 0);
 }
 
 TEST(JudgeMove, ARopePerceivedFromTheOtherEndInAnotherFrameIsJudgedTheSame) {
@@ -91,6 +96,15 @@ TEST(JudgeMove, WrongCrossingsAndWrongPickPointsAreNamed) {
   wrong.pick_W = rope.front();
   EXPECT_EQ(JudgeMove(wrong, truth.knot, Eigen::Isometry3d::Identity(), truth, 0.024),
             "the pick point is on the end's side of the under-crossing");
+  // The end threaded back picked beyond the crossing instead of on its end piece.
+  manipulation::CandidateOptions threading = Options();
+  threading.thread_back = true;
+  const auto threads = manipulation::CandidateActions(rope, truth.knot, {}, threading);
+  auto thread = std::find_if(threads.begin(), threads.end(), [](const Action& a) { return a.thread_back && a.end == 'A'; });
+  ASSERT_NE(thread, threads.end());
+  Action beyond = *thread;
+  beyond.pick_W = rope.back();
+  EXPECT_EQ(JudgeMove(beyond, truth.knot, Eigen::Isometry3d::Identity(), truth, 0.024), "the pick point is not on the end piece");
   // An RI claimed on a crossing of the overhand (which has no loop of one crossing).
   Action loop = *it;
   loop.type = MoveType::kReidemeisterI;

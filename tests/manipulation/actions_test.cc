@@ -591,6 +591,75 @@ TEST(CandidateActions, RandomRopesGiveSortedFeasibleActionsThatRespectTheLimits)
   EXPECT_GE(with_crossings, 5);
 }
 
+// CandidateOptions::thread_back (off by default) adds, at each end with an under-crossing,
+// the end threaded back beneath its lifted loop: the tip picked, the over strand of the
+// end's first under-crossing held lifted on either side of it, the carry low, through the
+// crossing along the end piece's direction there and on into the knot; it removes what
+// the pull at that end removes. Nothing of the kind with the option off.
+TEST(CandidateActions, ThreadBackCarriesTheTipBeneathTheLiftedLoop) {
+  CandidateOptions on = Options();
+  on.thread_back = true;
+  for (int id : {1, 2, 8}) {
+    const auto [rope, summary] = ConfigurationRope(id, 3);
+    SCOPED_TRACE("configuration " + std::to_string(id) + ": " + summary.knot);
+    const double length = PolylineLength(rope);
+    for (const Action& a : CandidateActions(rope, summary, {}, Options())) EXPECT_FALSE(a.thread_back);
+    const std::vector<Action> actions = CandidateActions(rope, summary, {}, on);
+    std::map<char, std::vector<int>> pull_removes;
+    for (const Action& a : actions)
+      if (MoveFamily(a) == std::string("pull_") + a.end) pull_removes[a.end] = a.removes;
+    std::set<char> ends;
+    for (const Action& a : actions) {
+      if (!a.thread_back) continue;
+      ends.insert(a.end);
+      EXPECT_EQ(MoveFamily(a), std::string("thread_back_") + a.end);
+      EXPECT_FALSE(a.loop_over_end);
+      EXPECT_EQ(a.removes, pull_removes[a.end]);
+      const double sign = a.end == 'A' ? 1 : -1;
+      const double tip_s = a.end == 'A' ? 0.0 : length;
+      EXPECT_NEAR(a.pick_s_m, tip_s + sign * on.loop_over_end_hold_diameters * kDiameter, 1e-9);
+      // The end's first under-crossing: its over strand is held, lifted.
+      const knot::RopeCrossing* under = nullptr;
+      for (const knot::RopeCrossing& c : summary.crossings)
+        if (!under || sign * c.s_under_m < sign * under->s_under_m) under = &c;
+      EXPECT_NEAR(std::abs(a.hold_s_m - under->s_over_m), on.crossing_clearance_diameters * kDiameter, 1e-9);
+      EXPECT_GT(a.hold_lift_m, 0.05);
+      EXPECT_LT(a.lift_height_m, 0.5 * a.hold_lift_m);
+      // Through the crossing, along the end piece's direction there, and on.
+      ASSERT_EQ(a.via_xy_m.size(), 2u);
+      const Vec2 through = (a.via_xy_m[1] - a.via_xy_m[0]).normalized();
+      EXPECT_NEAR(((a.via_xy_m[0] + a.via_xy_m[1]) / 2 - under->p_xy_m).norm(), 0.0, 1e-9);
+      EXPECT_GT((a.drop_xy_m - a.via_xy_m[1]).normalized().dot(through), std::cos(0.61));
+    }
+    EXPECT_EQ(ends, (std::set<char>{'A', 'B'}));
+    // Offered first, at the end with the shorter end piece when one of its is feasible.
+    // (Configuration 2's shorter end is its twist loop's: the strand to hold is the end
+    // piece's own loop, too little rope from the tip to lift it by.)
+    std::map<char, double> end_piece;
+    for (const Action& a : actions)
+      if (a.thread_back) end_piece[a.end] = a.moved_end_s_m - a.moved_begin_s_m;
+    const char shorter = end_piece['A'] < end_piece['B'] ? 'A' : 'B';
+    auto feasible_at = [&](char end) {
+      return std::any_of(actions.begin(), actions.end(),
+                         [&](const Action& a) { return a.feasible && a.thread_back && a.end == end; });
+    };
+    if (id != 2) {
+      ASSERT_TRUE(feasible_at(shorter)) << "shorter end " << shorter;
+    }
+    if (feasible_at('A') || feasible_at('B')) {
+      EXPECT_TRUE(actions.front().thread_back);
+      EXPECT_EQ(actions.front().end, feasible_at(shorter) ? shorter : (shorter == 'A' ? 'B' : 'A'));
+    }
+    CandidateOptions not_first = on;
+    not_first.thread_back_first = false;
+    for (const Action& a : CandidateActions(rope, summary, {}, not_first)) {
+      if (a.thread_back) {
+        EXPECT_EQ(a.rank_class, 1);
+      }
+    }
+  }
+}
+
 TEST(CandidateActions, InvalidOptionsNameTheField) {
   {
     CandidateOptions o = Options();
@@ -607,6 +676,17 @@ TEST(CandidateActions, InvalidOptionsNameTheField) {
       FAIL() << "expected tangled::Error";
     } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find("loop_over_end_rotations_rad"), std::string::npos) << e.what();
+    }
+  }
+  {
+    CandidateOptions o = Options();
+    o.thread_back = true;
+    o.thread_back_hold_lifts_m = {0.3};  // higher than a gripper lifts
+    try {
+      Validate(o);
+      FAIL() << "expected tangled::Error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("thread_back_hold_lifts_m"), std::string::npos) << e.what();
     }
   }
   CandidateOptions options = Options();

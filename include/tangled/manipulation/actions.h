@@ -88,6 +88,13 @@ struct Action {
   // end's first under-crossing (the loop the end passes through), carried past the end's
   // tip while the tip is held, instead of the end being drawn out under it.
   bool loop_over_end = false;
+  // A node deletion done by the end itself: the over strand of the end's first
+  // under-crossing (the loop it passes through) is lifted by the second gripper, and the
+  // end's tip is carried low to that crossing, beneath the lifted strand and on past it
+  // (via_xy_m), so that the end piece leaves the loop the way it came in. Only the free end
+  // piece is dragged: neither the knot's strands (the loop carried over the end drags them)
+  // nor the rope beyond the crossing (which a pull draws through the knot).
+  bool thread_back = false;
   // Order class of the candidate among the feasible ones (CandidateOptions::
   // loop_over_end_first): 0 first, 1 the usual, 2 last.
   int rank_class = 1;
@@ -146,6 +153,22 @@ struct CandidateOptions {
   // one as it goes, so the rope between them is never stretched, however long the end
   // piece (a pull on the end piece has to travel its whole length away from the loop).
   bool loop_over_end = true;
+  // Node deletions are also offered as the end threaded back (Action::thread_back): the
+  // over strand of the end's first under-crossing, `crossing_clearance_diameters` to either
+  // side, lifted by each of `thread_back_hold_lifts_m`; the tip (`loop_over_end_hold_diameters`
+  // from the end) carried at `thread_back_height_diameters` (at least under_pass_height_m)
+  // straight to the crossing and through it along the end piece's direction there, then
+  // on for each of `thread_back_scales` times the end piece's length, rotated by each of
+  // `thread_back_rotations_rad`. Off by default (MoveFamily "thread_back_E").
+  // With `thread_back_first` the feasible ones come before every other feasible candidate
+  // (rank_class 0, ahead of the loops carried over an end there), the end with the shorter
+  // end piece first, then best Γ.
+  bool thread_back = false;
+  bool thread_back_first = true;
+  std::vector<double> thread_back_hold_lifts_m = {0.07, 0.12};
+  double thread_back_height_diameters = 1.3;
+  std::vector<double> thread_back_scales = {0.6, 1.0};
+  std::vector<double> thread_back_rotations_rad = {-0.6, 0.0, 0.6};
   double loop_over_end_margin_m = 0.05;
   double loop_over_end_via_spacing_m = 0.03;
   // true: carry the loop along the end piece (waypoints); false: straight along the end
@@ -251,7 +274,7 @@ void Validate(const CandidateOptions& options);
 
 // The action as JSON: type, removes, end (node deletions), pick_m / hold_m (x, y, z) and
 // drop_m (x, y) in the rope's frame, pick_s_m / hold_s_m, lift_m, hold_lift_m, score,
-// chi, feasible (+ infeasible_reason), loop_over_end, via_m (when the carry has
+// chi, feasible (+ infeasible_reason), loop_over_end, thread_back, via_m (when the carry has
 // waypoints), family (MoveFamily) and description (Describe).
 nlohmann::json ActionJson(const Action& action);
 // The inverse of ActionJson for the fields it writes (rank_class and the moved interval are
@@ -262,10 +285,11 @@ Action ActionFromJson(const nlohmann::json& json, const std::string& where);
 // The family of an action, for trials and reports: "reidemeister_1", "reidemeister_2",
 // and for a node deletion at end E: "pull_E" (the end drawn out), "loop_straight_E" /
 // "loop_rotated_E" (the loop carried over the held end along the chord, or rotated),
-// "loop_along_E" (carried along the end piece itself: waypoints).
+// "loop_along_E" (carried along the end piece itself: waypoints), "thread_back_E" (the end
+// threaded back beneath its lifted loop).
 std::string MoveFamily(const Action& action);
 // The names MoveFamily gives: reidemeister_1, reidemeister_2, and pull_, loop_straight_,
-// loop_rotated_, loop_along_ with A or B.
+// loop_rotated_, loop_along_, thread_back_ with A or B.
 const std::vector<std::string>& MoveFamilyNames();
 
 // "node_deletion at end B (crossings 3)", "reidemeister_2 (crossings 2 3), held strand
