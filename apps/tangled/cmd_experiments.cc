@@ -242,7 +242,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"trust_after_untying_move", "--trust-after-untying/--always-doubt"},
     {"loop_along_end_piece", "--loop-along-end-piece"},
     {"loop_along_end_piece_min_curl", "--loop-along-min-curl"},
-    {"thread_back", "--thread-back"},
+    {"thread_back", "--thread-back/--no-thread-back"},
     {"rehearse_candidates", "--rehearse"},
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
@@ -284,6 +284,8 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   if (o.loop.candidates.loop_along_end_piece) fingerprint["loop_along_end_piece"] = true;
   if (o.loop.candidates.loop_along_end_piece && o.loop.candidates.loop_along_end_piece_min_curl > 0)
     fingerprint["loop_along_end_piece_min_curl"] = o.loop.candidates.loop_along_end_piece_min_curl;
+  // Written only when on (now the default), so that a --no-thread-back run resumes and
+  // pools with the runs from before the move.
   if (o.loop.candidates.thread_back) fingerprint["thread_back"] = true;
   if (o.loop.rehearse_candidates > 0) {
     fingerprint["rehearse_candidates"] = o.loop.rehearse_candidates;
@@ -541,7 +543,7 @@ struct TrialsCliOptions {
   double pull_factor = 1.0, lift_m = 0.05;
   bool loop_along_end_piece = false;
   double loop_along_min_curl = 0;
-  bool thread_back = false;
+  bool thread_back = true;
   bool twin = false;
   bool json = false;
 };
@@ -588,7 +590,7 @@ int RunTrials(const TrialsCliOptions& o) {
     if (f.rfind("loop_along_", 0) == 0 && !o.loop_along_end_piece)
       throw Error("--families: '" + f + "' needs --loop-along-end-piece (the family is off without it)");
     if (f.rfind("thread_back_", 0) == 0 && !o.thread_back)
-      throw Error("--families: '" + f + "' needs --thread-back (the family is off without it)");
+      throw Error("--families: '" + f + "' is off with --no-thread-back");
   }
   options.twin = o.twin;
   options.film = !o.film.empty();
@@ -756,9 +758,10 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--loop-along-min-curl", loop->candidates.loop_along_end_piece_min_curl,
                     "with --loop-along-end-piece, also on any rope at an end piece at least this many times "
                     "longer than its chord (a tip lying back by its knot; default 0: never)");
-    cmd->add_flag("--thread-back", loop->candidates.thread_back,
-                  "also offer each node deletion as the end threaded back beneath its lifted loop "
-                  "(CandidateOptions::thread_back; off by default)");
+    cmd->add_flag("--thread-back,!--no-thread-back", loop->candidates.thread_back,
+                  "(the default) also offer each node deletion as the end threaded back beneath its lifted "
+                  "loop, before every other move (CandidateOptions::thread_back); --no-thread-back: the moves "
+                  "before it");
     cmd->add_option("--rehearse", loop->rehearse_candidates,
                     "before each move, try up to N of the best feasible candidates on a simulated twin of the rope "
                     "as perceived and execute the one whose twin ended best (EpisodeOptions::rehearse_candidates; "
@@ -852,9 +855,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "loop_along_A / loop_along_B)");
     cmd->add_option("--loop-along-min-curl", o->loop_along_min_curl,
                     "with --loop-along-end-piece, also at end pieces this many times longer than their chord");
-    cmd->add_flag("--thread-back", o->thread_back,
-                  "also offer each end threaded back beneath its lifted loop (family thread_back_A / "
-                  "thread_back_B)");
+    cmd->add_flag("--thread-back,!--no-thread-back", o->thread_back,
+                  "(the default) also offer each end threaded back beneath its lifted loop (family "
+                  "thread_back_A / thread_back_B); --no-thread-back: not");
     cmd->add_flag("--twin", o->twin,
                   "also execute each trial on a twin re-laid from the true rope (as --rehearse does) and count how "
                   "often the twin foresaw the scene's outcome");

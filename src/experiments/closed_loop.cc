@@ -652,6 +652,12 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         step.pick_T = X_plan * a.pick_W;
         step.hold_T = X_plan * a.hold_W;
         step.drop_T = move.drop_xy_m;
+        if (figures) {
+          figures->via_px.clear();
+          Vec2 px;
+          for (const Vec2& v : move.via_xy_m)
+            if (sim::ProjectToPixel(rendered.camera, Vec3(v.x(), v.y(), 0), &px)) figures->via_px.push_back(px);
+        }
         step.true_pick_s_m = move.pick_s_m;
         step.true_hold_s_m = *move.hold_s_m;
         sim::Scene::MoveObserver record;

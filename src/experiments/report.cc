@@ -34,8 +34,8 @@ std::string Num(double v, int decimals = 1) {
 
 std::string Code(const std::string& gauss) { return gauss.empty() ? "(no crossing)" : gauss; }
 
-// The RGB view with the action on it: an arrow from the pick point to the drop point and
-// a square at the hold point, in the image's pixel coordinates.
+// The RGB view with the action on it: an arrow from the pick point to the drop point (along
+// the carry's waypoints) and a square at the hold point, in the image's pixel coordinates.
 std::string ActionOnImage(const std::string& image, const StepFigures& f, int width, int height) {
   std::ostringstream s;
   s << "<svg class=\"view\" viewBox=\"0 0 " << width << ' ' << height << "\" xmlns=\"http://www.w3.org/2000/svg\">"
@@ -43,9 +43,11 @@ std::string ActionOnImage(const std::string& image, const StepFigures& f, int wi
        "orient=\"auto-start-reverse\"><path d=\"M0,0 L10,5 L0,10 z\" fill=\"#ffd000\"/></marker></defs>"
     << "<image href=\"" << image << "\" width=\"" << width << "\" height=\"" << height << "\"/>";
   if (f.pick_px && f.drop_px) {
-    s << "<line x1=\"" << Num(f.pick_px->x()) << "\" y1=\"" << Num(f.pick_px->y()) << "\" x2=\""
-      << Num(f.drop_px->x()) << "\" y2=\"" << Num(f.drop_px->y())
-      << "\" stroke=\"#ffd000\" stroke-width=\"3\" marker-end=\"url(#arrow)\"/>";
+    // Along the carry's waypoints, when it has any.
+    s << "<polyline points=\"" << Num(f.pick_px->x()) << ',' << Num(f.pick_px->y());
+    for (const Vec2& v : f.via_px) s << ' ' << Num(v.x()) << ',' << Num(v.y());
+    s << ' ' << Num(f.drop_px->x()) << ',' << Num(f.drop_px->y())
+      << "\" fill=\"none\" stroke=\"#ffd000\" stroke-width=\"3\" marker-end=\"url(#arrow)\"/>";
   }
   // Labels beside their marks, on the side away from the nearer image edge; the hold's
   // on the other side of the pick's so that they do not overlap.
@@ -308,6 +310,10 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
         lo = lo.cwiseMin(p->cast<int>());
         hi = hi.cwiseMax(p->cast<int>());
       }
+    for (const Vec2& v : f.via_px) {
+      lo = lo.cwiseMin(v.cast<int>());
+      hi = hi.cwiseMax(v.cast<int>());
+    }
     lo = (lo.array() - 30).max(0).matrix();
     hi = (hi.array() + 30).min(Eigen::Array2i(f.rgb.width - 1, f.rgb.height - 1)).matrix();
     const io::RgbImage rgb = Crop(f.rgb, lo, hi);
@@ -316,11 +322,12 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
     StepFigures shifted = f;  // the action's pixels in the cropped view
     for (auto* p : {&shifted.pick_px, &shifted.drop_px, &shifted.hold_px})
       if (*p) **p -= lo.cast<double>();
+    for (Vec2& v : shifted.via_px) v -= lo.cast<double>();
     WriteFileAtomically(folder / (stem + "_inferred.svg"), f.inferred_svg);
     WriteFileAtomically(folder / (stem + "_truth.svg"), f.truth_svg);
     html << "<div class=\"grid\">"
          << "<figure>" << ActionOnImage(stem + "_rgb.png", shifted, rgb.width, rgb.height)
-         << "<figcaption>RGB view" << (s.action ? "; the action: pick (circle) dragged to drop (arrow), hold (square)" : "")
+         << "<figcaption>RGB view" << (s.action ? "; the action: pick (circle) carried to drop (arrow, along its path), hold (square)" : "")
          << "</figcaption></figure>"
          << "<figure><img src=\"" << stem << "_depth.png\" alt=\"depth\"><figcaption>depth: height above the table "
             "(blue = table, yellow = highest; grey = no reading)</figcaption></figure>"

@@ -293,6 +293,9 @@ class CandidateBuilder {
     if (site.pick_s < 0 || site.pick_s > length || sign * (under.s_under_m - site.pick_s) < clear_m_) return;
     site.via_xy = {under.p_xy_m - through * clear_m_, under.p_xy_m + through * clear_m_};
     site.base_xy = site.via_xy.back();
+    // At scale 1 the tip goes 4.5 d farther than the end piece reaches (1.5 d of it is
+    // behind the pick, and the carry starts 3 d past the crossing): it also draws that much
+    // of the rope beyond the crossing back through it. Measured so (docs/EXPERIMENTS.md).
     site.offset_xy = through * end_piece;
     site.scales = options_.thread_back_scales;
     site.rotations_rad = options_.thread_back_rotations_rad;
@@ -301,10 +304,10 @@ class CandidateBuilder {
     site.moved_end = end == 'A' ? under.s_under_m : length;
     site.carry_height_m = std::max(options_.under_pass_height_m, options_.thread_back_height_diameters * d_);
     site.rank_class = options_.thread_back_first ? 0 : 1;
-    for (double lift : options_.thread_back_hold_lifts_m) {
-      AddHold(under.s_over_m - clear_m_, &site, lift);
-      AddHold(under.s_over_m + clear_m_, &site, lift);
-    }
+    // (Not a strand of the end piece itself: a twist loop at the end is its own loop.)
+    for (double lift : options_.thread_back_hold_lifts_m)
+      for (double s : {under.s_over_m - clear_m_, under.s_over_m + clear_m_})
+        if (s < site.moved_begin || s > site.moved_end) AddHold(s, &site, lift);
     if (!site.holds.empty()) sites->push_back(site);
   }
 
@@ -619,6 +622,11 @@ void Validate(const CandidateOptions& o) {
     throw Error("CandidateOptions::thread_back_hold_lifts_m is empty; give at least one");
   if (!(o.thread_back_height_diameters > 0 && o.thread_back_height_diameters <= 10))
     fail("thread_back_height_diameters", o.thread_back_height_diameters, "in (0, 10]");
+  // The tip passes beneath the lifted strand.
+  const double tip_height = std::max(o.under_pass_height_m, o.thread_back_height_diameters * o.rope_diameter_m);
+  for (double lift : o.thread_back_hold_lifts_m)
+    if (o.thread_back && !(tip_height < lift))
+      fail("thread_back_hold_lifts_m[]", lift, "above the tip's carry height " + std::to_string(tip_height) + " m");
   for (double s : o.thread_back_scales)
     if (!(s > 0 && s <= 3)) fail("thread_back_scales[]", s, "in (0, 3]");
   if (o.thread_back && o.thread_back_scales.empty())

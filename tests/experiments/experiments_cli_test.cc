@@ -103,7 +103,7 @@ TEST(ActionTrialsCli, BadFamiliesAndFilmOptionsAreRefusedUpFront) {
   for (const Case& c : {Case{"--families pull_C", "'pull_C' is not a move family"},
                         Case{"--families pull_A,pull_A", "'pull_A' is named twice"},
                         Case{"--families loop_along_B", "needs --loop-along-end-piece"},
-                        Case{"--families thread_back_A", "needs --thread-back"},
+                        Case{"--no-thread-back --families thread_back_A", "is off with --no-thread-back"},
                         Case{"--film " + (dir / "f").string() + " --film-every 0", "--film-every"},
                         Case{"--film " + (dir / "file.txt" / "f").string(), "film folder"}}) {
     if (c.message == "film folder") WriteFileAtomically(dir / "file.txt", "not a folder");

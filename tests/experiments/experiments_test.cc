@@ -7,6 +7,7 @@
 #include <tuple>
 
 #include "tangled/core/error.h"
+#include "tangled/core/polyline.h"
 #include "tangled/experiments/closed_loop.h"
 #include "tangled/experiments/table3.h"
 #include "tangled/knot/rope.h"
@@ -30,9 +31,10 @@ sim::SceneTruth TruthOf(const Polyline3& rope) {
 // The candidates planned on a scene's truth within the part of the table its camera sees,
 // as the loop's PlanOnTruth takes it.
 std::vector<Action> TruthCandidates(const sim::Scene& scene, const sim::RenderedFrame& frame,
-                                    const sim::SceneTruth& truth) {
+                                    const sim::SceneTruth& truth, bool thread_back = true) {
   manipulation::CandidateOptions o;
   o.rope_diameter_m = scene.rope().diameter_m;
+  o.thread_back = thread_back;
   EXPECT_TRUE(TableWorkspace(frame.cloud, Eigen::Isometry3d(frame.camera.X_WC), 1.0, 0.03, &o.workspace_min_m,
                              &o.workspace_max_m));
   return manipulation::CandidateActions(truth.centerline_W, truth.knot, {}, o);
@@ -85,7 +87,8 @@ TEST(JudgeMove, WrongCrossingsAndWrongPickPointsAreNamed) {
   const Polyline3 rope = test_ropes::OverhandRope();
   const sim::SceneTruth truth = TruthOf(rope);
   auto actions = manipulation::CandidateActions(rope, truth.knot, {}, Options());
-  auto it = std::find_if(actions.begin(), actions.end(), [](const Action& a) { return a.end == 'A'; });
+  auto it = std::find_if(actions.begin(), actions.end(),
+                         [](const Action& a) { return a.end == 'A' && !a.thread_back && !a.loop_over_end; });
   ASSERT_NE(it, actions.end());
   // A perception that puts the crossings 10 cm off: none of them is a true one.
   const Eigen::Isometry3d shifted(Eigen::Translation3d(0.1, 0, 0));
@@ -103,7 +106,7 @@ TEST(JudgeMove, WrongCrossingsAndWrongPickPointsAreNamed) {
   auto thread = std::find_if(threads.begin(), threads.end(), [](const Action& a) { return a.thread_back && a.end == 'A'; });
   ASSERT_NE(thread, threads.end());
   Action beyond = *thread;
-  beyond.pick_W = rope.back();
+  beyond.pick_W = PointAtArcLength(rope, it->pick_s_m);  // where the pull picks: past the crossing
   EXPECT_EQ(JudgeMove(beyond, truth.knot, Eigen::Isometry3d::Identity(), truth, 0.024), "the pick point is not on the end piece");
   // An RI claimed on a crossing of the overhand (which has no loop of one crossing).
   Action loop = *it;
@@ -235,12 +238,14 @@ TEST(EpisodeJson, ReadsBackWhatItWrites) {
   e.steps[1].true_untangled = knot::Verdict::kYes;
   e.steps[1].decision = "confirm untangled";
   Action& a = *e.steps[0].action;
-  a.type = MoveType::kReidemeisterII;
   a.removes = {2, 3};
   a.pick_W = Vec3(0.1, -0.2, 0.01);
   a.drop_xy_m = Vec2(0.3, 0.4);
   a.via_xy_m = {Vec2(0.2, 0.1)};
   a.chi[2] = 0.75;
+  a.type = MoveType::kNodeDeletion;  // the end threaded back beneath its loop
+  a.end = 'A';
+  a.thread_back = true;
   Action& b = *e.steps[1].action;
   b.end = 'B';
   b.loop_over_end = true;
@@ -260,6 +265,9 @@ TEST(EpisodeJson, ReadsBackWhatItWrites) {
   ASSERT_TRUE(read.steps[0].action.has_value());
   EXPECT_EQ(read.steps[0].action->via_xy_m.size(), 1u);
   EXPECT_EQ(read.steps[1].action->end, 'B');
+  EXPECT_TRUE(read.steps[0].action->thread_back);
+  EXPECT_FALSE(read.steps[1].action->thread_back);
+  EXPECT_EQ(manipulation::MoveFamily(*read.steps[0].action), "thread_back_A");
   EXPECT_EQ(read.steps[0].rehearsal.choice, 2);
   EXPECT_EQ(read.steps[0].rehearsal.predicted_optimal_moves, 1);
   EXPECT_EQ(read.steps[1].rehearsal.note, e.steps[1].rehearsal.note);
@@ -282,6 +290,9 @@ TEST(EpisodeJson, ReadsBackWhatItWrites) {
   EXPECT_THROW(EpisodeFromJson(broken, "x"), Error);
   broken = written;
   broken["steps"][0]["action"]["type"] = "pull";
+  EXPECT_THROW(EpisodeFromJson(broken, "x"), Error);
+  broken = written;
+  broken["steps"][0]["action"]["loop_over_end"] = true;  // and thread_back: not both
   EXPECT_THROW(EpisodeFromJson(broken, "x"), Error);
   EXPECT_THROW(EpisodeFromJson(nlohmann::json::array(), "x"), Error);
 }
@@ -342,9 +353,10 @@ TEST(ClosedLoop, OraclePerceptionPlansOnTheTruthAndNeverStopsWrongly) {
 }
 
 // Loose overhands, planned on the truth and executed in the simulator, with the loop
-// carried over the held end tried first (CandidateOptions::loop_over_end): most come
-// undone within two moves (dev seed 777: 5 of 5 loose overhands in two moves, 4 of 5
-// with the pulls alone). Scenes of a seed no development looked at.
+// carried over the held end tried first (CandidateOptions::loop_over_end; the end threaded
+// back, which would come before it, off): most come undone within two moves (dev seed
+// 777: 5 of 5 loose overhands in two moves, 4 of 5 with the pulls alone). Scenes of a seed
+// no development looked at.
 TEST(ClosedLoop, LoopCarriedOverTheEndUntiesMostLooseOverhands) {
   int untangled = 0, loop_moves = 0;
 #ifdef __SANITIZE_ADDRESS__
@@ -366,7 +378,7 @@ TEST(ClosedLoop, LoopCarriedOverTheEndUntiesMostLooseOverhands) {
       const sim::SceneTruth truth = scene.Truth();
       if (truth.knot.untangled_rigorous == knot::Verdict::kYes) break;
       bool executed = false;
-      for (const Action& a : TruthCandidates(scene, frame, truth)) {
+      for (const Action& a : TruthCandidates(scene, frame, truth, /*thread_back=*/false)) {
         if (!a.feasible) break;
         const sim::ActionOutcome out = scene.Execute(SimAction(a));
         if (out.status == sim::ActionStatus::kRefused) continue;

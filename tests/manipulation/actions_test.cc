@@ -42,9 +42,12 @@ Polyline3 ApplyRoughly(const Polyline3& rope, const Action& a) {
   return out;
 }
 
+// The moves before the end threaded back, whose rules most tests here are about
+// (ThreadBackCarriesTheTipBeneathTheLiftedLoop and the random ropes turn it on).
 CandidateOptions Options() {
   CandidateOptions options;
   options.rope_diameter_m = kDiameter;
+  options.thread_back = false;
   return options;
 }
 
@@ -545,7 +548,8 @@ TEST(CandidateActions, RandomRopesGiveSortedFeasibleActionsThatRespectTheLimits)
   // its drop in the workspace and the grippers no farther apart than the rope allows.
   std::mt19937 rng(424242);
   std::uniform_real_distribution<double> turn(-0.9, 0.9), height(kLow, kHigh);
-  const CandidateOptions options = Options();
+  CandidateOptions options = Options();
+  options.thread_back = true;
   int with_actions = 0, with_crossings = 0;
   for (int trial = 0; trial < 40; ++trial) {
     Polyline3 rope = {{-0.1, 0, kLow}};
@@ -565,13 +569,23 @@ TEST(CandidateActions, RandomRopesGiveSortedFeasibleActionsThatRespectTheLimits)
       ASSERT_TRUE(std::isfinite(a.score));
       // Within an order class best Γ first; in the first class the loops carried straight
       // (CandidateOptions::loop_over_end_straight_first) before the rotated ones.
+      // The ends threaded back before them, the shorter end piece first.
       auto straight = [](const Action& x) { return x.rank_class == 0 && x.loop_over_end && x.drop_rotation_rad == 0; };
+      auto threaded = [](const Action& x) { return x.rank_class == 0 && x.thread_back; };
+      auto piece = [](const Action& x) { return x.moved_end_s_m - x.moved_begin_s_m; };
       if (i > 0 && actions[i - 1].feasible == a.feasible &&
-          (!a.feasible || (actions[i - 1].rank_class == a.rank_class && straight(actions[i - 1]) == straight(a)))) {
+          (!a.feasible || (actions[i - 1].rank_class == a.rank_class && straight(actions[i - 1]) == straight(a) &&
+                           threaded(actions[i - 1]) == threaded(a) && (!threaded(a) || piece(actions[i - 1]) == piece(a))))) {
         EXPECT_GE(actions[i - 1].score, a.score);
       }
       if (i > 0 && a.feasible && actions[i - 1].rank_class == a.rank_class) {
-        EXPECT_TRUE(straight(actions[i - 1]) || !straight(a));
+        EXPECT_TRUE(threaded(actions[i - 1]) || !threaded(a));
+        if (threaded(a) && threaded(actions[i - 1])) {
+          EXPECT_LE(piece(actions[i - 1]), piece(a));
+        }
+        if (!threaded(a) && !threaded(actions[i - 1])) {
+          EXPECT_TRUE(straight(actions[i - 1]) || !straight(a));
+        }
       }
       if (i > 0) {
         EXPECT_TRUE(actions[i - 1].feasible || !a.feasible);
@@ -591,19 +605,21 @@ TEST(CandidateActions, RandomRopesGiveSortedFeasibleActionsThatRespectTheLimits)
   EXPECT_GE(with_crossings, 5);
 }
 
-// CandidateOptions::thread_back (off by default) adds, at each end with an under-crossing,
+// CandidateOptions::thread_back (on by default) adds, at each end with an under-crossing,
 // the end threaded back beneath its lifted loop: the tip picked, the over strand of the
 // end's first under-crossing held lifted on either side of it, the carry low, through the
 // crossing along the end piece's direction there and on into the knot; it removes what
-// the pull at that end removes. Nothing of the kind with the option off.
+// the pull at that end removes, and comes first. Nothing of the kind with the option off.
 TEST(CandidateActions, ThreadBackCarriesTheTipBeneathTheLiftedLoop) {
   CandidateOptions on = Options();
-  on.thread_back = true;
+  on.thread_back = CandidateOptions().thread_back;  // on by default
+  ASSERT_TRUE(on.thread_back);
+  const CandidateOptions off = Options();
   for (int id : {1, 2, 8}) {
     const auto [rope, summary] = ConfigurationRope(id, 3);
     SCOPED_TRACE("configuration " + std::to_string(id) + ": " + summary.knot);
     const double length = PolylineLength(rope);
-    for (const Action& a : CandidateActions(rope, summary, {}, Options())) EXPECT_FALSE(a.thread_back);
+    for (const Action& a : CandidateActions(rope, summary, {}, off)) EXPECT_FALSE(a.thread_back);
     const std::vector<Action> actions = CandidateActions(rope, summary, {}, on);
     std::map<char, std::vector<int>> pull_removes;
     for (const Action& a : actions)
@@ -628,13 +644,17 @@ TEST(CandidateActions, ThreadBackCarriesTheTipBeneathTheLiftedLoop) {
       // Through the crossing, along the end piece's direction there, and on.
       ASSERT_EQ(a.via_xy_m.size(), 2u);
       const Vec2 through = (a.via_xy_m[1] - a.via_xy_m[0]).normalized();
+      // ... the way the rope runs from the end piece into the knot there.
+      const Vec2 into = PointAtArcLength(rope, under->s_under_m + sign * kDiameter).head<2>() -
+                        PointAtArcLength(rope, under->s_under_m - sign * kDiameter).head<2>();
+      EXPECT_GT(through.dot(into.normalized()), 0.8);
       EXPECT_NEAR(((a.via_xy_m[0] + a.via_xy_m[1]) / 2 - under->p_xy_m).norm(), 0.0, 1e-9);
       EXPECT_GT((a.drop_xy_m - a.via_xy_m[1]).normalized().dot(through), std::cos(0.61));
     }
-    EXPECT_EQ(ends, (std::set<char>{'A', 'B'}));
+    // Not at configuration 2's end A: the loop it passes through is its own twist loop,
+    // part of the end piece that would be dragged.
+    EXPECT_EQ(ends, (id == 2 ? std::set<char>{'B'} : std::set<char>{'A', 'B'}));
     // Offered first, at the end with the shorter end piece when one of its is feasible.
-    // (Configuration 2's shorter end is its twist loop's: the strand to hold is the end
-    // piece's own loop, too little rope from the tip to lift it by.)
     std::map<char, double> end_piece;
     for (const Action& a : actions)
       if (a.thread_back) end_piece[a.end] = a.moved_end_s_m - a.moved_begin_s_m;

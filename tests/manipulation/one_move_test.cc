@@ -12,6 +12,7 @@
 #include "tangled/core/error.h"
 #include "tangled/experiments/action_trials.h"
 #include "tangled/experiments/closed_loop.h"
+#include "tangled/knot/knot_table.h"
 #include "tangled/manipulation/actions.h"
 #include "tangled/sim/scene.h"
 
@@ -21,12 +22,14 @@ namespace {
 struct FirstMove {
   bool executed = false;
   bool loop_over_end = false;
+  bool thread_back = false;
   bool untangled = false;
+  std::string knot_before, knot_after;
 };
 
 // The loop's first move on the truth: the best-ranked feasible candidate the simulator
 // accepts (the candidates' workspace is the table the camera sees, as the loop's).
-FirstMove RunFirstMove(sim::RopeType rope, int configuration, std::uint64_t seed) {
+FirstMove RunFirstMove(sim::RopeType rope, int configuration, std::uint64_t seed, bool thread_back) {
   sim::SceneSpec spec;
   spec.rope = rope;
   spec.configuration = configuration;
@@ -36,6 +39,7 @@ FirstMove RunFirstMove(sim::RopeType rope, int configuration, std::uint64_t seed
   const sim::SceneTruth truth = scene.Truth();
   CandidateOptions o;
   o.rope_diameter_m = scene.rope().diameter_m;
+  o.thread_back = thread_back;
   EXPECT_TRUE(experiments::TableWorkspace(frame.cloud, Eigen::Isometry3d(frame.camera.X_WC), 1.0, 0.03,
                                           &o.workspace_min_m, &o.workspace_max_m));
   FirstMove result;
@@ -44,15 +48,20 @@ FirstMove RunFirstMove(sim::RopeType rope, int configuration, std::uint64_t seed
     if (scene.Execute(experiments::SimAction(a)).status == sim::ActionStatus::kRefused) continue;
     result.executed = true;
     result.loop_over_end = a.loop_over_end;
+    result.thread_back = a.thread_back;
     break;
   }
-  result.untangled = scene.Truth().knot.untangled_rigorous == knot::Verdict::kYes;
+  const sim::SceneTruth after = scene.Truth();
+  result.untangled = after.knot.untangled_rigorous == knot::Verdict::kYes;
+  result.knot_before = truth.knot.knot;
+  result.knot_after = after.knot.knot;
   return result;
 }
 
 // Dev seeds 723, 735 and 747 (configurations 1-3, five ropes each): the first move untied
 // 0 of 45 overhands with the best-Γ carry first (rotated ±0.3 rad off the chord), 39 of 45
-// with the straight carry first. Here scenes of a seed no development looked at.
+// with the straight carry first. Here scenes of a seed no development looked at, with the
+// moves before the end threaded back (CandidateOptions::thread_back off).
 TEST(ManipulationOneMove, LoopCarriedStraightOverTheLongEndUntiesMostOverhands) {
 #ifdef __SANITIZE_ADDRESS__
   // The simulator runs ~5x slower under the sanitizers.
@@ -64,13 +73,43 @@ TEST(ManipulationOneMove, LoopCarriedStraightOverTheLongEndUntiesMostOverhands) 
   const int need = static_cast<int>(scenes.size()) - 1;  // most: all but one
   int untangled = 0, loops = 0;
   for (const auto& [rope, configuration] : scenes) {
-    const FirstMove m = RunFirstMove(rope, configuration, 4646);
+    const FirstMove m = RunFirstMove(rope, configuration, 4646, false);
     EXPECT_TRUE(m.executed);
     loops += m.loop_over_end;
     untangled += m.untangled;
   }
   EXPECT_EQ(loops, static_cast<int>(scenes.size()));
   EXPECT_GE(untangled, need) << "of " << scenes.size() << " overhands untied by the first move";
+}
+
+// With the end threaded back (on by default, first): dev seed 905's one-move trials untied
+// the overhand at its short end 21 times in 29 and took the knot at end A off a two-knot
+// rope 52 times in 56. Here scenes of a seed no development looked at: most overhands
+// untied, and a granny and a square left with one knot, by the first move.
+TEST(ManipulationOneMove, TheEndThreadedBackFirstUntiesOverhandsAndTakesAKnotOffTwoKnotRopes) {
+#ifdef __SANITIZE_ADDRESS__
+  const std::vector<std::pair<sim::RopeType, int>> overhands = {{sim::RopeType::kNylon, 1}};
+  const std::vector<std::pair<sim::RopeType, int>> two_knots = {{sim::RopeType::kPoly, 8}};
+#else
+  const std::vector<std::pair<sim::RopeType, int>> overhands = {{sim::RopeType::kNylon, 1}, {sim::RopeType::kPoly, 1}};
+  const std::vector<std::pair<sim::RopeType, int>> two_knots = {{sim::RopeType::kPoly, 8}, {sim::RopeType::kNylon, 9}};
+#endif
+  int untied = 0;
+  for (const auto& [rope, configuration] : overhands) {
+    const FirstMove m = RunFirstMove(rope, configuration, 4747, true);
+    EXPECT_TRUE(m.executed && m.thread_back);
+    untied += m.untangled;
+  }
+  EXPECT_GE(untied, static_cast<int>(overhands.size()) - 1) << "of " << overhands.size() << " overhands";
+  int factor_off = 0;
+  for (const auto& [rope, configuration] : two_knots) {
+    const FirstMove m = RunFirstMove(rope, configuration, 4747, true);
+    EXPECT_TRUE(m.executed && m.thread_back);
+    const auto before = knot::PrimeFactors(m.knot_before), after = knot::PrimeFactors(m.knot_after);
+    ASSERT_TRUE(before.has_value()) << m.knot_before;
+    factor_off += after.has_value() && after->size() + 1 == before->size();
+  }
+  EXPECT_GE(factor_off, static_cast<int>(two_knots.size()) - 1) << "of " << two_knots.size() << " two-knot ropes";
 }
 
 // A trial's JSON names the move family it executed (which end, the loop carried over it or

@@ -178,6 +178,8 @@ struct StepFigures {
   std::string truth_svg;     // sim::Scene::TopViewSvg of the truth before the move
   // The chosen action in the image (pixels of the depth image), when there is one.
   std::optional<Vec2> pick_px, drop_px, hold_px;
+  // The carry's waypoints between pick and drop (pixels), when it has any.
+  std::vector<Vec2> via_px;
   // The image box the rope covers (pixels, inclusive), for cropping the views.
   Eigen::Vector2i rope_min_px = Eigen::Vector2i::Zero(), rope_max_px = Eigen::Vector2i::Zero();
   // The executed move as it happened: the true rope and the grippers (simulator's table

@@ -96,13 +96,14 @@ struct Action {
   // nor the rope beyond the crossing (which a pull draws through the knot).
   bool thread_back = false;
   // Order class of the candidate among the feasible ones (CandidateOptions::
-  // loop_over_end_first): 0 first, 1 the usual, 2 last.
+  // loop_over_end_first, thread_back_first): 0 first, 1 the usual, 2 last.
   int rank_class = 1;
   // Rotation of the drop offset from the move's natural direction (radians; 0 for a
   // loop carried straight along the end piece's chord).
   double drop_rotation_rad = 0;
   // Waypoints of the carry between pick and drop (table plane; empty: straight): a loop
-  // carried over the end follows the end piece to its tip.
+  // carried over the end follows the end piece to its tip; the end threaded back passes
+  // through its crossing.
   std::vector<Vec2> via_xy_m;
   // The arc-length interval [begin, end] of the rope the move displaces.
   double moved_begin_s_m = 0, moved_end_s_m = 0;
@@ -159,11 +160,16 @@ struct CandidateOptions {
   // from the end) carried at `thread_back_height_diameters` (at least under_pass_height_m)
   // straight to the crossing and through it along the end piece's direction there, then
   // on for each of `thread_back_scales` times the end piece's length, rotated by each of
-  // `thread_back_rotations_rad`. Off by default (MoveFamily "thread_back_E").
-  // With `thread_back_first` the feasible ones come before every other feasible candidate
-  // (rank_class 0, ahead of the loops carried over an end there), the end with the shorter
-  // end piece first, then best Γ.
-  bool thread_back = false;
+  // `thread_back_rotations_rad` (MoveFamily "thread_back_E"). Only the free end piece is
+  // dragged. With `thread_back_first` the feasible ones come before every other feasible
+  // candidate (rank_class 0, ahead of the loops carried over an end there), the end with
+  // the shorter end piece first, then best Γ. On by default: in one-move trials on dev seed
+  // 905 it took the knot off a two-knot rope at end A 52 times in 56 (the best earlier
+  // family 8 in 35) and untied the overhand at its short end 21 times in 29; over perceived
+  // episodes dev seed 907 went 26 -> 35 of 50 and fresh seed 9750 29 -> 36 (configurations
+  // 7-10 0 -> 14 of 40 over the two; docs/EXPERIMENTS.md, "The end threaded back"). At scale
+  // 1 the tip is carried 4.5 d farther than the end piece reaches, as measured.
+  bool thread_back = true;
   bool thread_back_first = true;
   std::vector<double> thread_back_hold_lifts_m = {0.07, 0.12};
   double thread_back_height_diameters = 1.3;
@@ -300,7 +306,8 @@ std::string Describe(const Action& action);
 // strand) and a node deletion at each end that has an under-crossing, each with its
 // candidate drops and holds, featurised, scored with `model`, feasibility checked, sorted
 // best first (feasible ones before infeasible ones, the feasible ones by rank_class, then
-// Γ). Empty when the rope has no crossing.
+// Γ; in class 0 the ends threaded back first, the shorter end piece first, then the loops
+// carried straight). Empty when the rope has no crossing.
 // Throws tangled::Error for a rope of fewer than 2 points or invalid options.
 std::vector<Action> CandidateActions(const Polyline3& rope_W, const knot::RopeKnotSummary& summary,
                                      const ActionModel& model = {},
