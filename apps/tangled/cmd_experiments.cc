@@ -58,6 +58,7 @@ struct PlanCliOptions {
   bool json = false;
   int runners_up = 3;
   std::uint32_t seed = 1;
+  bool thread_back = manipulation::CandidateOptions{}.thread_back;
 };
 
 int RunPlan(const PlanCliOptions& o) {
@@ -69,8 +70,9 @@ int RunPlan(const PlanCliOptions& o) {
   infer.perception.table.seed = o.seed;
   const inference::InferResult r = inference::InferRope(cloud, models.inference, infer);
   if (!r.ok()) throw Error(o.cloud + ": cannot plan, perception failed (" + perception::ToString(r.perception.status) + ")");
-  const std::vector<manipulation::Action> actions =
-      experiments::PlanActions(r, cloud, models.actions, manipulation::CandidateOptions{});
+  manipulation::CandidateOptions candidates;
+  candidates.thread_back = o.thread_back;
+  const std::vector<manipulation::Action> actions = experiments::PlanActions(r, cloud, models.actions, candidates);
   const bool has_action = !actions.empty() && actions.front().feasible;
   if (o.json) {
     nlohmann::json runners = nlohmann::json::array();
@@ -100,9 +102,12 @@ int RunPlan(const PlanCliOptions& o) {
   } else {
     const manipulation::Action& a = actions.front();
     out << "action:     " << manipulation::Describe(a) << ", score " << a.score << "\n"
-        << "  pick:     " << Point(a.pick_W) << " m (table frame)\n"
-        << "  drop:     " << Point(Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)) << " m\n"
-        << "  hold:     " << Point(a.hold_W) << " m\n";
+        << "  pick:     " << Point(a.pick_W) << " m (table frame)\n";
+    for (const Vec2& v : a.via_xy_m) out << "  via:      " << Point(Vec3(v.x(), v.y(), 0)) << " m (the carry passes here)\n";
+    out << "  drop:     " << Point(Vec3(a.drop_xy_m.x(), a.drop_xy_m.y(), 0)) << " m\n"
+        << "  hold:     " << Point(a.hold_W) << " m";
+    if (a.hold_lift_m > 0) out << ", lifted " << a.hold_lift_m << " m";
+    out << "\n";
     for (std::size_t i = 1; i < actions.size() && static_cast<int>(i) <= o.runners_up; ++i)
       out << "runner-up:  " << manipulation::Describe(actions[i]) << ", score " << actions[i].score
           << (actions[i].feasible ? "" : " (infeasible: " + actions[i].infeasible_reason + ")") << "\n";
@@ -740,6 +745,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
     cmd->add_option("--runners-up", o->runners_up, "how many next-best candidates to list (default 3)");
     cmd->add_option("--seed", o->seed, "seed of the inference's random choices");
+    cmd->add_flag("--thread-back,!--no-thread-back", o->thread_back,
+                  "(the default) also offer each end threaded back beneath its lifted loop, first; "
+                  "--no-thread-back: the moves before it");
     cmd->add_flag("--json", o->json, "print one JSON object");
     cmd->callback([o, &action] { action = [o] { return RunPlan(*o); }; });
   }

@@ -642,6 +642,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           std::rotate(candidates.begin(), chosen, chosen + 1);
         }
       }
+      std::vector<Vec2> via_T;  // the carry's waypoints of the move made, for the report
       for (std::size_t i = 0; i < candidates.size(); ++i) {
         const manipulation::Action& a = candidates[i];
         if (!a.feasible) break;
@@ -652,12 +653,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         step.pick_T = X_plan * a.pick_W;
         step.hold_T = X_plan * a.hold_W;
         step.drop_T = move.drop_xy_m;
-        if (figures) {
-          figures->via_px.clear();
-          Vec2 px;
-          for (const Vec2& v : move.via_xy_m)
-            if (sim::ProjectToPixel(rendered.camera, Vec3(v.x(), v.y(), 0), &px)) figures->via_px.push_back(px);
-        }
+        via_T = move.via_xy_m;
         step.true_pick_s_m = move.pick_s_m;
         step.true_hold_s_m = *move.hold_s_m;
         sim::Scene::MoveObserver record;
@@ -749,6 +745,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         if (sim::ProjectToPixel(rendered.camera, Vec3(step.drop_T.x(), step.drop_T.y(), 0), &px))
           figures->drop_px = px;
         if (sim::ProjectToPixel(rendered.camera, step.hold_T, &px)) figures->hold_px = px;
+        for (const Vec2& v : via_T)
+          if (sim::ProjectToPixel(rendered.camera, Vec3(v.x(), v.y(), 0), &px)) figures->via_px.push_back(px);
       }
       push("move");
     }

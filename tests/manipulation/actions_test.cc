@@ -658,7 +658,8 @@ TEST(CandidateActions, ThreadBackCarriesTheTipBeneathTheLiftedLoop) {
     std::map<char, double> end_piece;
     for (const Action& a : actions)
       if (a.thread_back) end_piece[a.end] = a.moved_end_s_m - a.moved_begin_s_m;
-    const char shorter = end_piece['A'] < end_piece['B'] ? 'A' : 'B';
+    ASSERT_TRUE(end_piece.count('B'));
+    const char shorter = end_piece.count('A') && end_piece['A'] < end_piece['B'] ? 'A' : 'B';
     auto feasible_at = [&](char end) {
       return std::any_of(actions.begin(), actions.end(),
                          [&](const Action& a) { return a.feasible && a.thread_back && a.end == end; });

@@ -84,8 +84,10 @@ TEST(ManipulationOneMove, LoopCarriedStraightOverTheLongEndUntiesMostOverhands) 
 
 // With the end threaded back (on by default, first): dev seed 905's one-move trials untied
 // the overhand at its short end 21 times in 29 and took the knot at end A off a two-knot
-// rope 52 times in 56. Here scenes of a seed no development looked at: most overhands
-// untied, and a granny and a square left with one knot, by the first move.
+// rope 52 times in 56. Here scenes of a seed no development looked at: the first move is
+// a thread-back, and it unties at least one of two overhands and leaves at least one of a
+// granny and a square with a single knot (all four did when this was written; under the
+// sanitizers, one scene each and only that the move is made: the simulator is ~5x slower).
 TEST(ManipulationOneMove, TheEndThreadedBackFirstUntiesOverhandsAndTakesAKnotOffTwoKnotRopes) {
 #ifdef __SANITIZE_ADDRESS__
   const std::vector<std::pair<sim::RopeType, int>> overhands = {{sim::RopeType::kNylon, 1}};
@@ -101,6 +103,7 @@ TEST(ManipulationOneMove, TheEndThreadedBackFirstUntiesOverhandsAndTakesAKnotOff
     untied += m.untangled;
   }
   EXPECT_GE(untied, static_cast<int>(overhands.size()) - 1) << "of " << overhands.size() << " overhands";
+  // (under the sanitizers size() - 1 is 0: the outcome is checked in the plain build)
   int factor_off = 0;
   for (const auto& [rope, configuration] : two_knots) {
     const FirstMove m = RunFirstMove(rope, configuration, 4747, true);
