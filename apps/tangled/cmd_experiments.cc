@@ -248,6 +248,8 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"loop_along_end_piece", "--loop-along-end-piece"},
     {"loop_along_end_piece_min_curl", "--loop-along-min-curl"},
     {"thread_back", "--thread-back/--no-thread-back"},
+    {"thread_back_chi5_laid", "--thread-back-chi5-laid"},
+    {"thread_back_sized_carry", "--thread-back-sized-carry"},
     {"rehearse_candidates", "--rehearse"},
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
@@ -292,6 +294,8 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   // Written only when on (now the default), so that a --no-thread-back run resumes and
   // pools with the runs from before the move.
   if (o.loop.candidates.thread_back) fingerprint["thread_back"] = true;
+  if (o.loop.candidates.thread_back_chi5_laid) fingerprint["thread_back_chi5_laid"] = true;
+  if (o.loop.candidates.thread_back_sized_carry) fingerprint["thread_back_sized_carry"] = true;
   if (o.loop.rehearse_candidates > 0) {
     fingerprint["rehearse_candidates"] = o.loop.rehearse_candidates;
     fingerprint["rehearse_per_family"] = o.loop.rehearse_per_family;
@@ -548,7 +552,8 @@ struct TrialsCliOptions {
   double pull_factor = 1.0, lift_m = 0.05;
   bool loop_along_end_piece = false;
   double loop_along_min_curl = 0;
-  bool thread_back = true;
+  bool thread_back = manipulation::CandidateOptions{}.thread_back;
+  bool thread_back_sized_carry = manipulation::CandidateOptions{}.thread_back_sized_carry;
   bool twin = false;
   bool json = false;
 };
@@ -608,6 +613,7 @@ int RunTrials(const TrialsCliOptions& o) {
   options.candidates.loop_along_end_piece = o.loop_along_end_piece;
   options.candidates.loop_along_end_piece_min_curl = o.loop_along_min_curl;
   options.candidates.thread_back = o.thread_back;
+  options.candidates.thread_back_sized_carry = o.thread_back_sized_carry;
   manipulation::Validate(options.candidates);
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   std::vector<std::vector<experiments::ActionTrial>> trials(cells.size());
@@ -770,6 +776,14 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "(the default) also offer each node deletion as the end threaded back beneath its lifted "
                   "loop, before every other move (CandidateOptions::thread_back); --no-thread-back: the moves "
                   "before it");
+    cmd->add_flag("--thread-back-chi5-laid", loop->candidates.thread_back_chi5_laid,
+                  "score the end threaded back by the rope it would be laid across (chi5 from the carry's last "
+                  "waypoint to the drop) instead of the straight pick-drop line "
+                  "(CandidateOptions::thread_back_chi5_laid; off by default)");
+    cmd->add_flag("--thread-back-sized-carry", loop->candidates.thread_back_sized_carry,
+                  "carry the end threaded back only as far as its end piece reaches (scale 1: the rope at the "
+                  "crossing stays put) instead of the end piece's whole length past the crossing "
+                  "(CandidateOptions::thread_back_sized_carry; off by default)");
     cmd->add_option("--rehearse", loop->rehearse_candidates,
                     "before each move, try up to N of the best feasible candidates on a simulated twin of the rope "
                     "as perceived and execute the one whose twin ended best (EpisodeOptions::rehearse_candidates; "
@@ -866,6 +880,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--thread-back,!--no-thread-back", o->thread_back,
                   "(the default) also offer each end threaded back beneath its lifted loop (family "
                   "thread_back_A / thread_back_B); --no-thread-back: not");
+    cmd->add_flag("--thread-back-sized-carry", o->thread_back_sized_carry,
+                  "carry the end threaded back only as far as its end piece reaches "
+                  "(CandidateOptions::thread_back_sized_carry)");
     cmd->add_flag("--twin", o->twin,
                   "also execute each trial on a twin re-laid from the true rope (as --rehearse does) and count how "
                   "often the twin foresaw the scene's outcome");

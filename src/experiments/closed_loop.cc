@@ -740,13 +740,18 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       current = scene.Truth();
       step.true_crossings_after = static_cast<int>(current.knot.crossings.size());
       if (figures) {
-        Vec2 px;
-        if (sim::ProjectToPixel(rendered.camera, step.pick_T, &px)) figures->pick_px = px;
-        if (sim::ProjectToPixel(rendered.camera, Vec3(step.drop_T.x(), step.drop_T.y(), 0), &px))
-          figures->drop_px = px;
-        if (sim::ProjectToPixel(rendered.camera, step.hold_T, &px)) figures->hold_px = px;
+        // Where a point of the move lies in the frame it was planned on (nullopt: out of view).
+        const auto pixel = [&](const Vec3& p_T) -> std::optional<Vec2> {
+          Vec2 px;
+          if (!sim::ProjectToPixel(rendered.camera, p_T, &px)) return std::nullopt;
+          return px;
+        };
+        const auto on_table = [](const Vec2& p) { return Vec3(p.x(), p.y(), 0); };
+        if (const auto px = pixel(step.pick_T)) figures->pick_px = *px;
+        if (const auto px = pixel(on_table(step.drop_T))) figures->drop_px = *px;
+        if (const auto px = pixel(step.hold_T)) figures->hold_px = *px;
         for (const Vec2& v : via_T)
-          if (sim::ProjectToPixel(rendered.camera, Vec3(v.x(), v.y(), 0), &px)) figures->via_px.push_back(px);
+          if (const auto px = pixel(on_table(v))) figures->via_px.push_back(*px);
       }
       push("move");
     }

@@ -293,10 +293,11 @@ class CandidateBuilder {
     if (site.pick_s < 0 || site.pick_s > length || sign * (under.s_under_m - site.pick_s) < clear_m_) return;
     site.via_xy = {under.p_xy_m - through * clear_m_, under.p_xy_m + through * clear_m_};
     site.base_xy = site.via_xy.back();
-    // At scale 1 the tip goes 4.5 d farther than the end piece reaches (1.5 d of it is
-    // behind the pick, and the carry starts 3 d past the crossing): it also draws that much
-    // of the rope beyond the crossing back through it. Measured so (docs/EXPERIMENTS.md).
-    site.offset_xy = through * end_piece;
+    // Unsized, at scale 1 the tip goes 4.5 d farther than the end piece reaches (1.5 d of
+    // it is behind the pick, and the carry starts 3 d past the crossing): it also draws that
+    // much of the rope beyond the crossing back through it. Measured so (docs/EXPERIMENTS.md).
+    const double behind = std::abs(site.pick_s - tip_s) + clear_m_;
+    site.offset_xy = through * (options_.thread_back_sized_carry ? std::max(end_piece - behind, clear_m_) : end_piece);
     site.scales = options_.thread_back_scales;
     site.rotations_rad = options_.thread_back_rotations_rad;
     site.after_dir = through;
@@ -457,7 +458,8 @@ class CandidateBuilder {
     a.chi[1] = 1.0 / clearance;
     a.chi[2] = cos_alpha;
     a.chi[3] = cos_alpha / clearance;
-    a.chi[4] = curve_.CrossingsOutside(pick_xy, drop_xy, site.moved_begin, site.moved_end);
+    const Vec2 drag_from = site.thread_back && options_.thread_back_chi5_laid ? site.via_xy.back() : pick_xy;
+    a.chi[4] = curve_.CrossingsOutside(drag_from, drop_xy, site.moved_begin, site.moved_end);
     a.chi[5] = std::min(DistanceToSegment(hold_xy, pick_xy, drop_xy) / d_, kMaxArmGapDiameters);
     a.chi[6] = on_plan;
     const double rope_between_m = std::abs(site.pick_s - hold_s);

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include <sstream>
 #include <utility>
 
 #include "tangled/core/error.h"
@@ -677,6 +678,109 @@ TEST(CandidateActions, ThreadBackCarriesTheTipBeneathTheLiftedLoop) {
       if (a.thread_back) {
         EXPECT_EQ(a.rank_class, 1);
       }
+    }
+  }
+}
+
+// How many segments of `rope` outside the arc-length interval [b, e] the segment pq
+// crosses (parametric intersection, strictly inside both segments).
+int CrossingsOfSegment(const Polyline3& rope, const Vec2& p, const Vec2& q, double b, double e) {
+  int count = 0;
+  double s = 0;
+  for (std::size_t i = 0; i + 1 < rope.size(); ++i) {
+    const double s_next = s + (rope[i + 1] - rope[i]).norm();
+    const bool inside = s_next > b && s < e;
+    s = s_next;
+    if (inside) continue;
+    const Vec2 a = rope[i].head<2>(), r = rope[i + 1].head<2>() - a, d = q - p;
+    const double denom = d.x() * r.y() - d.y() * r.x();
+    if (denom == 0) continue;
+    const Vec2 ap = a - p;
+    const double t = (ap.x() * r.y() - ap.y() * r.x()) / denom;  // along pq
+    const double u = (ap.x() * d.y() - ap.y() * d.x()) / denom;  // along the rope segment
+    if (t > 0 && t < 1 && u > 0 && u < 1) ++count;
+  }
+  return count;
+}
+
+// With CandidateOptions::thread_back_chi5_laid, χ5 of the end threaded back counts the rope
+// the carry crosses from its last waypoint to the drop (where the end piece is laid), not
+// the straight pick-drop line; every other candidate keeps its features.
+TEST(CandidateActions, ThreadBackLaidChi5CountsTheRopeTheEndIsLaidAcross) {
+  CandidateOptions off = Options();
+  off.thread_back = true;
+  ASSERT_FALSE(off.thread_back_chi5_laid);  // off by default
+  CandidateOptions on = off;
+  on.thread_back_chi5_laid = true;
+  int thread_backs = 0, changed = 0;
+  for (int id : {1, 3, 8, 9, 10}) {
+    const auto [rope, summary] = ConfigurationRope(id, 5);
+    SCOPED_TRACE("configuration " + std::to_string(id));
+    // The same candidates either way, told apart by where they go.
+    auto key = [](const Action& a) {
+      std::ostringstream k;
+      k << MoveFamily(a) << ' ' << a.pick_s_m << ' ' << a.hold_s_m << ' ' << a.hold_lift_m << ' '
+        << a.drop_xy_m.x() << ' ' << a.drop_xy_m.y();
+      return k.str();
+    };
+    std::map<std::string, Action> before;
+    for (const Action& a : CandidateActions(rope, summary, {}, off)) before.emplace(key(a), a);
+    const std::vector<Action> after = CandidateActions(rope, summary, {}, on);
+    ASSERT_EQ(after.size(), before.size());
+    for (const Action& a : after) {
+      ASSERT_TRUE(before.count(key(a))) << key(a);
+      const Action& b = before.at(key(a));
+      if (!a.thread_back) {
+        EXPECT_EQ(a.chi, b.chi) << key(a);
+        continue;
+      }
+      ++thread_backs;
+      ASSERT_FALSE(a.via_xy_m.empty());
+      EXPECT_EQ(a.chi[4], CrossingsOfSegment(rope, a.via_xy_m.back(), a.drop_xy_m, a.moved_begin_s_m,
+                                             a.moved_end_s_m))
+          << key(a);
+      EXPECT_EQ(b.chi[4], CrossingsOfSegment(rope, b.pick_W.head<2>(), b.drop_xy_m, b.moved_begin_s_m,
+                                             b.moved_end_s_m))
+          << key(a);
+      changed += a.chi[4] != b.chi[4];
+      for (int i = 0; i < kNumActionFeatures; ++i) {
+        if (i != 4) {
+          EXPECT_EQ(a.chi[i], b.chi[i]) << "chi" << i + 1 << " of " << key(a);
+        }
+      }
+    }
+  }
+  EXPECT_GT(thread_backs, 0);
+  EXPECT_GT(changed, 0) << "no thread-back whose laid path crosses other rope than its straight line";
+}
+
+// With CandidateOptions::thread_back_sized_carry the end threaded back is carried past the
+// crossing only as far as its end piece reaches (the rope behind the pick and the 3 d
+// before the carry's start left out), times the scale; without, its whole length.
+TEST(CandidateActions, ThreadBackSizedCarryReachesNoFartherThanTheEndPiece) {
+  CandidateOptions whole = Options();
+  whole.thread_back = true;
+  ASSERT_FALSE(whole.thread_back_sized_carry);  // off by default
+  CandidateOptions sized = whole;
+  sized.thread_back_sized_carry = true;
+  const double behind = (sized.loop_over_end_hold_diameters + sized.crossing_clearance_diameters) * kDiameter;
+  const double clearance = sized.crossing_clearance_diameters * kDiameter;
+  for (int id : {1, 4, 8, 10}) {
+    const auto [rope, summary] = ConfigurationRope(id, 6);
+    SCOPED_TRACE("configuration " + std::to_string(id));
+    for (const bool is_sized : {false, true}) {
+      int seen = 0;
+      for (const Action& a : CandidateActions(rope, summary, {}, is_sized ? sized : whole)) {
+        if (!a.thread_back) continue;
+        ++seen;
+        const double end_piece = a.moved_end_s_m - a.moved_begin_s_m;
+        const double reach = is_sized ? std::max(end_piece - behind, clearance) : end_piece;
+        const double carried = (a.drop_xy_m - a.via_xy_m.back()).norm();
+        bool at_a_scale = false;
+        for (double scale : sized.thread_back_scales) at_a_scale |= std::abs(carried - scale * reach) < 1e-9;
+        EXPECT_TRUE(at_a_scale) << "carried " << carried << " m past the crossing, end piece " << end_piece << " m";
+      }
+      EXPECT_GT(seen, 0);
     }
   }
 }
