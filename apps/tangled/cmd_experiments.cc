@@ -59,6 +59,8 @@ struct PlanCliOptions {
   int runners_up = 3;
   std::uint32_t seed = 1;
   bool thread_back = manipulation::CandidateOptions{}.thread_back;
+  bool thread_back_chi5_laid = manipulation::CandidateOptions{}.thread_back_chi5_laid;
+  bool thread_back_sized_carry = manipulation::CandidateOptions{}.thread_back_sized_carry;
 };
 
 int RunPlan(const PlanCliOptions& o) {
@@ -72,6 +74,8 @@ int RunPlan(const PlanCliOptions& o) {
   if (!r.ok()) throw Error(o.cloud + ": cannot plan, perception failed (" + perception::ToString(r.perception.status) + ")");
   manipulation::CandidateOptions candidates;
   candidates.thread_back = o.thread_back;
+  candidates.thread_back_chi5_laid = o.thread_back_chi5_laid;
+  candidates.thread_back_sized_carry = o.thread_back_sized_carry;
   const std::vector<manipulation::Action> actions = experiments::PlanActions(r, cloud, models.actions, candidates);
   const bool has_action = !actions.empty() && actions.front().feasible;
   if (o.json) {
@@ -249,7 +253,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"loop_along_end_piece_min_curl", "--loop-along-min-curl"},
     {"thread_back", "--thread-back/--no-thread-back"},
     {"thread_back_chi5_laid", "--thread-back-chi5-laid"},
-    {"thread_back_sized_carry", "--thread-back-sized-carry"},
+    {"thread_back_sized_carry", "--thread-back-sized-carry/--whole-carry"},
     {"rehearse_candidates", "--rehearse"},
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
@@ -294,8 +298,12 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   // Written only when on (now the default), so that a --no-thread-back run resumes and
   // pools with the runs from before the move.
   if (o.loop.candidates.thread_back) fingerprint["thread_back"] = true;
-  if (o.loop.candidates.thread_back_chi5_laid) fingerprint["thread_back_chi5_laid"] = true;
-  if (o.loop.candidates.thread_back_sized_carry) fingerprint["thread_back_sized_carry"] = true;
+  // (Written only when on, and only with the move they refine: runs from before the sized
+  // carry, and --whole-carry runs, have no thread_back_sized_carry key.)
+  if (o.loop.candidates.thread_back && o.loop.candidates.thread_back_chi5_laid)
+    fingerprint["thread_back_chi5_laid"] = true;
+  if (o.loop.candidates.thread_back && o.loop.candidates.thread_back_sized_carry)
+    fingerprint["thread_back_sized_carry"] = true;
   if (o.loop.rehearse_candidates > 0) {
     fingerprint["rehearse_candidates"] = o.loop.rehearse_candidates;
     fingerprint["rehearse_per_family"] = o.loop.rehearse_per_family;
@@ -553,6 +561,7 @@ struct TrialsCliOptions {
   bool loop_along_end_piece = false;
   double loop_along_min_curl = 0;
   bool thread_back = manipulation::CandidateOptions{}.thread_back;
+  bool thread_back_chi5_laid = manipulation::CandidateOptions{}.thread_back_chi5_laid;
   bool thread_back_sized_carry = manipulation::CandidateOptions{}.thread_back_sized_carry;
   bool twin = false;
   bool json = false;
@@ -613,6 +622,7 @@ int RunTrials(const TrialsCliOptions& o) {
   options.candidates.loop_along_end_piece = o.loop_along_end_piece;
   options.candidates.loop_along_end_piece_min_curl = o.loop_along_min_curl;
   options.candidates.thread_back = o.thread_back;
+  options.candidates.thread_back_chi5_laid = o.thread_back_chi5_laid;
   options.candidates.thread_back_sized_carry = o.thread_back_sized_carry;
   manipulation::Validate(options.candidates);
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
@@ -754,6 +764,11 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--thread-back,!--no-thread-back", o->thread_back,
                   "(the default) also offer each end threaded back beneath its lifted loop, first; "
                   "--no-thread-back: the moves before it");
+    cmd->add_flag("--thread-back-chi5-laid", o->thread_back_chi5_laid,
+                  "score the end threaded back by the rope it would be laid across (as on untangle)");
+    cmd->add_flag("--thread-back-sized-carry,!--whole-carry", o->thread_back_sized_carry,
+                  "(the default) carry the end threaded back only as far as its end piece reaches; "
+                  "--whole-carry: its whole length past the crossing (as on untangle)");
     cmd->add_flag("--json", o->json, "print one JSON object");
     cmd->callback([o, &action] { action = [o] { return RunPlan(*o); }; });
   }
@@ -780,10 +795,10 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "score the end threaded back by the rope it would be laid across (chi5 from the carry's last "
                   "waypoint to the drop) instead of the straight pick-drop line "
                   "(CandidateOptions::thread_back_chi5_laid; off by default)");
-    cmd->add_flag("--thread-back-sized-carry", loop->candidates.thread_back_sized_carry,
-                  "carry the end threaded back only as far as its end piece reaches (scale 1: the rope at the "
-                  "crossing stays put) instead of the end piece's whole length past the crossing "
-                  "(CandidateOptions::thread_back_sized_carry; off by default)");
+    cmd->add_flag("--thread-back-sized-carry,!--whole-carry", loop->candidates.thread_back_sized_carry,
+                  "(the default) carry the end threaded back only as far as its end piece reaches (scale 1: the "
+                  "rope at the crossing stays put; CandidateOptions::thread_back_sized_carry); --whole-carry: the "
+                  "end piece's whole length past the crossing, as the move was first measured");
     cmd->add_option("--rehearse", loop->rehearse_candidates,
                     "before each move, try up to N of the best feasible candidates on a simulated twin of the rope "
                     "as perceived and execute the one whose twin ended best (EpisodeOptions::rehearse_candidates; "
@@ -880,9 +895,12 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--thread-back,!--no-thread-back", o->thread_back,
                   "(the default) also offer each end threaded back beneath its lifted loop (family "
                   "thread_back_A / thread_back_B); --no-thread-back: not");
-    cmd->add_flag("--thread-back-sized-carry", o->thread_back_sized_carry,
-                  "carry the end threaded back only as far as its end piece reaches "
-                  "(CandidateOptions::thread_back_sized_carry)");
+    cmd->add_flag("--thread-back-sized-carry,!--whole-carry", o->thread_back_sized_carry,
+                  "(the default) carry the end threaded back only as far as its end piece reaches "
+                  "(CandidateOptions::thread_back_sized_carry); --whole-carry: its whole length past the crossing");
+    cmd->add_flag("--thread-back-chi5-laid", o->thread_back_chi5_laid,
+                  "chi5 of the end threaded back along the end as laid, not the straight pick-drop line "
+                  "(CandidateOptions::thread_back_chi5_laid)");
     cmd->add_flag("--twin", o->twin,
                   "also execute each trial on a twin re-laid from the true rope (as --rehearse does) and count how "
                   "often the twin foresaw the scene's outcome");

@@ -740,7 +740,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       current = scene.Truth();
       step.true_crossings_after = static_cast<int>(current.knot.crossings.size());
       if (figures) {
-        // Where a point of the move lies in the frame it was planned on (nullopt: out of view).
+        // A point of the move (table frame) as a pixel of the image it was planned on
+        // (nullopt: out of view).
         const auto pixel = [&](const Vec3& p_T) -> std::optional<Vec2> {
           Vec2 px;
           if (!sim::ProjectToPixel(rendered.camera, p_T, &px)) return std::nullopt;

@@ -296,6 +296,8 @@ class CandidateBuilder {
     // Unsized, at scale 1 the tip goes 4.5 d farther than the end piece reaches (1.5 d of
     // it is behind the pick, and the carry starts 3 d past the crossing): it also draws that
     // much of the rope beyond the crossing back through it. Measured so (docs/EXPERIMENTS.md).
+    // Sized (thread_back_sized_carry), the carry past the crossing is what the end piece
+    // has left beyond those 4.5 d, at least the clearance.
     const double behind = std::abs(site.pick_s - tip_s) + clear_m_;
     site.offset_xy = through * (options_.thread_back_sized_carry ? std::max(end_piece - behind, clear_m_) : end_piece);
     site.scales = options_.thread_back_scales;

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include <iomanip>
 #include <sstream>
 #include <utility>
 
@@ -719,7 +720,7 @@ TEST(CandidateActions, ThreadBackLaidChi5CountsTheRopeTheEndIsLaidAcross) {
     // The same candidates either way, told apart by where they go.
     auto key = [](const Action& a) {
       std::ostringstream k;
-      k << MoveFamily(a) << ' ' << a.pick_s_m << ' ' << a.hold_s_m << ' ' << a.hold_lift_m << ' '
+      k << std::setprecision(17) << MoveFamily(a) << ' ' << a.pick_s_m << ' ' << a.hold_s_m << ' ' << a.hold_lift_m << ' '
         << a.drop_xy_m.x() << ' ' << a.drop_xy_m.y();
       return k.str();
     };
@@ -756,15 +757,17 @@ TEST(CandidateActions, ThreadBackLaidChi5CountsTheRopeTheEndIsLaidAcross) {
 
 // With CandidateOptions::thread_back_sized_carry the end threaded back is carried past the
 // crossing only as far as its end piece reaches (the rope behind the pick and the 3 d
-// before the carry's start left out), times the scale; without, its whole length.
-TEST(CandidateActions, ThreadBackSizedCarryReachesNoFartherThanTheEndPiece) {
-  CandidateOptions whole = Options();
-  whole.thread_back = true;
-  ASSERT_FALSE(whole.thread_back_sized_carry);  // off by default
-  CandidateOptions sized = whole;
-  sized.thread_back_sized_carry = true;
-  const double behind = (sized.loop_over_end_hold_diameters + sized.crossing_clearance_diameters) * kDiameter;
+// before the carry's start left out; at least 3 d), times the scale; without, its whole
+// length, 4.5 d farther than the end piece reaches at scale 1.
+TEST(CandidateActions, ThreadBackSizedCarryGoesAsFarAsTheEndPieceReaches) {
+  CandidateOptions sized = Options();
+  sized.thread_back = true;
+  ASSERT_TRUE(sized.thread_back_sized_carry);  // on by default
+  CandidateOptions whole = sized;
+  whole.thread_back_sized_carry = false;
+  const double pick_behind = sized.loop_over_end_hold_diameters * kDiameter;
   const double clearance = sized.crossing_clearance_diameters * kDiameter;
+  std::set<char> ends;
   for (int id : {1, 4, 8, 10}) {
     const auto [rope, summary] = ConfigurationRope(id, 6);
     SCOPED_TRACE("configuration " + std::to_string(id));
@@ -773,16 +776,34 @@ TEST(CandidateActions, ThreadBackSizedCarryReachesNoFartherThanTheEndPiece) {
       for (const Action& a : CandidateActions(rope, summary, {}, is_sized ? sized : whole)) {
         if (!a.thread_back) continue;
         ++seen;
+        ends.insert(a.end);
+        // The rope from the pick to the crossing, and the path the tip takes past it: to the
+        // carry's start, 3 d past the crossing, then on to the drop.
         const double end_piece = a.moved_end_s_m - a.moved_begin_s_m;
-        const double reach = is_sized ? std::max(end_piece - behind, clearance) : end_piece;
-        const double carried = (a.drop_xy_m - a.via_xy_m.back()).norm();
+        const double rope_to_crossing = end_piece - pick_behind;
+        const double path_past_crossing = clearance + (a.drop_xy_m - a.via_xy_m.back()).norm();
+        const double longest = *std::max_element(sized.thread_back_scales.begin(), sized.thread_back_scales.end());
+        if (is_sized) {
+          // No farther than the end piece reaches (at scales up to 1), unless the end piece
+          // is so short that the carry's floor of 3 d past its start already reaches beyond.
+          if (rope_to_crossing > 2 * clearance) {
+            EXPECT_LE(path_past_crossing, std::max(longest, 1.0) * rope_to_crossing + 1e-9) << end_piece;
+          }
+        } else {
+          // The whole end piece past the carry's start, at the longest scale.
+          EXPECT_LE(path_past_crossing, clearance + longest * end_piece + 1e-9);
+        }
         bool at_a_scale = false;
-        for (double scale : sized.thread_back_scales) at_a_scale |= std::abs(carried - scale * reach) < 1e-9;
-        EXPECT_TRUE(at_a_scale) << "carried " << carried << " m past the crossing, end piece " << end_piece << " m";
+        const double reach = is_sized ? std::max(rope_to_crossing - clearance, clearance) : end_piece;
+        for (double scale : sized.thread_back_scales)
+          at_a_scale |= std::abs(path_past_crossing - clearance - scale * reach) < 1e-9;
+        EXPECT_TRUE(at_a_scale) << "carried " << path_past_crossing << " m past the crossing, end piece "
+                                << end_piece << " m";
       }
       EXPECT_GT(seen, 0);
     }
   }
+  EXPECT_EQ(ends, (std::set<char>{'A', 'B'}));
 }
 
 TEST(CandidateActions, InvalidOptionsNameTheField) {

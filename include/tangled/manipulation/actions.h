@@ -176,19 +176,26 @@ struct CandidateOptions {
   std::vector<double> thread_back_scales = {0.6, 1.0};
   std::vector<double> thread_back_rotations_rad = {-0.6, 0.0, 0.6};
   // χ5 of the end threaded back counts the pieces of rope it would be laid across: those
-  // (not moved) that the carry from its last waypoint (past the crossing) to the drop
-  // crosses, where the end piece comes to lie, instead of the straight pick → drop line,
-  // which runs back over the end piece's old path and the knot it came out of. (The first
-  // thread-backs on configurations 7-10 of three fresh seeds left 8-14 true crossings where
-  // there had been 5-7.)
+  // (not moved) that the carry from its last waypoint (3 d past the crossing) to the drop
+  // crosses, where the end piece comes to lie, instead of the straight pick → drop line
+  // (which counts the lifted over strand and whatever lies between the tip and the
+  // crossing). The rope just past the crossing starts along the same direction and is
+  // counted too, so a strand the end is laid beside can add one. (The first thread-backs
+  // on configurations 7-10 of three fresh seeds left 8-14 true crossings where there had
+  // been 5-7.) Off: on dev seed 909 +2 / -1 episodes; with the sized carry, fresh seed 9753
+  // +2 / -3 (docs/EXPERIMENTS.md, "What the end threaded back leaves").
   bool thread_back_chi5_laid = false;
   // The end threaded back carried only as far as its end piece reaches: past the last
   // waypoint by the end piece less the rope already behind the pick and the carry's start
-  // (loop_over_end_hold_diameters + crossing_clearance_diameters), at least the clearance,
-  // times each scale, so that at scale 1 the rope at the crossing stays where it is. Off:
-  // the whole end piece's length past the last waypoint, which at scale 1 draws 4.5 d of
-  // the rope beyond the crossing back through it (and the tip stops short of the drop).
-  bool thread_back_sized_carry = false;
+  // (loop_over_end_hold_diameters + crossing_clearance_diameters), at least the clearance
+  // (so an end piece shorter than 7.5 d still overreaches), times each scale: at scale 1
+  // the rope at the crossing stays where it is. Off: the whole end piece's length past the
+  // last waypoint, as the move was first measured, which at scale 1 draws 4.5 d of the rope
+  // beyond the crossing back through it (and the tip stops short of the drop). On by
+  // default: dev seed 909 29 -> 34 of 50 (+6 / -1), fresh seed 9754 28 -> 31 (+5 / -2),
+  // the rule written before the runs; with thread_back_chi5_laid as well, fresh seed 9753
+  // 34 -> 33 (+2 / -3) (docs/EXPERIMENTS.md, "What the end threaded back leaves").
+  bool thread_back_sized_carry = true;
   double loop_over_end_margin_m = 0.05;
   double loop_over_end_via_spacing_m = 0.03;
   // true: carry the loop along the end piece (waypoints); false: straight along the end
