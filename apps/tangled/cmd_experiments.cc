@@ -58,9 +58,7 @@ struct PlanCliOptions {
   bool json = false;
   int runners_up = 3;
   std::uint32_t seed = 1;
-  bool thread_back = manipulation::CandidateOptions{}.thread_back;
-  bool thread_back_chi5_laid = manipulation::CandidateOptions{}.thread_back_chi5_laid;
-  bool thread_back_sized_carry = manipulation::CandidateOptions{}.thread_back_sized_carry;
+  manipulation::CandidateOptions candidates;  // the thread-back flags
 };
 
 int RunPlan(const PlanCliOptions& o) {
@@ -72,11 +70,7 @@ int RunPlan(const PlanCliOptions& o) {
   infer.perception.table.seed = o.seed;
   const inference::InferResult r = inference::InferRope(cloud, models.inference, infer);
   if (!r.ok()) throw Error(o.cloud + ": cannot plan, perception failed (" + perception::ToString(r.perception.status) + ")");
-  manipulation::CandidateOptions candidates;
-  candidates.thread_back = o.thread_back;
-  candidates.thread_back_chi5_laid = o.thread_back_chi5_laid;
-  candidates.thread_back_sized_carry = o.thread_back_sized_carry;
-  const std::vector<manipulation::Action> actions = experiments::PlanActions(r, cloud, models.actions, candidates);
+  const std::vector<manipulation::Action> actions = experiments::PlanActions(r, cloud, models.actions, o.candidates);
   const bool has_action = !actions.empty() && actions.front().feasible;
   if (o.json) {
     nlohmann::json runners = nlohmann::json::array();
@@ -154,7 +148,8 @@ void PrintStep(const experiments::StepRecord& s) {
   }
   if (!rehearsal.note.empty()) line << " (" << rehearsal.note << ")";
   if (s.action) {
-    line << ": " << manipulation::Describe(*s.action) << (s.execution_ok ? ", executed" : ", execution failed")
+    line << ": " << manipulation::Describe(*s.action) << (s.planned_on_first_frame ? " (planned on the first frame)" : "")
+         << (s.execution_ok ? ", executed" : ", execution failed")
          << ", true crossings now " << s.true_crossings_after;
   }
   const experiments::Rehearsal& foresight = s.foresight;
@@ -258,6 +253,8 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
     {"follow_twin", "--follow-twin"},
+    {"other_end_from_first_frame", "--other-end-from-first-frame"},
+    {"other_end_max_shift_diameters", "--other-end-max-shift"},
     {"foresee_candidates", "--foresee-candidates"},
     {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
     {"frames", "--frames"},
@@ -314,6 +311,11 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     fingerprint["foresee"] = true;
     if (o.loop.follow_twin) fingerprint["follow_twin"] = true;
     if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
+  }
+  // Written only when on, so that the runs from before the option resume and pool.
+  if (o.loop.other_end_from_first_frame) {
+    fingerprint["other_end_from_first_frame"] = true;
+    fingerprint["other_end_max_shift_diameters"] = o.loop.other_end_max_shift_diameters;
   }
   return fingerprint;
 }
@@ -557,12 +559,7 @@ struct TrialsCliOptions {
   double film_every_s = experiments::StepFigures::kMoveFrameInterval_s;
   int jobs = 2;
   int max_trials = 8;
-  double pull_factor = 1.0, lift_m = 0.05;
-  bool loop_along_end_piece = false;
-  double loop_along_min_curl = 0;
-  bool thread_back = manipulation::CandidateOptions{}.thread_back;
-  bool thread_back_chi5_laid = manipulation::CandidateOptions{}.thread_back_chi5_laid;
-  bool thread_back_sized_carry = manipulation::CandidateOptions{}.thread_back_sized_carry;
+  manipulation::CandidateOptions candidates;  // the pull, lift, loop-along and thread-back flags
   bool twin = false;
   bool json = false;
 };
@@ -606,9 +603,9 @@ int RunTrials(const TrialsCliOptions& o) {
     }
     if (std::find(options.families.begin(), options.families.begin() + i, f) != options.families.begin() + i)
       throw Error("--families: '" + f + "' is named twice");
-    if (f.rfind("loop_along_", 0) == 0 && !o.loop_along_end_piece)
+    if (f.rfind("loop_along_", 0) == 0 && !o.candidates.loop_along_end_piece)
       throw Error("--families: '" + f + "' needs --loop-along-end-piece (the family is off without it)");
-    if (f.rfind("thread_back_", 0) == 0 && !o.thread_back)
+    if (f.rfind("thread_back_", 0) == 0 && !o.candidates.thread_back)
       throw Error("--families: '" + f + "' is off with --no-thread-back");
   }
   options.twin = o.twin;
@@ -617,13 +614,7 @@ int RunTrials(const TrialsCliOptions& o) {
   if (options.film && !(o.film_every_s > 0))
     throw Error("--film-every " + std::to_string(o.film_every_s) + " must be > 0");
   if (options.film) CreateFolder(o.film, "film");
-  options.candidates.pull_factor = o.pull_factor;
-  options.candidates.lift_height_m = o.lift_m;
-  options.candidates.loop_along_end_piece = o.loop_along_end_piece;
-  options.candidates.loop_along_end_piece_min_curl = o.loop_along_min_curl;
-  options.candidates.thread_back = o.thread_back;
-  options.candidates.thread_back_chi5_laid = o.thread_back_chi5_laid;
-  options.candidates.thread_back_sized_carry = o.thread_back_sized_carry;
+  options.candidates = o.candidates;
   manipulation::Validate(options.candidates);
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   std::vector<std::vector<experiments::ActionTrial>> trials(cells.size());
@@ -666,7 +657,14 @@ int RunTrials(const TrialsCliOptions& o) {
       twin[4] += t.progress;
     }
   if (o.json) {
-    nlohmann::json j = {{"by_type", summary}, {"trials", all.size()}, {"pull_factor", o.pull_factor}, {"lift_m", o.lift_m}};
+    const manipulation::CandidateOptions& c = o.candidates;
+    nlohmann::json j = {{"by_type", summary},
+                        {"trials", all.size()},
+                        {"pull_factor", c.pull_factor},
+                        {"lift_m", c.lift_height_m},
+                        {"thread_back", c.thread_back},
+                        {"thread_back_sized_carry", c.thread_back_sized_carry},
+                        {"thread_back_chi5_laid", c.thread_back_chi5_laid}};
     if (o.twin)
       j["twin"] = {{"trials", twin[0]}, {"progress_agree", twin[1]}, {"crossings_agree", twin[2]},
                    {"twin_progress", twin[3]}, {"scene_progress", twin[4]}};
@@ -750,6 +748,22 @@ void AddGridOptions(CLI::App* cmd, int* seeds, std::uint64_t* seed, std::string*
   cmd->add_option("--jobs", *jobs, "scenes run in parallel (default 2)");
 }
 
+// The thread-back's flags, the same on `plan`, `untangle`, `experiment` and `action-trials`.
+void AddThreadBackFlags(CLI::App* cmd, manipulation::CandidateOptions* candidates) {
+  cmd->add_flag("--thread-back,!--no-thread-back", candidates->thread_back,
+                "(the default) also offer each node deletion as the end threaded back beneath its lifted loop "
+                "(move family thread_back_A / thread_back_B), before every other move "
+                "(CandidateOptions::thread_back); --no-thread-back: the moves before it");
+  cmd->add_flag("--thread-back-chi5-laid", candidates->thread_back_chi5_laid,
+                "score the end threaded back by the rope it would be laid across (chi5 from the carry's last "
+                "waypoint to the drop) instead of the straight pick-drop line "
+                "(CandidateOptions::thread_back_chi5_laid; off by default)");
+  cmd->add_flag("--thread-back-sized-carry,!--whole-carry", candidates->thread_back_sized_carry,
+                "(the default) carry the end threaded back only as far as its end piece reaches (scale 1: the "
+                "rope at the crossing stays put; CandidateOptions::thread_back_sized_carry); --whole-carry: the "
+                "end piece's whole length past the crossing, as the move was first measured");
+}
+
 }  // namespace
 
 void AddExperimentCommands(CLI::App& app, Action& action) {
@@ -761,14 +775,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
     cmd->add_option("--runners-up", o->runners_up, "how many next-best candidates to list (default 3)");
     cmd->add_option("--seed", o->seed, "seed of the inference's random choices");
-    cmd->add_flag("--thread-back,!--no-thread-back", o->thread_back,
-                  "(the default) also offer each end threaded back beneath its lifted loop, first; "
-                  "--no-thread-back: the moves before it");
-    cmd->add_flag("--thread-back-chi5-laid", o->thread_back_chi5_laid,
-                  "score the end threaded back by the rope it would be laid across (as on untangle)");
-    cmd->add_flag("--thread-back-sized-carry,!--whole-carry", o->thread_back_sized_carry,
-                  "(the default) carry the end threaded back only as far as its end piece reaches; "
-                  "--whole-carry: its whole length past the crossing (as on untangle)");
+    AddThreadBackFlags(cmd, &o->candidates);
     cmd->add_flag("--json", o->json, "print one JSON object");
     cmd->callback([o, &action] { action = [o] { return RunPlan(*o); }; });
   }
@@ -787,18 +794,7 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--loop-along-min-curl", loop->candidates.loop_along_end_piece_min_curl,
                     "with --loop-along-end-piece, also on any rope at an end piece at least this many times "
                     "longer than its chord (a tip lying back by its knot; default 0: never)");
-    cmd->add_flag("--thread-back,!--no-thread-back", loop->candidates.thread_back,
-                  "(the default) also offer each node deletion as the end threaded back beneath its lifted "
-                  "loop, before every other move (CandidateOptions::thread_back); --no-thread-back: the moves "
-                  "before it");
-    cmd->add_flag("--thread-back-chi5-laid", loop->candidates.thread_back_chi5_laid,
-                  "score the end threaded back by the rope it would be laid across (chi5 from the carry's last "
-                  "waypoint to the drop) instead of the straight pick-drop line "
-                  "(CandidateOptions::thread_back_chi5_laid; off by default)");
-    cmd->add_flag("--thread-back-sized-carry,!--whole-carry", loop->candidates.thread_back_sized_carry,
-                  "(the default) carry the end threaded back only as far as its end piece reaches (scale 1: the "
-                  "rope at the crossing stays put; CandidateOptions::thread_back_sized_carry); --whole-carry: the "
-                  "end piece's whole length past the crossing, as the move was first measured");
+    AddThreadBackFlags(cmd, &loop->candidates);
     cmd->add_option("--rehearse", loop->rehearse_candidates,
                     "before each move, try up to N of the best feasible candidates on a simulated twin of the rope "
                     "as perceived and execute the one whose twin ended best (EpisodeOptions::rehearse_candidates; "
@@ -817,6 +813,14 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "when the first move's twin kept a knot, plan every later move on that twin as the moves "
                   "leave it, and stop once a move untangles it (EpisodeOptions::follow_twin; needs foresight; "
                   "off by default)");
+    cmd->add_flag("--other-end-from-first-frame", loop->other_end_from_first_frame,
+                  "when the first move threads one end back and the knot seen first is untied by it together "
+                  "with the end threaded back at the other end, make that other move second, as planned on the "
+                  "first frame, if the rope it grasps still lies there (EpisodeOptions::other_end_from_first_frame; "
+                  "off by default)");
+    cmd->add_option("--other-end-max-shift", loop->other_end_max_shift_diameters,
+                    "with --other-end-from-first-frame, how far (rope diameters) the kept move's pick and hold "
+                    "may lie from the rope seen after the first move (default 1.5)");
     cmd->add_flag("--trust-after-untying,!--always-doubt", loop->trust_after_untying_move,
                   "(the default) right after a move planned to untie the knot seen before it, believe a "
                   "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");
@@ -880,27 +884,19 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
         "action-trials", "Execute each scene's best candidate actions (planned on the truth) and label the outcomes");
     AddGridOptions(cmd, &o->seeds, &o->seed, &o->ropes, &o->knots, &o->jobs);
     cmd->add_option("--max-trials", o->max_trials, "feasible candidates executed per scene (default 8)");
-    cmd->add_option("--pull-factor", o->pull_factor, "node deletion: pull this many end-piece lengths (default 1)");
-    cmd->add_option("--lift", o->lift_m, "carry height of the picked point, m (default 0.05)");
+    cmd->add_option("--pull-factor", o->candidates.pull_factor, "node deletion: pull this many end-piece lengths (default 1)");
+    cmd->add_option("--lift", o->candidates.lift_height_m, "carry height of the picked point, m (default 0.05)");
     cmd->add_option("--out", o->out, "write every trial (features, outcome, labels) to this JSON file");
     cmd->add_option("--families", o->families,
                     "only these move families, up to --max-trials of each (comma-separated: reidemeister_1, "
                     "reidemeister_2, pull_A, pull_B, loop_straight_A, loop_rotated_A, ...; default: all, spread "
                     "over the ranking)");
-    cmd->add_flag("--loop-along-end-piece", o->loop_along_end_piece,
+    cmd->add_flag("--loop-along-end-piece", o->candidates.loop_along_end_piece,
                   "also offer the loop carried along the end piece's own path on ropes of two knots (family "
                   "loop_along_A / loop_along_B)");
-    cmd->add_option("--loop-along-min-curl", o->loop_along_min_curl,
+    cmd->add_option("--loop-along-min-curl", o->candidates.loop_along_end_piece_min_curl,
                     "with --loop-along-end-piece, also at end pieces this many times longer than their chord");
-    cmd->add_flag("--thread-back,!--no-thread-back", o->thread_back,
-                  "(the default) also offer each end threaded back beneath its lifted loop (family "
-                  "thread_back_A / thread_back_B); --no-thread-back: not");
-    cmd->add_flag("--thread-back-sized-carry,!--whole-carry", o->thread_back_sized_carry,
-                  "(the default) carry the end threaded back only as far as its end piece reaches "
-                  "(CandidateOptions::thread_back_sized_carry); --whole-carry: its whole length past the crossing");
-    cmd->add_flag("--thread-back-chi5-laid", o->thread_back_chi5_laid,
-                  "chi5 of the end threaded back along the end as laid, not the straight pick-drop line "
-                  "(CandidateOptions::thread_back_chi5_laid)");
+    AddThreadBackFlags(cmd, &o->candidates);
     cmd->add_flag("--twin", o->twin,
                   "also execute each trial on a twin re-laid from the true rope (as --rehearse does) and count how "
                   "often the twin foresaw the scene's outcome");

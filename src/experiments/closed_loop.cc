@@ -119,6 +119,11 @@ void EpisodeOptions::Validate() const {
     throw Error("EpisodeOptions::frames_prefix = '" + frames_prefix + "'; must be a relative folder name");
   if (!(match_tolerance_diameters > 0) || !std::isfinite(match_tolerance_diameters))
     throw Error(FieldError("match_tolerance_diameters", match_tolerance_diameters, "> 0"));
+  if (!(other_end_max_shift_diameters > 0) || !std::isfinite(other_end_max_shift_diameters))
+    throw Error(FieldError("other_end_max_shift_diameters", other_end_max_shift_diameters, "> 0"));
+  if (other_end_from_first_frame && (follow_twin || rehearse_candidates > 0))
+    throw Error("EpisodeOptions::other_end_from_first_frame does not go with follow_twin or rehearse_candidates: "
+                "their moves are planned on twins");
   inference::Validate(infer.filter);
   inference::Validate(infer.crossings);
   manipulation::Validate(candidates);
@@ -190,6 +195,59 @@ bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::A
     ids.push_back(label - 1);
   }
   return RigorouslyUntangled(knot::RemoveCrossings(code, ids));
+}
+
+std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation::Action>& candidates,
+                                                 std::size_t made, const knot::RopeKnotSummary& seen) {
+  if (made >= candidates.size()) return std::nullopt;
+  const manipulation::Action& m = candidates[made];
+  // (On a rope seen untangled and doubted there is nothing the two would untie.)
+  if (seen.untangled_rigorous == knot::Verdict::kYes || !m.thread_back || m.removes.empty() ||
+      MoveUntiesSeenKnot(seen, m))
+    return std::nullopt;
+  const knot::GaussCode code = knot::LabelledGaussCode(seen);
+  const auto inside = [](double s, const manipulation::Action& a) {
+    return s >= a.moved_begin_s_m && s <= a.moved_end_s_m;
+  };
+  for (std::size_t i = made + 1; i < candidates.size(); ++i) {
+    const manipulation::Action& o = candidates[i];
+    if (!o.feasible) break;  // the feasible ones come first
+    if (!o.thread_back || o.end == m.end || o.removes.empty()) continue;
+    const bool apart = o.moved_begin_s_m >= m.moved_end_s_m || o.moved_end_s_m <= m.moved_begin_s_m;
+    if (!apart || inside(o.hold_s_m, m) || inside(m.hold_s_m, o)) continue;
+    std::set<int> ids;
+    for (int label : m.removes) ids.insert(label - 1);
+    bool shared = false, known = true;
+    for (int label : o.removes) {
+      shared |= !ids.insert(label - 1).second;
+      known &= label >= 1 && label <= code.NumCrossings();
+    }
+    if (shared || !known) continue;
+    if (RigorouslyUntangled(knot::RemoveCrossings(code, std::vector<int>(ids.begin(), ids.end())))) return o;
+  }
+  return std::nullopt;
+}
+
+bool GraspsStillOnRope(const manipulation::Action& a, const Eigen::Isometry3d& X_then, double rope_length_then_m,
+                       const Polyline3& rope, const Eigen::Isometry3d& X_now, double max_m) {
+  if (rope.size() < 2 || (a.end != 'A' && a.end != 'B')) return false;
+  Polyline3 rope_T;
+  rope_T.reserve(rope.size());
+  for (const Vec3& p : rope) rope_T.push_back(X_now * p);
+  const double length = PolylineLength(rope_T);
+  // Along the rope from the move's end, then and now (the rope now may be seen from the
+  // other end: its end nearer the pick is the move's).
+  const auto from_end_then = [&](double s) { return a.end == 'A' ? s : rope_length_then_m - s; };
+  bool from_start = true;
+  for (int k = 0; k < 2; ++k) {
+    const Vec3 q_T = X_then * (k == 0 ? a.pick_W : a.hold_W);
+    const double s = NearestArcLength(rope_T, Vec2(q_T.head<2>()));
+    if ((PointAtArcLength(rope_T, s) - q_T).head<2>().norm() > max_m) return false;
+    if (k == 0) from_start = s <= length - s;
+    const double from_end_now = from_start ? s : length - s;
+    if (std::abs(from_end_now - from_end_then(k == 0 ? a.pick_s_m : a.hold_s_m)) > 4 * max_m) return false;
+  }
+  return true;
 }
 
 namespace {
@@ -426,13 +484,15 @@ std::string JudgeMove(const manipulation::Action& action, const knot::RopeKnotSu
 
 namespace {
 
-// `a`, planned on the rope of the twin the loop follows (in the twin's frame), made on that
-// twin too, after the scene made it: what it left there (choice 0), or a note.
-Rehearsal MoveTwin(TwinScene& twin, const manipulation::Action& a) {
+// `a`, planned on the rope of the twin the loop follows (in the twin's frame), or in a
+// frame P that X_twin_P maps to the twin's, made on that twin too, after the scene made
+// it: what it left there (choice 0), or a note.
+Rehearsal MoveTwin(TwinScene& twin, const manipulation::Action& a,
+                   const Eigen::Isometry3d& X_twin_P = Eigen::Isometry3d::Identity()) {
   Rehearsal out;
   sim::Scene& model = *twin.scene;
-  const sim::PickPlaceAction move = MapAction(a, Eigen::Isometry3d::Identity(), model.physics().JointPoints(),
-                                              model.physics().rope_length_m());
+  const sim::PickPlaceAction move =
+      MapAction(a, X_twin_P, model.physics().JointPoints(), model.physics().rope_length_m());
   out.rehearsed = 1;
   try {
     const sim::ActionOutcome outcome = model.Execute(move);
@@ -496,6 +556,18 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   // in the scene's (the frame the first move was planned in, then the twin's shift).
   TwinScene followed;
   Eigen::Isometry3d X_T_twin = Eigen::Isometry3d::Identity();
+  // The other end's move kept from the first frame (EpisodeOptions::other_end_from_first_frame),
+  // with the frame it was planned in and the knot it was planned on.
+  struct KeptMove {
+    manipulation::Action action;
+    Eigen::Isometry3d X_plan;
+    knot::RopeKnotSummary seen;
+    double rope_length_m = 0;  // of the rope it was planned on
+  };
+  std::optional<KeptMove> kept;
+  // The first move's twin as that move left it, kept with the move: the kept move is
+  // foreseen on it.
+  TwinScene kept_twin;
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
   try {
     while (true) {
@@ -642,16 +714,31 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           std::rotate(candidates.begin(), chosen, chosen + 1);
         }
       }
+      // The second move: the other end's kept from the first frame, first, if the rope it
+      // grasps lies where it did then.
+      bool kept_first = false;
+      if (kept && result.moves == 1 && !on_twin && options.rehearse_candidates == 0) {
+        const double d_seen = options.oracle_perception ? d_true : r.perception.segments.rope_diameter_m;
+        if (GraspsStillOnRope(kept->action, kept->X_plan, kept->rope_length_m, rope_planned, X_plan,
+                              options.other_end_max_shift_diameters * d_seen)) {
+          candidates.insert(candidates.begin(), kept->action);
+          step.candidates = static_cast<int>(candidates.size());
+          kept_first = true;
+        }
+      }
+      std::optional<KeptMove> kept_now;  // the kept move, while it is offered
+      if (result.moves >= 1 && kept) kept_now = std::move(kept), kept.reset();
       std::vector<Vec2> via_T;  // the carry's waypoints of the move made, for the report
       for (std::size_t i = 0; i < candidates.size(); ++i) {
         const manipulation::Action& a = candidates[i];
         if (!a.feasible) break;
         if (options.max_attempts_per_move > 0 && step.attempts >= options.max_attempts_per_move) break;
         ++step.attempts;
-        const sim::PickPlaceAction move =
-            MapAction(a, X_plan, truth.centerline_W, scene.physics().rope_length_m());
-        step.pick_T = X_plan * a.pick_W;
-        step.hold_T = X_plan * a.hold_W;
+        const bool from_first = kept_first && i == 0;
+        const Eigen::Isometry3d& X_a = from_first ? kept_now->X_plan : X_plan;
+        const sim::PickPlaceAction move = MapAction(a, X_a, truth.centerline_W, scene.physics().rope_length_m());
+        step.pick_T = X_a * a.pick_W;
+        step.hold_T = X_a * a.hold_W;
         step.drop_T = move.drop_xy_m;
         via_T = move.via_xy_m;
         step.true_pick_s_m = move.pick_s_m;
@@ -670,7 +757,14 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           continue;
         }
         step.action = a;
-        expect_untangled = options.trust_after_untying_move && MoveUntiesSeenKnot(seen, a);
+        step.planned_on_first_frame = from_first;
+        // The kept move with the first untangles the knot seen on the first frame.
+        expect_untangled = options.trust_after_untying_move && (from_first || MoveUntiesSeenKnot(seen, a));
+        // (Not after a slipped grasp: the first move the other was planned to follow was not made.)
+        if (options.other_end_from_first_frame && result.moves == 0 && !on_twin && !step.outcome.grasp_slipped) {
+          if (std::optional<manipulation::Action> other = OtherEndMove(candidates, i, seen))
+            kept = KeptMove{*other, X_plan, seen, PolylineLength(rope_planned)};
+        }
         if (on_twin) {
           step.planned_on_twin = true;
           step.foresight = MoveTwin(followed, a);
@@ -694,7 +788,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
             one.rehearse_candidates = 1;
             step.foresight = Rehearse({a}, rope_planned, spec.rope, camera_planned,
                                       spec.seed * 130363u + static_cast<std::uint64_t>(frame), one,
-                                      options.follow_twin ? &followed : nullptr);
+                                      options.follow_twin ? &followed : kept ? &kept_twin : nullptr);
           }
           // A slipped grasp did not make the move the twin made; a missed drop (hose drops
           // miss by about 3 cm) did, near enough: the twin was right in 4 of 5 such stops on
@@ -702,10 +796,21 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           foreseen_untangled =
               step.foresight.choice == 0 && step.foresight.predicted_untangled && !step.outcome.grasp_slipped;
           if (foreseen_untangled || step.outcome.grasp_slipped) followed = {};
+          // A slipped grasp did not make the first move the kept one was planned to follow.
+          if (foreseen_untangled || step.outcome.grasp_slipped || step.foresight.choice != 0)
+            kept_twin = {};
           // rope_planned's frame is X_plan's: the twin's table frame maps into the scene's.
           if (followed.scene) X_T_twin = X_plan * followed.X_twin_W.inverse();
         }
-        step.move_judgement = JudgeMove(a, seen, X_plan, truth, tolerance_m);
+        if (from_first && kept_twin.scene) {
+          // Foreseen on the first move's twin, as that move left it: a twin that comes out
+          // untangled ends the episode after this move, as the first move's foresight does.
+          step.foresight = MoveTwin(kept_twin, a, kept_twin.X_twin_W);
+          foreseen_untangled =
+              step.foresight.choice == 0 && step.foresight.predicted_untangled && !step.outcome.grasp_slipped;
+        }
+        if (result.moves >= 1) kept_twin = {};
+        step.move_judgement = JudgeMove(a, from_first ? kept_now->seen : seen, X_a, truth, tolerance_m);
         step.move_correct = step.move_judgement == "correct";
         break;
       }
@@ -848,6 +953,7 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
       j["move_correct"] = s.move_correct;
       j["move_judgement"] = s.move_judgement;
       j["executed_ok"] = s.execution_ok;
+      if (s.planned_on_first_frame) j["planned_on_first_frame"] = true;
       j["outcome"] = {{"status", sim::ToString(s.outcome.status)},
                       {"grasp_slipped", s.outcome.grasp_slipped},
                       {"target_reached", s.outcome.target_reached},
@@ -936,6 +1042,7 @@ StepRecord StepFromJson(const JsonReader& r) {
     s.move_correct = r.As<bool>("move_correct");
     s.move_judgement = r.As<std::string>("move_judgement");
     s.execution_ok = r.As<bool>("executed_ok");
+    s.planned_on_first_frame = r.Or<bool>("planned_on_first_frame", false);
     s.true_crossings_after = r.Or<int>("true_crossings_after", 0);
     const JsonReader outcome = r.Object("outcome");
     s.outcome.status =

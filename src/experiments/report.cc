@@ -281,7 +281,17 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
            << (s.outcome.target_reached ? ", drop reached" : ", drop missed by " + Num(100 * s.outcome.drop_error_m) + " cm")
            << (s.outcome.rope_in_view ? "" : ", rope left the view") << ".";
     }
-    if (s.planned_on_twin) {
+    if (s.planned_on_first_frame) {
+      html << " The move is the other end's, planned on the first frame and kept since: the rope it grasps "
+              "still lay where it did then.";
+      if (s.foresight.choice == 0)
+        html << " On the first move's twin it left " << s.foresight.predicted_crossings << " crossings ("
+             << Escape(s.foresight.predicted_knot) << (s.foresight.predicted_untangled ? ", untangled" : "") << ")"
+             << (s.foresight.predicted_untangled && !s.outcome.grasp_slipped ? ": the loop stops after it."
+                                                                              : ": the loop reads the next frame.");
+      else if (!s.foresight.note.empty())
+        html << " Its twin could not make it (" << Escape(s.foresight.note) << ").";
+    } else if (s.planned_on_twin) {
       html << " The move was planned on the twin the loop follows (the first move's, as the moves left it), not on this frame";
       if (s.foresight.choice == 0)
         html << "; there it left " << s.foresight.predicted_crossings << " crossings ("

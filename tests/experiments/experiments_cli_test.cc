@@ -31,6 +31,14 @@ TEST(PlanCli, ChoosesAnActionForASimulatedCloud) {
   EXPECT_EQ(j["action"]["drop_m"].size(), 2u);
   EXPECT_TRUE(j["action"]["feasible"].get<bool>());
   EXPECT_LE(j["runners_up"].size(), 3u);
+  // The thread-back comes first by default, and --no-thread-back takes it out of the list.
+  EXPECT_TRUE(j["action"]["thread_back"].get<bool>()) << j["action"].dump();
+  const auto off = RunCli("plan " + (dir / "scene").string() + " --json --no-thread-back");
+  ASSERT_EQ(off.exit_code, 0) << off.err;
+  const nlohmann::json k = nlohmann::json::parse(off.out);
+  ASSERT_TRUE(k["action"].is_object()) << off.out;
+  EXPECT_FALSE(k["action"]["thread_back"].get<bool>());
+  for (const auto& a : k["runners_up"]) EXPECT_FALSE(a["thread_back"].get<bool>()) << a.dump();
   // The plain summary names the move and its three points.
   const auto text = RunCli("plan " + (dir / "scene" / "cloud.pcd").string());
   ASSERT_EQ(text.exit_code, 0) << text.err;
@@ -79,6 +87,13 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   const auto follow = RunCli("untangle --knot 1 --follow-twin --no-foresee");
   EXPECT_EQ(follow.exit_code, 1);
   EXPECT_NE(follow.err.find("follow_twin needs foresee"), std::string::npos) << follow.err;
+  const auto shift = RunCli("untangle --knot 1 --other-end-from-first-frame --other-end-max-shift 0");
+  EXPECT_EQ(shift.exit_code, 1);
+  EXPECT_NE(shift.err.find("other_end_max_shift_diameters"), std::string::npos) << shift.err;
+  const auto other_end = RunCli("untangle --knot 1 --other-end-from-first-frame --follow-twin");
+  EXPECT_EQ(other_end.exit_code, 1);
+  EXPECT_NE(other_end.err.find("other_end_from_first_frame"), std::string::npos) << other_end.err;
+  EXPECT_EQ(RunCli("experiment --other-end-from-first-frame --seeds 0").exit_code, 1);  // parses
   EXPECT_EQ(RunCli("experiment --ropes silk").exit_code, 1);
   const auto rehearse = RunCli("untangle --knot 1 --rehearse -1");
   EXPECT_EQ(rehearse.exit_code, 1);

@@ -473,6 +473,16 @@ EpisodeResult OneMoveOnAnOverhand(EpisodeOptions options) {
   return RunEpisode(spec, inference::DefaultModel(), {}, options);
 }
 
+// Two moves of the loop on a granny in nylon (dev seed 4344).
+EpisodeResult TwoMovesOnAGranny(EpisodeOptions options) {
+  sim::SceneSpec spec;
+  spec.rope = sim::RopeType::kNylon;
+  spec.configuration = 8;  // granny
+  spec.seed = sim::CellSeed(4344, spec.rope, 8, 0);
+  options.max_moves = 2;
+  return RunEpisode(spec, inference::DefaultModel(), {}, options);
+}
+
 // The loop rehearses before it moves, on the perceived rope, and says so in its record.
 TEST(Rehearse, TheLoopRehearsesOnThePerceivedRopeAndRecordsIt) {
   if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its rehearsals; the other tests cover the memory";
@@ -604,12 +614,7 @@ TEST(FollowTwin, TheMoveAfterTheFirstIsPlannedOnTheTwinAndMadeOnIt) {
   EXPECT_THROW(options.Validate(), Error);
   if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twin; the other tests cover the memory";
   options.foresee = true;
-  options.max_moves = 2;
-  sim::SceneSpec spec;
-  spec.rope = sim::RopeType::kNylon;
-  spec.configuration = 8;  // granny
-  spec.seed = sim::CellSeed(4344, spec.rope, 8, 0);
-  const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  const EpisodeResult e = TwoMovesOnAGranny(options);
   ASSERT_GE(e.steps.size(), 2u) << e.stop_reason;
   const StepRecord& first = e.steps[0];
   ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
@@ -637,21 +642,28 @@ TEST(FollowTwin, TheMoveAfterTheFirstIsPlannedOnTheTwinAndMadeOnIt) {
   EXPECT_TRUE(EpisodeFromJson(j, "episode").steps[1].planned_on_twin);
 }
 
-// A move is "planned to untie" the knot seen when the diagram without its crossings is
-// untangled: taking a trefoil's crossings off a trefoil with a kink beyond it is; taking
-// the kink off is not; nothing is on a rope seen untangled or with labels it lacks.
-TEST(TrustAfterUntying, AMoveUntiesTheSeenKnotOnlyWhenWhatItLeavesIsUntangled) {
-  knot::RopeKnotSummary seen;  // O1 U2 O3 U1 O2 U3, then a kink O4 U4
-  const double over[4] = {0.1, 0.5, 0.3, 0.8}, under[4] = {0.4, 0.2, 0.6, 0.9};
-  for (int k = 0; k < 4; ++k) {
+// A rope seen with crossing k + 1 over at arc length over[k] and under at under[k] (all
+// positive), and its rigorous verdict.
+knot::RopeKnotSummary SeenWithCrossings(const std::vector<double>& over, const std::vector<double>& under) {
+  knot::RopeKnotSummary seen;
+  for (std::size_t k = 0; k < over.size(); ++k) {
     knot::RopeCrossing x;
-    x.label = k + 1;
+    x.label = static_cast<int>(k) + 1;
     x.s_over_m = over[k];
     x.s_under_m = under[k];
     x.sign = 1;
     seen.crossings.push_back(x);
   }
   seen.untangled_rigorous = knot::AnalyzeOpenRope(knot::LabelledGaussCode(seen)).untangled_rigorous;
+  return seen;
+}
+
+// A move is "planned to untie" the knot seen when the diagram without its crossings is
+// untangled: taking a trefoil's crossings off a trefoil with a kink beyond it is; taking
+// the kink off is not; nothing is on a rope seen untangled or with labels it lacks.
+TEST(TrustAfterUntying, AMoveUntiesTheSeenKnotOnlyWhenWhatItLeavesIsUntangled) {
+  // O1 U2 O3 U1 O2 U3, then a kink O4 U4
+  knot::RopeKnotSummary seen = SeenWithCrossings({0.1, 0.5, 0.3, 0.8}, {0.4, 0.2, 0.6, 0.9});
   ASSERT_EQ(seen.untangled_rigorous, knot::Verdict::kNo);
   manipulation::Action move;
   move.removes = {1, 2, 3};
@@ -665,6 +677,149 @@ TEST(TrustAfterUntying, AMoveUntiesTheSeenKnotOnlyWhenWhatItLeavesIsUntangled) {
   move.removes = {1, 2, 3};
   seen.untangled_rigorous = knot::Verdict::kYes;
   EXPECT_FALSE(MoveUntiesSeenKnot(seen, move));  // nothing to untie
+}
+
+// A granny seen on the first frame: the end threaded back at A takes its trefoil's crossings
+// 1, 2; the end threaded back at B takes crossing 6 of the other; the two together untie it,
+// and the one at B is kept only when it is a feasible thread-back at the other end, apart
+// from the first move's crossings and rope.
+TEST(OtherEndFromFirstFrame, KeepsTheOtherEndsMoveThatUntiesTheKnotWithTheFirst) {
+  // O1 U2 O3 U1 O2 U3 on [0.1, 0.6], O4 U5 O6 U4 O5 U6 on [1.1, 1.6]
+  const knot::RopeKnotSummary seen =
+      SeenWithCrossings({0.1, 0.5, 0.3, 1.1, 1.5, 1.3}, {0.4, 0.2, 0.6, 1.4, 1.2, 1.6});
+  ASSERT_EQ(seen.untangled_rigorous, knot::Verdict::kNo);
+  Action a;  // the first move: end A threaded back through crossing 2, its loop held at 0.47
+  a.type = manipulation::MoveType::kNodeDeletion;
+  a.thread_back = true;
+  a.feasible = true;
+  a.end = 'A';
+  a.removes = {1, 2};
+  a.moved_begin_s_m = 0.0;
+  a.moved_end_s_m = 0.2;
+  a.hold_s_m = 0.47;
+  ASSERT_FALSE(MoveUntiesSeenKnot(seen, a));  // the second trefoil is left
+  Action b = a;  // end B threaded back through crossing 6, its loop held at 1.33
+  b.end = 'B';
+  b.removes = {6};
+  b.moved_begin_s_m = 1.6;
+  b.moved_end_s_m = 1.7;
+  b.hold_s_m = 1.33;
+  Action pull = b;
+  pull.thread_back = false;
+  const auto kept = OtherEndMove({a, pull, b}, 0, seen);
+  ASSERT_TRUE(kept.has_value());
+  EXPECT_EQ(kept->end, 'B');
+  EXPECT_TRUE(kept->thread_back);
+  EXPECT_FALSE(OtherEndMove({a, b}, 1, seen).has_value());  // from a B move, A's is before it
+
+  const auto refused = [&](Action other) { return !OtherEndMove({a, other}, 0, seen).has_value(); };
+  Action same_end = b;
+  same_end.end = 'A';
+  EXPECT_TRUE(refused(same_end));
+  Action infeasible = b;
+  infeasible.feasible = false;
+  EXPECT_TRUE(refused(infeasible));
+  Action shared = b;
+  shared.removes = {2, 6};
+  EXPECT_TRUE(refused(shared));  // a crossing of the first move
+  Action held_in_moved = b;
+  held_in_moved.hold_s_m = 0.1;
+  EXPECT_TRUE(refused(held_in_moved));  // holds rope the first move moves
+  Action overlapping = b;  // its piece reaches into the first move's, both holds outside the other's piece
+  overlapping.moved_begin_s_m = 0.15;
+  overlapping.moved_end_s_m = 0.45;
+  overlapping.hold_s_m = 1.33;
+  EXPECT_TRUE(refused(overlapping));
+  Action unknown = b;
+  unknown.removes = {7};
+  EXPECT_TRUE(refused(unknown));  // no crossing 7
+  Action nothing = b;
+  nothing.removes = {};
+  EXPECT_TRUE(refused(nothing));  // removes no crossing
+  Action not_thread_back = a;
+  not_thread_back.thread_back = false;
+  EXPECT_FALSE(OtherEndMove({not_thread_back, b}, 0, seen).has_value());
+  Action unties = a;  // the first move alone leaves two kinks (O3 U3, O6 U6): nothing to keep
+  unties.removes = {1, 2, 4, 5};
+  ASSERT_TRUE(MoveUntiesSeenKnot(seen, unties));
+  EXPECT_FALSE(OtherEndMove({unties, b}, 0, seen).has_value());
+  knot::RopeKnotSummary doubted = seen;  // seen untangled (and acted on): nothing to untie
+  doubted.untangled_rigorous = knot::Verdict::kYes;
+  EXPECT_FALSE(OtherEndMove({a, b}, 0, doubted).has_value());
+}
+
+// The kept move is made only while the rope it grasps lies where it was planned, at the
+// same distances from its end.
+TEST(OtherEndFromFirstFrame, TheGraspsMustStillLieOnTheRope) {
+  const Polyline3 rope = {Vec3(0, 0, 0.004), Vec3(0.5, 0, 0.004)};  // end A at x = 0
+  Action a;  // at end B: the pick 0.01 from it, the hold 0.2
+  a.end = 'B';
+  a.pick_s_m = 0.49;
+  a.hold_s_m = 0.3;
+  a.pick_W = Vec3(0.49, 0.01, 0.004);
+  a.hold_W = Vec3(0.3, -0.01, 0.004);
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  EXPECT_TRUE(GraspsStillOnRope(a, I, 0.5, rope, I, 0.015));
+  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, rope, I, 0.005));
+  const Polyline3 reversed(rope.rbegin(), rope.rend());  // seen from end B now
+  EXPECT_TRUE(GraspsStillOnRope(a, I, 0.5, reversed, I, 0.015));
+  Eigen::Isometry3d shifted = I;
+  shifted.translation() = Vec3(0, 0.03, 0);  // the rope now lies 3 cm over
+  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, rope, shifted, 0.015));
+  EXPECT_TRUE(GraspsStillOnRope(a, shifted, 0.5, rope, shifted, 0.015));  // planned in that frame too
+  Action far = a;
+  far.hold_W = Vec3(0.7, 0, 0.004);  // beyond the rope's end
+  EXPECT_FALSE(GraspsStillOnRope(far, I, 0.5, rope, I, 0.015));
+  // Another piece of rope where the hold was: the rope nearest it lies 0.58 m along from
+  // end B, the held point 0.2 m.
+  const Polyline3 longer = {Vec3(0, 0, 0.004), Vec3(0.3, 0, 0.004), Vec3(0.3, 0.2, 0.004), Vec3(0.49, 0.2, 0.004),
+                            Vec3(0.49, 0.01, 0.004)};
+  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, longer, I, 0.015));
+  Action no_end = a;
+  no_end.end = 0;
+  EXPECT_FALSE(GraspsStillOnRope(no_end, I, 0.5, rope, I, 0.015));
+  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, Polyline3{}, I, 0.015));
+}
+
+// On a granny (dev seed 4344) the first move threads one end back and leaves the other
+// knot; the other end's move kept from the first frame is made second, in the record and its
+// JSON, foreseen on the first move's twin, whose result ends the episode or not.
+TEST(OtherEndFromFirstFrame, TheKeptMoveIsMadeSecondOnAGranny) {
+  EpisodeOptions options;
+  options.other_end_from_first_frame = true;
+  options.other_end_max_shift_diameters = 0;
+  EXPECT_THROW(options.Validate(), Error);
+  options.other_end_max_shift_diameters = 1.5;
+  options.follow_twin = true;
+  EXPECT_THROW(options.Validate(), Error);
+  options.follow_twin = false;
+  options.rehearse_candidates = 2;
+  EXPECT_THROW(options.Validate(), Error);
+  options.rehearse_candidates = 0;
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twins; the other tests cover the memory";
+  const EpisodeResult e = TwoMovesOnAGranny(options);
+  ASSERT_GE(e.steps.size(), 2u) << e.stop_reason;
+  const StepRecord& first = e.steps[0];
+  ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
+  EXPECT_TRUE(first.action->thread_back);
+  EXPECT_FALSE(first.planned_on_first_frame);
+  const StepRecord& second = e.steps[1];
+  ASSERT_TRUE(second.action.has_value()) << second.decision;
+  ASSERT_TRUE(second.planned_on_first_frame) << "no move kept, or its grasps moved";
+  EXPECT_TRUE(second.action->thread_back);
+  EXPECT_NE(second.action->end, first.action->end);
+  EXPECT_FALSE(second.move_judgement.empty());
+  ASSERT_EQ(second.foresight.choice, 0) << second.foresight.note;  // made on the first move's twin
+  if (second.foresight.predicted_untangled && !second.outcome.grasp_slipped) {
+    ASSERT_GE(e.steps.size(), 3u);
+    EXPECT_EQ(e.steps[2].decision, "foreseen untangled");
+  }
+  const nlohmann::json j = EpisodeJson(e);
+  EXPECT_TRUE(j["steps"][1].value("planned_on_first_frame", false));
+  EXPECT_FALSE(j["steps"][0].contains("planned_on_first_frame"));
+  const EpisodeResult back = EpisodeFromJson(j, "episode");
+  EXPECT_TRUE(back.steps[1].planned_on_first_frame);
+  EXPECT_FALSE(back.steps[0].planned_on_first_frame);
 }
 
 TEST(PiledPoints, CountsRopePointsAboveTheHeightInRopeDiameters) {

@@ -39,6 +39,22 @@ bool UntangledDespiteOneSwitch(const knot::RopeKnotSummary& seen);
 // without crossings or with labels `seen` does not have.
 bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::Action& move);
 
+// EpisodeOptions::other_end_from_first_frame: among `candidates` after `made` (the index of
+// the move made), the first feasible end threaded back at the other end than made's whose
+// crossings, together with made's, leave the diagram of `seen` untangled (rigorous test)
+// while made's alone do not; their crossings apart, and each move's moved piece and hold
+// outside the other's moved piece. Nothing when made is not a thread-back or none is.
+std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation::Action>& candidates,
+                                                 std::size_t made, const knot::RopeKnotSummary& seen);
+
+// Whether the pick and hold points of `a`, planned in a frame that X_then maps to the table
+// on a rope of length rope_length_then_m, lie within `max_m` (in the table plane) of `rope`,
+// given in a frame that X_now maps to the table, and at the same distances along it from
+// the move's end (a.end) within 4 max_m: the rope the move grasps still lies where it was
+// planned, and no other piece of rope has come to lie there. False for a move at no end.
+bool GraspsStillOnRope(const manipulation::Action& a, const Eigen::Isometry3d& X_then, double rope_length_then_m,
+                       const Polyline3& rope, const Eigen::Isometry3d& X_now, double max_m);
+
 struct EpisodeOptions {
   // Moves executed at most (the paper's experiment allowed 5).
   int max_moves = 5;
@@ -139,6 +155,23 @@ struct EpisodeOptions {
   // slipped. Needs foresee. A robot's model of a real rope would follow it less well than
   // this twin, which moves by the simulated world's own physics.
   bool follow_twin = false;
+  // The other knot's move planned on the first frame: when the first move threads one end
+  // back, and the knot seen on the first frame is untied by that move together with the
+  // end threaded back at the other end but not by it alone (OtherEndMove: their crossings
+  // and the rope they move apart), that other move is kept and made as the second move, as
+  // planned on the first frame, if the rope it grasps still lies there: its pick and hold
+  // within other_end_max_shift_diameters of the rope seen now, at the same distances along
+  // it from the move's end (GraspsStillOnRope). Not with follow_twin or rehearsal (Validate). The first frame is a
+  // settled layout, which perception most often gets right (Table II); the frames after a
+  // move much less often (37 % of the loop's frames of fresh seed 9741), and on a rope of
+  // two knots the move at one end leaves the other knot where it lay. With foresight, the
+  // first move's twin is kept as that move left it and the kept move is made on it too; a
+  // twin that comes out untangled ends the episode after the move ("foreseen untangled";
+  // not with foresee_candidates > 1, whose twins are not kept).
+  // The frames are still perceived: the loop stops when the one after the first move is
+  // seen untangled, and goes on from the frames when the kept move leaves a knot.
+  bool other_end_from_first_frame = false;
+  double other_end_max_shift_diameters = 1.5;
   inference::InferOptions infer;
   // The rope diameter and the workspace are set per step from the perception.
   manipulation::CandidateOptions candidates;
@@ -234,6 +267,9 @@ struct StepRecord {
   // The move was planned on the twin the loop follows (EpisodeOptions::follow_twin), and
   // `foresight` says what it left there.
   bool planned_on_twin = false;
+  // The move is the other end's, planned on the first frame and kept since
+  // (EpisodeOptions::other_end_from_first_frame).
+  bool planned_on_first_frame = false;
   // The action in the simulator: its table frame T, arc lengths along the true rope.
   Vec3 pick_T = Vec3::Zero(), hold_T = Vec3::Zero();
   Vec2 drop_T = Vec2::Zero();
