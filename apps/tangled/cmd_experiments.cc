@@ -253,7 +253,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
     {"follow_twin", "--follow-twin"},
-    {"other_end_from_first_frame", "--other-end-from-first-frame"},
+    {"other_end_from_first_frame", "--other-end-from-first-frame/--no-other-end-from-first-frame"},
     {"other_end_max_shift_diameters", "--other-end-max-shift"},
     {"foresee_candidates", "--foresee-candidates"},
     {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
@@ -312,8 +312,10 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     if (o.loop.follow_twin) fingerprint["follow_twin"] = true;
     if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
   }
-  // Written only when on, so that the runs from before the option resume and pool.
-  if (o.loop.other_end_from_first_frame) {
+  // Written only when on (now the default; it does nothing with --follow-twin or
+  // --rehearse), so that a --no-other-end-from-first-frame run resumes and pools with the
+  // runs from before the option.
+  if (o.loop.other_end_from_first_frame && !o.loop.follow_twin && o.loop.rehearse_candidates == 0) {
     fingerprint["other_end_from_first_frame"] = true;
     fingerprint["other_end_max_shift_diameters"] = o.loop.other_end_max_shift_diameters;
   }
@@ -813,11 +815,12 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "when the first move's twin kept a knot, plan every later move on that twin as the moves "
                   "leave it, and stop once a move untangles it (EpisodeOptions::follow_twin; needs foresight; "
                   "off by default)");
-    cmd->add_flag("--other-end-from-first-frame", loop->other_end_from_first_frame,
-                  "when the first move threads one end back and the knot seen first is untied by it together "
-                  "with the end threaded back at the other end, make that other move second, as planned on the "
-                  "first frame, if the rope it grasps still lies there (EpisodeOptions::other_end_from_first_frame; "
-                  "off by default)");
+    cmd->add_flag("--other-end-from-first-frame,!--no-other-end-from-first-frame", loop->other_end_from_first_frame,
+                  "(the default) when the first move threads one end back and the knot seen first is untied by it "
+                  "together with the end threaded back at the other end, make that other move second, as planned "
+                  "on the first frame, if the rope it grasps still lies there "
+                  "(EpisodeOptions::other_end_from_first_frame; not with --follow-twin or --rehearse); "
+                  "--no-other-end-from-first-frame plans the second move on its own frame");
     cmd->add_option("--other-end-max-shift", loop->other_end_max_shift_diameters,
                     "with --other-end-from-first-frame, how far (rope diameters) the kept move's pick and hold "
                     "may lie from the rope seen after the first move (default 1.5)");

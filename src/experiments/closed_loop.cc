@@ -121,9 +121,6 @@ void EpisodeOptions::Validate() const {
     throw Error(FieldError("match_tolerance_diameters", match_tolerance_diameters, "> 0"));
   if (!(other_end_max_shift_diameters > 0) || !std::isfinite(other_end_max_shift_diameters))
     throw Error(FieldError("other_end_max_shift_diameters", other_end_max_shift_diameters, "> 0"));
-  if (other_end_from_first_frame && (follow_twin || rehearse_candidates > 0))
-    throw Error("EpisodeOptions::other_end_from_first_frame does not go with follow_twin or rehearse_candidates: "
-                "their moves are planned on twins");
   inference::Validate(infer.filter);
   inference::Validate(infer.crossings);
   manipulation::Validate(candidates);
@@ -206,6 +203,8 @@ std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation:
       MoveUntiesSeenKnot(seen, m))
     return std::nullopt;
   const knot::GaussCode code = knot::LabelledGaussCode(seen);
+  const auto known = [&](int label) { return label >= 1 && label <= code.NumCrossings(); };
+  if (!std::all_of(m.removes.begin(), m.removes.end(), known)) return std::nullopt;
   const auto inside = [](double s, const manipulation::Action& a) {
     return s >= a.moved_begin_s_m && s <= a.moved_end_s_m;
   };
@@ -217,12 +216,9 @@ std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation:
     if (!apart || inside(o.hold_s_m, m) || inside(m.hold_s_m, o)) continue;
     std::set<int> ids;
     for (int label : m.removes) ids.insert(label - 1);
-    bool shared = false, known = true;
-    for (int label : o.removes) {
-      shared |= !ids.insert(label - 1).second;
-      known &= label >= 1 && label <= code.NumCrossings();
-    }
-    if (shared || !known) continue;
+    bool shared = false;
+    for (int label : o.removes) shared |= !ids.insert(label - 1).second;
+    if (shared || !std::all_of(o.removes.begin(), o.removes.end(), known)) continue;
     if (RigorouslyUntangled(knot::RemoveCrossings(code, std::vector<int>(ids.begin(), ids.end())))) return o;
   }
   return std::nullopt;
@@ -717,6 +713,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       // The second move: the other end's kept from the first frame, first, if the rope it
       // grasps lies where it did then.
       bool kept_first = false;
+      const bool none_planned = candidates.empty();
       if (kept && result.moves == 1 && !on_twin && options.rehearse_candidates == 0) {
         const double d_seen = options.oracle_perception ? d_true : r.perception.segments.rope_diameter_m;
         if (GraspsStillOnRope(kept->action, kept->X_plan, kept->rope_length_m, rope_planned, X_plan,
@@ -761,7 +758,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         // The kept move with the first untangles the knot seen on the first frame.
         expect_untangled = options.trust_after_untying_move && (from_first || MoveUntiesSeenKnot(seen, a));
         // (Not after a slipped grasp: the first move the other was planned to follow was not made.)
-        if (options.other_end_from_first_frame && result.moves == 0 && !on_twin && !step.outcome.grasp_slipped) {
+        if (options.other_end_from_first_frame && !options.follow_twin && options.rehearse_candidates == 0 &&
+            result.moves == 0 && !on_twin && !step.outcome.grasp_slipped) {
           if (std::optional<manipulation::Action> other = OtherEndMove(candidates, i, seen))
             kept = KeptMove{*other, X_plan, seen, PolylineLength(rope_planned)};
         }
@@ -836,7 +834,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           break;
         }
         push("no feasible action");
-        finish(candidates.empty() ? "no candidate action" : "no feasible action");
+        finish(none_planned ? "no candidate action" : "no feasible action");
         break;
       }
       ++result.moves;

@@ -90,10 +90,11 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   const auto shift = RunCli("untangle --knot 1 --other-end-from-first-frame --other-end-max-shift 0");
   EXPECT_EQ(shift.exit_code, 1);
   EXPECT_NE(shift.err.find("other_end_max_shift_diameters"), std::string::npos) << shift.err;
-  const auto other_end = RunCli("untangle --knot 1 --other-end-from-first-frame --follow-twin");
-  EXPECT_EQ(other_end.exit_code, 1);
-  EXPECT_NE(other_end.err.find("other_end_from_first_frame"), std::string::npos) << other_end.err;
-  EXPECT_EQ(RunCli("experiment --other-end-from-first-frame --seeds 0").exit_code, 1);  // parses
+  for (const char* flag : {"--other-end-from-first-frame", "--no-other-end-from-first-frame"}) {
+    const auto parses = RunCli(std::string("experiment --seeds 0 ") + flag);  // refused for --seeds only
+    EXPECT_EQ(parses.exit_code, 1);
+    EXPECT_NE(parses.err.find("--seeds"), std::string::npos) << parses.err;
+  }
   EXPECT_EQ(RunCli("experiment --ropes silk").exit_code, 1);
   const auto rehearse = RunCli("untangle --knot 1 --rehearse -1");
   EXPECT_EQ(rehearse.exit_code, 1);

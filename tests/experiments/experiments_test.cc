@@ -624,6 +624,7 @@ TEST(FollowTwin, TheMoveAfterTheFirstIsPlannedOnTheTwinAndMadeOnIt) {
   const StepRecord& second = e.steps[1];
   ASSERT_TRUE(second.action.has_value()) << second.decision;
   EXPECT_TRUE(second.planned_on_twin);
+  EXPECT_FALSE(second.planned_on_first_frame);  // the kept move yields to the twin's
   EXPECT_EQ(second.foresight.rehearsed, 1);
   EXPECT_GT(second.candidates, 0);
   if (second.foresight.choice == 0) {  // the twin made the move: what it left is recorded
@@ -725,6 +726,10 @@ TEST(OtherEndFromFirstFrame, KeepsTheOtherEndsMoveThatUntiesTheKnotWithTheFirst)
   Action held_in_moved = b;
   held_in_moved.hold_s_m = 0.1;
   EXPECT_TRUE(refused(held_in_moved));  // holds rope the first move moves
+  Action moves_held = b;  // moves the rope the first move holds
+  moves_held.moved_begin_s_m = 0.3;
+  moves_held.moved_end_s_m = 1.7;
+  EXPECT_TRUE(refused(moves_held));
   Action overlapping = b;  // its piece reaches into the first move's, both holds outside the other's piece
   overlapping.moved_begin_s_m = 0.15;
   overlapping.moved_end_s_m = 0.45;
@@ -736,6 +741,9 @@ TEST(OtherEndFromFirstFrame, KeepsTheOtherEndsMoveThatUntiesTheKnotWithTheFirst)
   Action nothing = b;
   nothing.removes = {};
   EXPECT_TRUE(refused(nothing));  // removes no crossing
+  Action unknown_first = a;  // the first move names a crossing the diagram lacks
+  unknown_first.removes = {1, 9};
+  EXPECT_FALSE(OtherEndMove({unknown_first, b}, 0, seen).has_value());
   Action not_thread_back = a;
   not_thread_back.thread_back = false;
   EXPECT_FALSE(OtherEndMove({not_thread_back, b}, 0, seen).has_value());
@@ -767,6 +775,10 @@ TEST(OtherEndFromFirstFrame, TheGraspsMustStillLieOnTheRope) {
   shifted.translation() = Vec3(0, 0.03, 0);  // the rope now lies 3 cm over
   EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, rope, shifted, 0.015));
   EXPECT_TRUE(GraspsStillOnRope(a, shifted, 0.5, rope, shifted, 0.015));  // planned in that frame too
+  Polyline3 rope_over = rope;  // the rope 3 cm over, now seen in the table frame itself
+  for (Vec3& p : rope_over) p.y() += 0.03;
+  EXPECT_TRUE(GraspsStillOnRope(a, shifted, 0.5, rope_over, I, 0.015));
+  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, rope_over, shifted, 0.015));  // 6 cm off
   Action far = a;
   far.hold_W = Vec3(0.7, 0, 0.004);  // beyond the rope's end
   EXPECT_FALSE(GraspsStillOnRope(far, I, 0.5, rope, I, 0.015));
@@ -786,16 +798,10 @@ TEST(OtherEndFromFirstFrame, TheGraspsMustStillLieOnTheRope) {
 // JSON, foreseen on the first move's twin, whose result ends the episode or not.
 TEST(OtherEndFromFirstFrame, TheKeptMoveIsMadeSecondOnAGranny) {
   EpisodeOptions options;
-  options.other_end_from_first_frame = true;
+  EXPECT_TRUE(options.other_end_from_first_frame);  // the default
   options.other_end_max_shift_diameters = 0;
   EXPECT_THROW(options.Validate(), Error);
   options.other_end_max_shift_diameters = 1.5;
-  options.follow_twin = true;
-  EXPECT_THROW(options.Validate(), Error);
-  options.follow_twin = false;
-  options.rehearse_candidates = 2;
-  EXPECT_THROW(options.Validate(), Error);
-  options.rehearse_candidates = 0;
   if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twins; the other tests cover the memory";
   const EpisodeResult e = TwoMovesOnAGranny(options);
   ASSERT_GE(e.steps.size(), 2u) << e.stop_reason;
@@ -808,7 +814,9 @@ TEST(OtherEndFromFirstFrame, TheKeptMoveIsMadeSecondOnAGranny) {
   ASSERT_TRUE(second.planned_on_first_frame) << "no move kept, or its grasps moved";
   EXPECT_TRUE(second.action->thread_back);
   EXPECT_NE(second.action->end, first.action->end);
-  EXPECT_FALSE(second.move_judgement.empty());
+  // Judged on the first frame's crossings, in its frame: a wrong one of either would name
+  // crossings the truth does not have there, or a pick off the rope the move displaces.
+  EXPECT_TRUE(second.move_correct) << second.move_judgement;
   ASSERT_EQ(second.foresight.choice, 0) << second.foresight.note;  // made on the first move's twin
   if (second.foresight.predicted_untangled && !second.outcome.grasp_slipped) {
     ASSERT_GE(e.steps.size(), 3u);

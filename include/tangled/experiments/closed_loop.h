@@ -161,16 +161,22 @@ struct EpisodeOptions {
   // and the rope they move apart), that other move is kept and made as the second move, as
   // planned on the first frame, if the rope it grasps still lies there: its pick and hold
   // within other_end_max_shift_diameters of the rope seen now, at the same distances along
-  // it from the move's end (GraspsStillOnRope). Not with follow_twin or rehearsal (Validate). The first frame is a
-  // settled layout, which perception most often gets right (Table II); the frames after a
-  // move much less often (37 % of the loop's frames of fresh seed 9741), and on a rope of
-  // two knots the move at one end leaves the other knot where it lay. With foresight, the
-  // first move's twin is kept as that move left it and the kept move is made on it too; a
-  // twin that comes out untangled ends the episode after the move ("foreseen untangled";
-  // not with foresee_candidates > 1, whose twins are not kept).
+  // it from the move's end (GraspsStillOnRope). On by default (dev seed 911 34 -> 36 of 50,
+  // fresh seed 9757 32 -> 36; docs/EXPERIMENTS.md). Not used with follow_twin or
+  // rehearsal, whose moves are planned on twins, nor after a first move whose grasp slipped; a first move whose drop missed
+  // keeps it, as foresight's stop does. The first frame is a settled layout, which
+  // perception most often gets right (Table II); the frames after a move much less often
+  // (37 % of the loop's frames of fresh seed 9741), and on a rope of two knots the move at
+  // one end leaves the other knot where it lay. With foresight, the first move's twin is
+  // kept as that move left it and the kept move is made on it too; a twin that comes out
+  // untangled ends the episode after the move ("foreseen untangled"; with
+  // foresee_candidates > 1 only when the candidate chosen on twins was refused and a later
+  // one made, whose twin is kept). Whether the crossings it takes off are still seen is
+  // not asked, only where its grasps lie; a refused kept move counts as one of
+  // max_attempts_per_move.
   // The frames are still perceived: the loop stops when the one after the first move is
   // seen untangled, and goes on from the frames when the kept move leaves a knot.
-  bool other_end_from_first_frame = false;
+  bool other_end_from_first_frame = true;
   double other_end_max_shift_diameters = 1.5;
   inference::InferOptions infer;
   // The rope diameter and the workspace are set per step from the perception.
@@ -268,7 +274,9 @@ struct StepRecord {
   // `foresight` says what it left there.
   bool planned_on_twin = false;
   // The move is the other end's, planned on the first frame and kept since
-  // (EpisodeOptions::other_end_from_first_frame).
+  // (EpisodeOptions::other_end_from_first_frame): its crossings (action->removes) are
+  // labels of the first frame's diagram, not this step's `perceived`, and it is judged
+  // against the first frame's.
   bool planned_on_first_frame = false;
   // The action in the simulator: its table frame T, arc lengths along the true rope.
   Vec3 pick_T = Vec3::Zero(), hold_T = Vec3::Zero();
