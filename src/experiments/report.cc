@@ -283,7 +283,7 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
     }
     if (s.planned_on_first_frame) {
       html << " The move is the other end's, planned on the first frame and kept since: the rope it grasps "
-              "still lay where it did then.";
+              "still lay where it did then (its crossings are numbered as on the first frame).";
       if (s.foresight.choice == 0)
         html << " On the first move's twin it left " << s.foresight.predicted_crossings << " crossings ("
              << Escape(s.foresight.predicted_knot) << (s.foresight.predicted_untangled ? ", untangled" : "") << ")"

@@ -3,12 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <tuple>
 
 #include "tangled/core/error.h"
 #include "tangled/core/polyline.h"
 #include "tangled/experiments/closed_loop.h"
+#include "tangled/experiments/report.h"
 #include "tangled/experiments/table3.h"
 #include "tangled/knot/rope.h"
 #include "tangled/knot/analysis.h"
@@ -828,6 +832,15 @@ TEST(OtherEndFromFirstFrame, TheKeptMoveIsMadeSecondOnAGranny) {
   const EpisodeResult back = EpisodeFromJson(j, "episode");
   EXPECT_TRUE(back.steps[1].planned_on_first_frame);
   EXPECT_FALSE(back.steps[0].planned_on_first_frame);
+  // The report says where the move was planned, and whose crossing labels it names.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "tangled_other_end_report";
+  std::filesystem::remove_all(dir);
+  WriteEpisodeReport(dir, e);
+  std::ifstream in(dir / "report.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(html.find("planned on the first frame and kept since"), std::string::npos);
+  EXPECT_NE(html.find("numbered as on the first frame"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(PiledPoints, CountsRopePointsAboveTheHeightInRopeDiameters) {
