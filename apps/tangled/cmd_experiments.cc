@@ -312,10 +312,10 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     if (o.loop.follow_twin) fingerprint["follow_twin"] = true;
     if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
   }
-  // Written only when on (now the default; it does nothing with --follow-twin or
-  // --rehearse), so that a --no-other-end-from-first-frame run resumes and pools with the
-  // runs from before the option.
-  if (o.loop.other_end_from_first_frame && !o.loop.follow_twin && o.loop.rehearse_candidates == 0) {
+  // Written only when it acts (on by default; not with --follow-twin, --rehearse,
+  // --no-thread-back or --oracle-perception), so that the runs without it resume and pool
+  // with the runs from before the option.
+  if (experiments::KeepsOtherEndMove(o.loop)) {
     fingerprint["other_end_from_first_frame"] = true;
     fingerprint["other_end_max_shift_diameters"] = o.loop.other_end_max_shift_diameters;
   }
@@ -356,7 +356,10 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
     throw Error("--resume: " + o.out + " was run with " + k->option + " " + FingerprintValue(run, k->key) +
                 ", this run has " + FingerprintValue(fingerprint, k->key) +
                 " (resume with the same options, or give another --out" +
-                (k->key == std::string("foresee") ? "; runs from before foresight resume with --no-foresee)" : ")"));
+                (k->key == std::string("foresee")                      ? "; runs from before foresight resume with --no-foresee)"
+                 : k->key == std::string("other_end_from_first_frame") ? "; runs from before the kept other-end move "
+                                                                         "resume with --no-other-end-from-first-frame)"
+                                                                       : ")"));
   std::vector<bool> done(cells.size(), false);
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const std::filesystem::path file = EpisodeFile(o.out, cells[i]);

@@ -194,6 +194,11 @@ bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::A
   return RigorouslyUntangled(knot::RemoveCrossings(code, ids));
 }
 
+bool KeepsOtherEndMove(const EpisodeOptions& options) {
+  return options.other_end_from_first_frame && options.candidates.thread_back && !options.follow_twin &&
+         options.rehearse_candidates == 0 && !options.oracle_perception;
+}
+
 std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation::Action>& candidates,
                                                  std::size_t made, const knot::RopeKnotSummary& seen) {
   if (made >= candidates.size()) return std::nullopt;
@@ -714,7 +719,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       // grasps lies where it did then.
       bool kept_first = false;
       const bool none_planned = candidates.empty();
-      if (kept && result.moves == 1 && !on_twin && options.rehearse_candidates == 0) {
+      if (kept && result.moves == 1 && !on_twin) {
         const double d_seen = options.oracle_perception ? d_true : r.perception.segments.rope_diameter_m;
         if (GraspsStillOnRope(kept->action, kept->X_plan, kept->rope_length_m, rope_planned, X_plan,
                               options.other_end_max_shift_diameters * d_seen)) {
@@ -758,8 +763,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         // The kept move with the first untangles the knot seen on the first frame.
         expect_untangled = options.trust_after_untying_move && (from_first || MoveUntiesSeenKnot(seen, a));
         // (Not after a slipped grasp: the first move the other was planned to follow was not made.)
-        if (options.other_end_from_first_frame && !options.follow_twin && options.rehearse_candidates == 0 &&
-            result.moves == 0 && !on_twin && !step.outcome.grasp_slipped) {
+        if (KeepsOtherEndMove(options) && result.moves == 0 && !on_twin && !step.outcome.grasp_slipped) {
           if (std::optional<manipulation::Action> other = OtherEndMove(candidates, i, seen))
             kept = KeptMove{*other, X_plan, seen, PolylineLength(rope_planned)};
         }

@@ -189,6 +189,15 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_NE(resumed.err.find("1 of 1 episodes already finished"), std::string::npos) << resumed.err;
   EXPECT_EQ(nlohmann::json::parse(resumed.out), j);
+  // The kept other-end move is on by default and in run.json; resumed without it, refused
+  // with the way to resume a run from before it.
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "run.json")).value("other_end_from_first_frame", false), true);
+  const auto without = RunCli("experiment --ropes power --knots 4 --max-moves 1 --resume --no-other-end-from-first-frame "
+                              "--out " + dir.string() + " --frames " + frames.string());
+  EXPECT_EQ(without.exit_code, 1);
+  EXPECT_NE(without.err.find("--other-end-from-first-frame/--no-other-end-from-first-frame true"), std::string::npos)
+      << without.err;
+  EXPECT_NE(without.err.find("resume with --no-other-end-from-first-frame"), std::string::npos) << without.err;
   // `table3` tabulates the saved episodes again: the folder (its episodes/ files) and
   // episodes.json give the same table; a file that holds no episode is refused.
   for (const std::string& input : {dir.string(), (dir / "episodes.json").string()}) {

@@ -628,7 +628,6 @@ TEST(FollowTwin, TheMoveAfterTheFirstIsPlannedOnTheTwinAndMadeOnIt) {
   const StepRecord& second = e.steps[1];
   ASSERT_TRUE(second.action.has_value()) << second.decision;
   EXPECT_TRUE(second.planned_on_twin);
-  EXPECT_FALSE(second.planned_on_first_frame);  // the kept move yields to the twin's
   EXPECT_EQ(second.foresight.rehearsed, 1);
   EXPECT_GT(second.candidates, 0);
   if (second.foresight.choice == 0) {  // the twin made the move: what it left is recorded
@@ -797,6 +796,24 @@ TEST(OtherEndFromFirstFrame, TheGraspsMustStillLieOnTheRope) {
   EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, Polyline3{}, I, 0.015));
 }
 
+// The move is kept only where it acts: not without the thread-back it keeps, nor where the
+// moves are planned on twins or on each frame's truth.
+TEST(OtherEndFromFirstFrame, IsKeptOnlyWhereItActs) {
+  EpisodeOptions options;
+  EXPECT_TRUE(KeepsOtherEndMove(options));  // the default
+  const auto keeps = [&](auto change) {
+    EpisodeOptions o = options;
+    change(o);
+    return KeepsOtherEndMove(o);
+  };
+  EXPECT_FALSE(keeps([](EpisodeOptions& o) { o.other_end_from_first_frame = false; }));
+  EXPECT_FALSE(keeps([](EpisodeOptions& o) { o.candidates.thread_back = false; }));
+  EXPECT_FALSE(keeps([](EpisodeOptions& o) { o.follow_twin = true; }));
+  EXPECT_FALSE(keeps([](EpisodeOptions& o) { o.rehearse_candidates = 1; }));
+  EXPECT_FALSE(keeps([](EpisodeOptions& o) { o.oracle_perception = true; }));
+  EXPECT_TRUE(keeps([](EpisodeOptions& o) { o.foresee = false; }));  // the twin is only its foresight
+}
+
 // On a granny (dev seed 4344) the first move threads one end back and leaves the other
 // knot; the other end's move kept from the first frame is made second, in the record and its
 // JSON, foreseen on the first move's twin, whose result ends the episode or not.
@@ -839,7 +856,7 @@ TEST(OtherEndFromFirstFrame, TheKeptMoveIsMadeSecondOnAGranny) {
   std::ifstream in(dir / "report.html");
   const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(html.find("planned on the first frame and kept since"), std::string::npos);
-  EXPECT_NE(html.find("numbered as on the first frame"), std::string::npos);
+  EXPECT_NE(html.find("On the first move's twin it left"), std::string::npos);
   std::filesystem::remove_all(dir);
 }
 

@@ -55,6 +55,14 @@ std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation:
 bool GraspsStillOnRope(const manipulation::Action& a, const Eigen::Isometry3d& X_then, double rope_length_then_m,
                        const Polyline3& rope, const Eigen::Isometry3d& X_now, double max_m);
 
+struct EpisodeOptions;
+
+// Whether the other end's move is kept from the first frame under `options`: the option on,
+// the thread-back offered (the move kept is one), and neither follow_twin nor rehearsal,
+// whose moves are planned on twins, nor oracle perception, which plans on the truth of
+// each frame.
+bool KeepsOtherEndMove(const EpisodeOptions& options);
+
 struct EpisodeOptions {
   // Moves executed at most (the paper's experiment allowed 5).
   int max_moves = 5;
@@ -162,8 +170,9 @@ struct EpisodeOptions {
   // planned on the first frame, if the rope it grasps still lies there: its pick and hold
   // within other_end_max_shift_diameters of the rope seen now, at the same distances along
   // it from the move's end (GraspsStillOnRope). On by default (dev seed 911 34 -> 36 of 50,
-  // fresh seed 9757 32 -> 36; docs/EXPERIMENTS.md). Not used with follow_twin or
-  // rehearsal, whose moves are planned on twins, nor after a first move whose grasp slipped; a first move whose drop missed
+  // fresh seed 9757 32 -> 36; docs/EXPERIMENTS.md). Not used where KeepsOtherEndMove says
+  // no (with follow_twin, even when its twin is dropped), nor after a first move whose
+  // grasp slipped; a first move whose drop missed
   // keeps it, as foresight's stop does. The first frame is a settled layout, which
   // perception most often gets right (Table II); the frames after a move much less often
   // (37 % of the loop's frames of fresh seed 9741), and on a rope of two knots the move at
