@@ -183,15 +183,24 @@ bool UntangledDespiteOneSwitch(const knot::RopeKnotSummary& seen) {
   return true;
 }
 
-bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::Action& move) {
-  if (seen.untangled_rigorous == knot::Verdict::kYes || move.removes.empty()) return false;
-  const knot::GaussCode code = knot::LabelledGaussCode(seen);
+namespace {
+
+// Whether `code` without the crossings labelled `labels` (1-based, distinct) is untangled
+// (rigorous test); false when a label is not one of its crossings.
+bool UntangledWithout(const knot::GaussCode& code, const std::vector<int>& labels) {
   std::vector<int> ids;
-  for (int label : move.removes) {
+  for (int label : labels) {
     if (label < 1 || label > code.NumCrossings()) return false;
     ids.push_back(label - 1);
   }
   return RigorouslyUntangled(knot::RemoveCrossings(code, ids));
+}
+
+}  // namespace
+
+bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::Action& move) {
+  if (seen.untangled_rigorous == knot::Verdict::kYes || move.removes.empty()) return false;
+  return UntangledWithout(knot::LabelledGaussCode(seen), move.removes);
 }
 
 bool KeepsOtherEndMove(const EpisodeOptions& options) {
@@ -208,8 +217,6 @@ std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation:
       MoveUntiesSeenKnot(seen, m))
     return std::nullopt;
   const knot::GaussCode code = knot::LabelledGaussCode(seen);
-  const auto known = [&](int label) { return label >= 1 && label <= code.NumCrossings(); };
-  if (!std::all_of(m.removes.begin(), m.removes.end(), known)) return std::nullopt;
   const auto inside = [](double s, const manipulation::Action& a) {
     return s >= a.moved_begin_s_m && s <= a.moved_end_s_m;
   };
@@ -219,12 +226,14 @@ std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation:
     if (!o.thread_back || o.end == m.end || o.removes.empty()) continue;
     const bool apart = o.moved_begin_s_m >= m.moved_end_s_m || o.moved_end_s_m <= m.moved_begin_s_m;
     if (!apart || inside(o.hold_s_m, m) || inside(m.hold_s_m, o)) continue;
-    std::set<int> ids;
-    for (int label : m.removes) ids.insert(label - 1);
+    std::vector<int> both = m.removes;
     bool shared = false;
-    for (int label : o.removes) shared |= !ids.insert(label - 1).second;
-    if (shared || !std::all_of(o.removes.begin(), o.removes.end(), known)) continue;
-    if (RigorouslyUntangled(knot::RemoveCrossings(code, std::vector<int>(ids.begin(), ids.end())))) return o;
+    for (int label : o.removes) {
+      shared |= std::find(both.begin(), both.end(), label) != both.end();
+      both.push_back(label);
+    }
+    // (A label of neither diagram, the first move's included, leaves nothing untangled.)
+    if (!shared && UntangledWithout(code, both)) return o;
   }
   return std::nullopt;
 }
@@ -728,8 +737,6 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           kept_first = true;
         }
       }
-      std::optional<KeptMove> kept_now;  // the kept move, while it is offered
-      if (result.moves >= 1 && kept) kept_now = std::move(kept), kept.reset();
       std::vector<Vec2> via_T;  // the carry's waypoints of the move made, for the report
       for (std::size_t i = 0; i < candidates.size(); ++i) {
         const manipulation::Action& a = candidates[i];
@@ -737,7 +744,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         if (options.max_attempts_per_move > 0 && step.attempts >= options.max_attempts_per_move) break;
         ++step.attempts;
         const bool from_first = kept_first && i == 0;
-        const Eigen::Isometry3d& X_a = from_first ? kept_now->X_plan : X_plan;
+        const Eigen::Isometry3d& X_a = from_first ? kept->X_plan : X_plan;
         const sim::PickPlaceAction move = MapAction(a, X_a, truth.centerline_W, scene.physics().rope_length_m());
         step.pick_T = X_a * a.pick_W;
         step.hold_T = X_a * a.hold_W;
@@ -759,6 +766,10 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           continue;
         }
         step.action = a;
+        // The twin made the move and came out untangled, and the scene's grasp did not slip.
+        const auto twin_says_untangled = [&] {
+          return step.foresight.choice == 0 && step.foresight.predicted_untangled && !step.outcome.grasp_slipped;
+        };
         step.planned_on_first_frame = from_first;
         // The kept move with the first untangles the knot seen on the first frame.
         expect_untangled = options.trust_after_untying_move && (from_first || MoveUntiesSeenKnot(seen, a));
@@ -770,11 +781,9 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         if (on_twin) {
           step.planned_on_twin = true;
           step.foresight = MoveTwin(followed, a);
-          if (step.foresight.choice != 0 || step.outcome.grasp_slipped) {
+          foreseen_untangled = twin_says_untangled();
+          if (step.foresight.choice != 0 || step.outcome.grasp_slipped)
             followed = {};  // the twin no longer lies as the rope does: back to the frames
-          } else {
-            foreseen_untangled = step.foresight.predicted_untangled;
-          }
         } else if (options.foresee && !options.oracle_perception && result.moves == 0 && !seen_unknot) {
           // Foresight of a first move made on a rope seen knotted (not on one seen untangled
           // and doubted: its twin would start untangled).
@@ -795,8 +804,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           // A slipped grasp did not make the move the twin made; a missed drop (hose drops
           // miss by about 3 cm) did, near enough: the twin was right in 4 of 5 such stops on
           // fresh seeds 9744 and 9745.
-          foreseen_untangled =
-              step.foresight.choice == 0 && step.foresight.predicted_untangled && !step.outcome.grasp_slipped;
+          foreseen_untangled = twin_says_untangled();
           if (foreseen_untangled || step.outcome.grasp_slipped) followed = {};
           // A slipped grasp did not make the first move the kept one was planned to follow.
           if (foreseen_untangled || step.outcome.grasp_slipped || step.foresight.choice != 0)
@@ -808,11 +816,10 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           // Foreseen on the first move's twin, as that move left it: a twin that comes out
           // untangled ends the episode after this move, as the first move's foresight does.
           step.foresight = MoveTwin(kept_twin, a, kept_twin.X_twin_W);
-          foreseen_untangled =
-              step.foresight.choice == 0 && step.foresight.predicted_untangled && !step.outcome.grasp_slipped;
+          foreseen_untangled = twin_says_untangled();
         }
         if (result.moves >= 1) kept_twin = {};
-        step.move_judgement = JudgeMove(a, from_first ? kept_now->seen : seen, X_a, truth, tolerance_m);
+        step.move_judgement = JudgeMove(a, from_first ? kept->seen : seen, X_a, truth, tolerance_m);
         step.move_correct = step.move_judgement == "correct";
         break;
       }
