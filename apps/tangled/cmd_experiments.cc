@@ -249,6 +249,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"thread_back", "--thread-back/--no-thread-back"},
     {"thread_back_chi5_laid", "--thread-back-chi5-laid"},
     {"thread_back_sized_carry", "--thread-back-sized-carry/--whole-carry"},
+    {"thread_back_follow_end", "--thread-back-follow-end/--thread-back-straight"},
     {"rehearse_candidates", "--rehearse"},
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
@@ -301,6 +302,8 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     fingerprint["thread_back_chi5_laid"] = true;
   if (o.loop.candidates.thread_back && o.loop.candidates.thread_back_sized_carry)
     fingerprint["thread_back_sized_carry"] = true;
+  if (o.loop.candidates.thread_back && o.loop.candidates.thread_back_follow_end)
+    fingerprint["thread_back_follow_end"] = true;  // (on by default; runs before it lack the key)
   if (o.loop.rehearse_candidates > 0) {
     fingerprint["rehearse_candidates"] = o.loop.rehearse_candidates;
     fingerprint["rehearse_per_family"] = o.loop.rehearse_per_family;
@@ -343,6 +346,25 @@ std::vector<std::filesystem::path> SavedEpisodeFiles(const std::filesystem::path
 
 // The episodes of `cells` already finished in o.out by a run with the same fingerprint
 // (--resume); throws tangled::Error when there is no such run or a file does not fit.
+// How a run from before an option that is now on by default resumes: "; runs from before
+// ... resume with FLAG", or "" for the other keys.
+std::string ResumeHint(const std::string& key) {
+  struct Hint {
+    const char* key;
+    const char* what;
+    const char* flag;
+  };
+  constexpr Hint kHints[] = {
+      {"foresee", "foresight", "--no-foresee"},
+      {"thread_back_sized_carry", "the sized carry", "--whole-carry"},
+      {"thread_back_follow_end", "the tip carried along its end piece", "--thread-back-straight"},
+      {"other_end_from_first_frame", "the kept other-end move", "--no-other-end-from-first-frame"},
+  };
+  for (const Hint& h : kHints)
+    if (key == h.key) return std::string("; runs from before ") + h.what + " resume with " + h.flag;
+  return "";
+}
+
 // A cell's scene depends only on the seed and the cell, so a resumed run may also add
 // cells (more --seeds, other --ropes or --knots).
 std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vector<GridCell>& cells,
@@ -355,11 +377,7 @@ std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vecto
   if (const FingerprintKey* k = FirstDifference(run, fingerprint, false))
     throw Error("--resume: " + o.out + " was run with " + k->option + " " + FingerprintValue(run, k->key) +
                 ", this run has " + FingerprintValue(fingerprint, k->key) +
-                " (resume with the same options, or give another --out" +
-                (k->key == std::string("foresee")                      ? "; runs from before foresight resume with --no-foresee)"
-                 : k->key == std::string("other_end_from_first_frame") ? "; runs from before the kept other-end move "
-                                                                         "resume with --no-other-end-from-first-frame)"
-                                                                       : ")"));
+                " (resume with the same options, or give another --out" + ResumeHint(k->key) + ")");
   std::vector<bool> done(cells.size(), false);
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const std::filesystem::path file = EpisodeFile(o.out, cells[i]);
@@ -669,7 +687,8 @@ int RunTrials(const TrialsCliOptions& o) {
                         {"lift_m", c.lift_height_m},
                         {"thread_back", c.thread_back},
                         {"thread_back_sized_carry", c.thread_back_sized_carry},
-                        {"thread_back_chi5_laid", c.thread_back_chi5_laid}};
+                        {"thread_back_chi5_laid", c.thread_back_chi5_laid},
+                        {"thread_back_follow_end", c.thread_back_follow_end}};
     if (o.twin)
       j["twin"] = {{"trials", twin[0]}, {"progress_agree", twin[1]}, {"crossings_agree", twin[2]},
                    {"twin_progress", twin[3]}, {"scene_progress", twin[4]}};
@@ -767,6 +786,11 @@ void AddThreadBackFlags(CLI::App* cmd, manipulation::CandidateOptions* candidate
                 "(the default) carry the end threaded back only as far as its end piece reaches (scale 1: the "
                 "rope at the crossing stays put; CandidateOptions::thread_back_sized_carry); --whole-carry: the "
                 "end piece's whole length past the crossing, as the move was first measured");
+  cmd->add_flag("--thread-back-follow-end,!--thread-back-straight", candidates->thread_back_follow_end,
+                "(the default) carry the tip threaded back along its own end piece to the crossing where the "
+                "straight way there would cross the rope and the end piece crosses nothing before the crossing "
+                "(CandidateOptions::thread_back_follow_end); --thread-back-straight: always straight there, as "
+                "the move was first measured");
 }
 
 }  // namespace

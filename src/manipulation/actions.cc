@@ -291,7 +291,20 @@ class CandidateBuilder {
     site.thread_back = true;
     site.pick_s = tip_s + sign * options_.loop_over_end_hold_diameters * d_;
     if (site.pick_s < 0 || site.pick_s > length || sign * (under.s_under_m - site.pick_s) < clear_m_) return;
-    site.via_xy = {under.p_xy_m - through * clear_m_, under.p_xy_m + through * clear_m_};
+    // The carry starts on the end piece's side of the crossing.
+    const Vec2 start = under.p_xy_m - through * clear_m_;
+    if (options_.thread_back_follow_end && EndPieceFree(tip_s, under) &&
+        curve_.CrossingsOutside(curve_.PointAt(site.pick_s).head<2>(), start, std::min(tip_s, under.s_under_m),
+                                std::max(tip_s, under.s_under_m)) > 0) {
+      // Straight there the carry would cross the rope, and with the end piece it drags close
+      // a loop around what it crossed: along the end piece instead, as it lies.
+      const double spacing = options_.loop_over_end_via_spacing_m;
+      const double start_s = under.s_under_m - sign * clear_m_;
+      for (double s = site.pick_s + sign * spacing; sign * (start_s - s) > 0.5 * spacing; s += sign * spacing)
+        site.via_xy.push_back(curve_.PointAt(s).head<2>());
+    }
+    site.via_xy.push_back(start);
+    site.via_xy.push_back(under.p_xy_m + through * clear_m_);
     site.base_xy = site.via_xy.back();
     // Unsized, at scale 1 the tip goes 4.5 d farther than the end piece reaches (1.5 d of
     // it is behind the pick, and the carry starts 3 d past the crossing): it also draws that
@@ -312,6 +325,16 @@ class CandidateBuilder {
       for (double s : {under.s_over_m - clear_m_, under.s_over_m + clear_m_})
         if (s < site.moved_begin || s > site.moved_end) AddHold(s, &site, lift);
     if (!site.holds.empty()) sites->push_back(site);
+  }
+
+  // Whether the end piece from `tip_s` to its first under-crossing `under` crosses nothing
+  // before it (no passage over or under any crossing in between).
+  bool EndPieceFree(double tip_s, const knot::RopeCrossing& under) const {
+    const double lo = std::min(tip_s, under.s_under_m), hi = std::max(tip_s, under.s_under_m);
+    for (const knot::RopeCrossing& c : summary_.crossings) {
+      if ((c.s_over_m > lo && c.s_over_m < hi) || (c.s_under_m > lo && c.s_under_m < hi)) return false;
+    }
+    return true;
   }
 
   // The node deletion the other way round: the end's tip held, the over strand of its
@@ -520,6 +543,7 @@ std::string Describe(const Action& a) {
   out << ")";
   if (a.loop_over_end) out << ", the loop carried over the held end";
   if (a.thread_back) out << ", the end threaded back beneath its lifted loop";
+  if (a.thread_back && a.via_xy_m.size() > 2) out << " (carried along its end piece)";
   if (a.hold_lift_m > 0) out << ", held strand lifted " << std::lround(a.hold_lift_m * 100) << " cm";
   return out.str();
 }

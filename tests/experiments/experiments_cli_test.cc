@@ -90,7 +90,8 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   const auto shift = RunCli("untangle --knot 1 --other-end-from-first-frame --other-end-max-shift 0");
   EXPECT_EQ(shift.exit_code, 1);
   EXPECT_NE(shift.err.find("other_end_max_shift_diameters"), std::string::npos) << shift.err;
-  for (const char* flag : {"--other-end-from-first-frame", "--no-other-end-from-first-frame"}) {
+  for (const char* flag : {"--other-end-from-first-frame", "--no-other-end-from-first-frame",
+                           "--thread-back-follow-end", "--thread-back-straight"}) {
     const auto parses = RunCli(std::string("experiment --seeds 0 ") + flag);  // refused for --seeds only
     EXPECT_EQ(parses.exit_code, 1);
     EXPECT_NE(parses.err.find("--seeds"), std::string::npos) << parses.err;
@@ -198,6 +199,14 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   EXPECT_NE(without.err.find("--other-end-from-first-frame/--no-other-end-from-first-frame true"), std::string::npos)
       << without.err;
   EXPECT_NE(without.err.find("resume with --no-other-end-from-first-frame"), std::string::npos) << without.err;
+  // So is the tip carried along its end piece.
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "run.json")).value("thread_back_follow_end", false), true);
+  const auto straight = RunCli("experiment --ropes power --knots 4 --max-moves 1 --resume --thread-back-straight "
+                               "--out " + dir.string() + " --frames " + frames.string());
+  EXPECT_EQ(straight.exit_code, 1);
+  EXPECT_NE(straight.err.find("--thread-back-follow-end/--thread-back-straight true"), std::string::npos)
+      << straight.err;
+  EXPECT_NE(straight.err.find("resume with --thread-back-straight"), std::string::npos) << straight.err;
   // `table3` tabulates the saved episodes again: the folder (its episodes/ files) and
   // episodes.json give the same table; a file that holds no episode is refused.
   for (const std::string& input : {dir.string(), (dir / "episodes.json").string()}) {

@@ -10,6 +10,7 @@
 #include <set>
 #include <iomanip>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include "tangled/core/error.h"
@@ -616,6 +617,7 @@ TEST(CandidateActions, ThreadBackCarriesTheTipBeneathTheLiftedLoop) {
   CandidateOptions on = Options();
   on.thread_back = CandidateOptions().thread_back;  // on by default
   ASSERT_TRUE(on.thread_back);
+  on.thread_back_follow_end = false;  // straight to the crossing (ThreadBackFollows... below)
   const CandidateOptions off = Options();
   for (int id : {1, 2, 8}) {
     const auto [rope, summary] = ConfigurationRope(id, 3);
@@ -753,6 +755,96 @@ TEST(CandidateActions, ThreadBackLaidChi5CountsTheRopeTheEndIsLaidAcross) {
   }
   EXPECT_GT(thread_backs, 0);
   EXPECT_GT(changed, 0) << "no thread-back whose laid path crosses other rope than its straight line";
+}
+
+// With CandidateOptions::thread_back_follow_end the tip threaded back is carried along its
+// own end piece to the crossing where the straight way there would cross the rope and the
+// end piece crosses nothing before it: the square's end B, whose first crossing is under and
+// whose end piece curls around the knot, and the same end piece as end A of the square read
+// the other way; its path there then crosses no rope. Never the granny's end B, whose end
+// piece passes over a crossing first. With the option off, and everywhere else, straight
+// there; nothing else about the move changes.
+TEST(CandidateActions, ThreadBackFollowsAnEndPieceThatCurlsAroundTheKnot) {
+  CandidateOptions on = Options();
+  on.thread_back = true;
+  ASSERT_TRUE(on.thread_back_follow_end);  // on by default
+  CandidateOptions off = on;
+  off.thread_back_follow_end = false;
+  const double spacing = on.loop_over_end_via_spacing_m;
+  // (configuration, seed, read from end B to end A) -> the ends whose moves followed / went straight.
+  std::map<std::tuple<int, int, bool>, std::pair<std::set<char>, std::set<char>>> seen;
+  for (int id : {1, 8, 9, 10}) {
+    for (int seed : {1, 2, 3}) {
+      for (bool reversed : {false, true}) {
+        if (reversed && id != 9) continue;
+        auto [rope, summary] = ConfigurationRope(id, static_cast<std::uint64_t>(seed));
+        if (reversed) {
+          std::reverse(rope.begin(), rope.end());
+          summary = knot::AnalyzeRope(rope);
+        }
+        SCOPED_TRACE("configuration " + std::to_string(id) + ", seed " + std::to_string(seed) +
+                     (reversed ? ", reversed" : ""));
+        const double length = PolylineLength(rope);
+        const std::vector<Action> straight = CandidateActions(rope, summary, {}, off);
+        const std::vector<Action> actions = CandidateActions(rope, summary, {}, on);
+        ASSERT_EQ(actions.size(), straight.size());
+        for (std::size_t k = 0; k < actions.size(); ++k) {
+          const Action& a = actions[k];
+          const Action& b = straight[k];
+          ASSERT_EQ(MoveFamily(a), MoveFamily(b));
+          EXPECT_EQ(a.pick_s_m, b.pick_s_m);
+          EXPECT_EQ(a.hold_s_m, b.hold_s_m);
+          EXPECT_EQ(a.drop_xy_m, b.drop_xy_m);
+          EXPECT_EQ(a.chi, b.chi);
+          EXPECT_EQ(a.feasible, b.feasible);
+          if (!a.thread_back) {
+            EXPECT_EQ(a.via_xy_m, b.via_xy_m);
+            continue;
+          }
+          ASSERT_EQ(b.via_xy_m.size(), 2u);
+          ASSERT_GE(a.via_xy_m.size(), 2u);
+          // Through the crossing as before.
+          EXPECT_EQ(a.via_xy_m[a.via_xy_m.size() - 2], b.via_xy_m[0]);
+          EXPECT_EQ(a.via_xy_m.back(), b.via_xy_m[1]);
+          const bool followed = a.via_xy_m.size() > 2;
+          auto& [followed_ends, straight_ends] = seen[{id, seed, reversed}];
+          (followed ? followed_ends : straight_ends).insert(a.end);
+          const double tip_s = a.end == 'A' ? 0.0 : length;
+          const double under_s = a.end == 'A' ? a.moved_end_s_m : a.moved_begin_s_m;
+          const double lo = std::min(tip_s, under_s), hi = std::max(tip_s, under_s);
+          // The straight way to the carry's start, and the way taken: pick, waypoints, start.
+          std::vector<Vec2> path = {a.pick_W.head<2>()};
+          path.insert(path.end(), a.via_xy_m.begin(), a.via_xy_m.end() - 1);
+          int path_crossings = 0;
+          for (std::size_t w = 0; w + 1 < path.size(); ++w)
+            path_crossings += CrossingsOfSegment(rope, path[w], path[w + 1], lo, hi);
+          if (!followed) continue;
+          EXPECT_GT(CrossingsOfSegment(rope, a.pick_W.head<2>(), b.via_xy_m[0], lo, hi), 0)
+              << "followed where the straight way crosses no rope";
+          EXPECT_EQ(path_crossings, 0) << "the way along the end piece crosses the rope";
+          // The waypoints lie on the end piece as planned, every `spacing` from the pick on,
+          // up to within a spacing and a half (and a diameter) of the carry's start.
+          const double sign = a.end == 'A' ? 1.0 : -1.0;
+          for (std::size_t w = 0; w + 2 < a.via_xy_m.size(); ++w) {
+            const Vec2 on_rope =
+                PointAtArcLength(rope, a.pick_s_m + sign * spacing * static_cast<double>(w + 1)).head<2>();
+            EXPECT_LT((a.via_xy_m[w] - on_rope).norm(), 1e-9) << "waypoint " << w;
+          }
+          EXPECT_LT((a.via_xy_m[a.via_xy_m.size() - 3] - b.via_xy_m[0]).norm(), 1.5 * spacing + kDiameter);
+        }
+      }
+    }
+  }
+  for (int seed : {1, 2, 3}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const auto& square = seen[std::make_tuple(9, seed, false)];
+    const auto& square_reversed = seen[std::make_tuple(9, seed, true)];
+    const auto& granny = seen[std::make_tuple(8, seed, false)];
+    EXPECT_EQ(square.first.count('B'), 1u) << "the square's end B";
+    EXPECT_EQ(square_reversed.first.count('A'), 1u) << "the square read the other way, its end A";
+    EXPECT_EQ(granny.first.count('B'), 0u) << "the granny's end B";
+    EXPECT_EQ(granny.second.count('B'), 1u) << "the granny's end B offers no thread-back";
+  }
 }
 
 // With CandidateOptions::thread_back_sized_carry the end threaded back is carried past the

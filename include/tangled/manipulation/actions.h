@@ -196,6 +196,19 @@ struct CandidateOptions {
   // the rule written before the runs; with thread_back_chi5_laid as well, fresh seed 9753
   // 34 -> 33 (+2 / -3) (docs/EXPERIMENTS.md, "What the end threaded back leaves").
   bool thread_back_sized_carry = true;
+  // The tip threaded back carried along its own end piece to the crossing (waypoints every
+  // loop_over_end_via_spacing_m on the rope as planned, then to the carry's start and through
+  // the crossing as before) where the straight way from the pick to the carry's start would
+  // cross the rope and the end piece crosses nothing before its first under-crossing;
+  // elsewhere straight, as before. Straight, the carry and the end piece it drags close a loop
+  // around what lies between them: where the end piece curls around the knot (end B of the
+  // square, whose first crossing from that end is under), the dragged rope catches the knot
+  // and in one-move trials on dev seed 912 the move left the knot as it was 8 times in 8
+  // (docs/EXPERIMENTS.md, "The tip carried along its own end piece"). The drop, the holds
+  // and χ are the same either way (χ5 still scores the straight pick-drop line). On by
+  // default, the rule written before the runs: dev seed 913 34 -> 37 of 50 (+3 / -0), fresh
+  // seed 9760 33 -> 37 (+4 / -0), all of the gains squares.
+  bool thread_back_follow_end = true;
   double loop_over_end_margin_m = 0.05;
   double loop_over_end_via_spacing_m = 0.03;
   // true: carry the loop along the end piece (waypoints); false: straight along the end
