@@ -344,8 +344,6 @@ std::vector<std::filesystem::path> SavedEpisodeFiles(const std::filesystem::path
   return files;
 }
 
-// The episodes of `cells` already finished in o.out by a run with the same fingerprint
-// (--resume); throws tangled::Error when there is no such run or a file does not fit.
 // How a run from before an option that is now on by default resumes: "; runs from before
 // ... resume with FLAG", or "" for the other keys.
 std::string ResumeHint(const std::string& key) {
@@ -365,6 +363,8 @@ std::string ResumeHint(const std::string& key) {
   return "";
 }
 
+// The episodes of `cells` already finished in o.out by a run with the same fingerprint
+// (--resume); throws tangled::Error when there is no such run or a file does not fit.
 // A cell's scene depends only on the seed and the cell, so a resumed run may also add
 // cells (more --seeds, other --ropes or --knots).
 std::vector<bool> ResumeEpisodes(const ExperimentCliOptions& o, const std::vector<GridCell>& cells,

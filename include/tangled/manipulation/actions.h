@@ -158,7 +158,8 @@ struct CandidateOptions {
   // over strand of the end's first under-crossing, `crossing_clearance_diameters` to either
   // side, lifted by each of `thread_back_hold_lifts_m`; the tip (`loop_over_end_hold_diameters`
   // from the end) carried at `thread_back_height_diameters` (at least under_pass_height_m)
-  // straight to the crossing and through it along the end piece's direction there, then
+  // to the crossing (straight, or along its end piece: thread_back_follow_end) and through
+  // it along the end piece's direction there, then
   // on for each of `thread_back_scales` times the end piece's length, rotated by each of
   // `thread_back_rotations_rad` (MoveFamily "thread_back_E"). Only the free end piece is
   // dragged. With `thread_back_first` the feasible ones come before every other feasible
