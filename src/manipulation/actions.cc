@@ -291,17 +291,17 @@ class CandidateBuilder {
     site.thread_back = true;
     site.pick_s = tip_s + sign * options_.loop_over_end_hold_diameters * d_;
     if (site.pick_s < 0 || site.pick_s > length || sign * (under.s_under_m - site.pick_s) < clear_m_) return;
+    // Only the end piece, from the tip to the crossing, is dragged.
+    site.moved_begin = end == 'A' ? 0.0 : under.s_under_m;
+    site.moved_end = end == 'A' ? under.s_under_m : length;
     // The carry starts on the end piece's side of the crossing.
     const Vec2 start = under.p_xy_m - through * clear_m_;
-    if (options_.thread_back_follow_end && EndPieceFree(tip_s, under) &&
-        curve_.CrossingsOutside(curve_.PointAt(site.pick_s).head<2>(), start, std::min(tip_s, under.s_under_m),
-                                std::max(tip_s, under.s_under_m)) > 0) {
+    if (options_.thread_back_follow_end && NoCrossingWithin(site.moved_begin, site.moved_end) &&
+        curve_.CrossingsOutside(curve_.PointAt(site.pick_s).head<2>(), start, site.moved_begin, site.moved_end) > 0) {
       // Straight there the carry would cross the rope, and with the end piece it drags close
       // a loop around what it crossed: along the end piece instead, as it lies.
-      const double spacing = options_.loop_over_end_via_spacing_m;
-      const double start_s = under.s_under_m - sign * clear_m_;
-      for (double s = site.pick_s + sign * spacing; sign * (start_s - s) > 0.5 * spacing; s += sign * spacing)
-        site.via_xy.push_back(curve_.PointAt(s).head<2>());
+      site.via_xy = PointsAlong(site.pick_s + sign * options_.loop_over_end_via_spacing_m,
+                                under.s_under_m - sign * clear_m_, sign);
     }
     site.via_xy.push_back(start);
     site.via_xy.push_back(under.p_xy_m + through * clear_m_);
@@ -316,8 +316,6 @@ class CandidateBuilder {
     site.scales = options_.thread_back_scales;
     site.rotations_rad = options_.thread_back_rotations_rad;
     site.after_dir = through;
-    site.moved_begin = end == 'A' ? 0.0 : under.s_under_m;
-    site.moved_end = end == 'A' ? under.s_under_m : length;
     site.carry_height_m = std::max(options_.under_pass_height_m, options_.thread_back_height_diameters * d_);
     site.rank_class = options_.thread_back_first ? 0 : 1;
     // (Not a strand of the end piece itself: a twist loop at the end is its own loop.)
@@ -327,14 +325,25 @@ class CandidateBuilder {
     if (!site.holds.empty()) sites->push_back(site);
   }
 
-  // Whether the end piece from `tip_s` to its first under-crossing `under` crosses nothing
-  // before it (no passage over or under any crossing in between).
-  bool EndPieceFree(double tip_s, const knot::RopeCrossing& under) const {
-    const double lo = std::min(tip_s, under.s_under_m), hi = std::max(tip_s, under.s_under_m);
+  // Whether no crossing has a passage (over or under) strictly inside the rope's arc
+  // lengths (lo, hi): for an end piece up to its first under-crossing, that it crosses
+  // nothing before it.
+  bool NoCrossingWithin(double lo, double hi) const {
     for (const knot::RopeCrossing& c : summary_.crossings) {
       if ((c.s_over_m > lo && c.s_over_m < hi) || (c.s_under_m > lo && c.s_under_m < hi)) return false;
     }
     return true;
+  }
+
+  // Waypoints on the rope as planned, every loop_over_end_via_spacing_m from arc length
+  // `from_s` on in direction `dir` (+1 toward end B, -1 toward end A) while more than half a
+  // spacing short of `to_s`; none when `from_s` is not short of it.
+  std::vector<Vec2> PointsAlong(double from_s, double to_s, double dir) const {
+    const double spacing = options_.loop_over_end_via_spacing_m;
+    std::vector<Vec2> points;
+    for (double s = from_s; dir * (to_s - s) > 0.5 * spacing; s += dir * spacing)
+      points.push_back(curve_.PointAt(s).head<2>());
+    return points;
   }
 
   // The node deletion the other way round: the end's tip held, the over strand of its
@@ -351,10 +360,7 @@ class CandidateBuilder {
     const Vec2 out = -sign * curve_.TangentAt(tip_s);
     // The carry follows the end piece from its under-crossing to the tip: straight to the
     // tip, the loop would sweep over whatever lies between a curved end piece and its chord.
-    std::vector<Vec2> via;
-    const double spacing = options_.loop_over_end_via_spacing_m;
-    for (double s = under.s_under_m - sign * clear_m_; sign * (s - tip_s) > 0.5 * spacing; s -= sign * spacing)
-      via.push_back(curve_.PointAt(s).head<2>());
+    std::vector<Vec2> via = PointsAlong(under.s_under_m - sign * clear_m_, tip_s, -sign);
     via.push_back(tip_xy);
     const auto& along_knots = options_.loop_along_end_piece_knots;
     const double curl = std::abs(under.s_under_m - tip_s) / std::max((tip_xy - under.p_xy_m).norm(), d_);

@@ -190,23 +190,25 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_NE(resumed.err.find("1 of 1 episodes already finished"), std::string::npos) << resumed.err;
   EXPECT_EQ(nlohmann::json::parse(resumed.out), j);
-  // The kept other-end move is on by default and in run.json; resumed without it, refused
-  // with the way to resume a run from before it.
-  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "run.json")).value("other_end_from_first_frame", false), true);
-  const auto without = RunCli("experiment --ropes power --knots 4 --max-moves 1 --resume --no-other-end-from-first-frame "
-                              "--out " + dir.string() + " --frames " + frames.string());
-  EXPECT_EQ(without.exit_code, 1);
-  EXPECT_NE(without.err.find("--other-end-from-first-frame/--no-other-end-from-first-frame true"), std::string::npos)
-      << without.err;
-  EXPECT_NE(without.err.find("resume with --no-other-end-from-first-frame"), std::string::npos) << without.err;
-  // So is the tip carried along its end piece.
-  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "run.json")).value("thread_back_follow_end", false), true);
-  const auto straight = RunCli("experiment --ropes power --knots 4 --max-moves 1 --resume --thread-back-straight "
-                               "--out " + dir.string() + " --frames " + frames.string());
-  EXPECT_EQ(straight.exit_code, 1);
-  EXPECT_NE(straight.err.find("--thread-back-follow-end/--thread-back-straight true"), std::string::npos)
-      << straight.err;
-  EXPECT_NE(straight.err.find("resume with --thread-back-straight"), std::string::npos) << straight.err;
+  // The kept other-end move and the tip carried along its end piece are on by default and
+  // in run.json; resumed without one, refused with the way to resume a run from before it.
+  struct DefaultOn {
+    const char* key;
+    const char* off_flag;
+    const char* option;
+  };
+  for (const DefaultOn& d : {DefaultOn{"other_end_from_first_frame", "--no-other-end-from-first-frame",
+                                       "--other-end-from-first-frame/--no-other-end-from-first-frame"},
+                             DefaultOn{"thread_back_follow_end", "--thread-back-straight",
+                                       "--thread-back-follow-end/--thread-back-straight"}}) {
+    SCOPED_TRACE(d.key);
+    EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "run.json")).value(d.key, false), true);
+    const auto without = RunCli(std::string("experiment --ropes power --knots 4 --max-moves 1 --resume ") + d.off_flag +
+                                " --out " + dir.string() + " --frames " + frames.string());
+    EXPECT_EQ(without.exit_code, 1);
+    EXPECT_NE(without.err.find(std::string(d.option) + " true"), std::string::npos) << without.err;
+    EXPECT_NE(without.err.find(std::string("resume with ") + d.off_flag), std::string::npos) << without.err;
+  }
   // `table3` tabulates the saved episodes again: the folder (its episodes/ files) and
   // episodes.json give the same table; a file that holds no episode is refused.
   for (const std::string& input : {dir.string(), (dir / "episodes.json").string()}) {
