@@ -136,6 +136,7 @@ void PrintStep(const experiments::StepRecord& s) {
          << s.perceived_knot << "), truth " << s.true_crossings << " (" << s.true_knot << ")";
   }
   line << " -> " << s.decision;
+  if (s.foreseen_stop_overruled) line << " (foreseen untangled, seen knotted: going on)";
   if (!s.action && s.refusals > 0) line << " (" << s.refusals << " refused; first: " << s.first_refusal << ")";
   const experiments::Rehearsal& rehearsal = s.rehearsal;
   if (rehearsal.rehearsed > 0) {
@@ -257,6 +258,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"other_end_from_first_frame", "--other-end-from-first-frame/--no-other-end-from-first-frame"},
     {"other_end_max_shift_diameters", "--other-end-max-shift"},
     {"foresee_candidates", "--foresee-candidates"},
+    {"check_foreseen_stop", "--check-foreseen-stop"},
     {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
     {"frames", "--frames"},
 };
@@ -314,6 +316,7 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     fingerprint["foresee"] = true;
     if (o.loop.follow_twin) fingerprint["follow_twin"] = true;
     if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
+    if (o.loop.check_foreseen_stop && !o.loop.follow_twin) fingerprint["check_foreseen_stop"] = true;
   }
   // Written only when it acts (on by default; not with --follow-twin, --rehearse,
   // --no-thread-back or --oracle-perception), so that the runs without it resume and pool
@@ -834,6 +837,10 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "(the default) also execute the first move on a twin of the rope it was planned on, and stop "
                   "after the move as untangled if the twin came out untangled, whatever is seen then "
                   "(EpisodeOptions::foresee); --no-foresee reads the frames after it as any other");
+    cmd->add_flag("--check-foreseen-stop", loop->check_foreseen_stop,
+                  "with foresight, stop after a move whose twin came out untangled only if the frame after it "
+                  "is not seen knotted; seen knotted, go on from it (EpisodeOptions::check_foreseen_stop; not "
+                  "with --follow-twin; off by default: it lost on dev seed 914)");
     cmd->add_option("--foresee-candidates", loop->foresee_candidates,
                     "with foresight, choose the first move among up to N feasible candidates (one per move family "
                     "and crossings) by what they leave on twins of the rope, untangled first "

@@ -639,11 +639,17 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         if (on_step) on_step(result, result.steps.back());
       };
 
-      if (foreseen_untangled) {  // whatever is seen now
-        result.perceived_untangled = true;
-        push("foreseen untangled");
-        finish("foreseen untangled");
-        break;
+      if (foreseen_untangled) {
+        // Whatever is seen now, unless the check is on and this frame is seen knotted.
+        step.foreseen_stop_overruled = options.check_foreseen_stop && !options.follow_twin && r.ok() &&
+                                       r.knot.untangled_rigorous == knot::Verdict::kNo;
+        foreseen_untangled = false;
+        if (!step.foreseen_stop_overruled) {
+          result.perceived_untangled = true;
+          push("foreseen untangled");
+          finish("foreseen untangled");
+          break;
+        }
       }
       // The twin followed, as it lies now (knotted: the loop stops after a move that
       // untangled it); a copy, since the twin may be dropped during the step.
@@ -941,6 +947,7 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
               {"attempts", s.attempts},
               {"refusals", s.refusals}};
     if (s.refusals > 0) j["first_refusal"] = s.first_refusal;
+    if (s.foreseen_stop_overruled) j["foreseen_stop_overruled"] = true;
     const Rehearsal& rehearsal = s.rehearsal;
     if (rehearsal.rehearsed > 0 || !rehearsal.note.empty()) {
       j["rehearsed"] = rehearsal.rehearsed;
@@ -1034,6 +1041,7 @@ StepRecord StepFromJson(const JsonReader& r) {
   s.attempts = r.Or<int>("attempts", 0);
   s.refusals = r.Or<int>("refusals", 0);
   if (r.Has("first_refusal")) s.first_refusal = r.As<std::string>("first_refusal");
+  s.foreseen_stop_overruled = r.Or<bool>("foreseen_stop_overruled", false);
   s.rehearsal.rehearsed = r.Or<int>("rehearsed", 0);
   s.rehearsal.choice = r.Or<int>("rehearsal_choice", -1);
   s.rehearsal.note = r.Or<std::string>("rehearsal_note", "");

@@ -309,6 +309,9 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
     }
     if (s.decision == "foreseen untangled")
       html << " The move before this frame untied its twin, so the loop stops here whatever it sees.";
+    if (s.foreseen_stop_overruled)
+      html << " The move before this frame untied its twin, but this frame is seen knotted, so the loop goes on "
+              "from it.";
     html << "</p>\n";
     if (!s.figures) continue;
     const StepFigures& f = *s.figures;

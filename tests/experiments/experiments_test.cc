@@ -584,6 +584,40 @@ TEST(Foresight, TheLoopForeseesTheExecutedMoveAndRecordsIt) {
   EXPECT_FALSE(EpisodeJson(plain)["steps"][0].contains("foresight"));
 }
 
+// With check_foreseen_stop (off by default: it lost on dev seed 914), a foreseen stop is
+// not made on a frame seen knotted: the loop goes on from that frame (here to the move
+// limit), records it, and the JSON keeps it. A power loose overhand of dev
+// seed 913 whose first move untied the rope and its twin, and whose frame after it is seen
+// as a trefoil (8 crossings where the truth has 7).
+TEST(Foresight, AForeseenStopOnAFrameSeenKnottedIsCheckedWhenAsked) {
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "whole episodes with their twins; the other tests cover the memory";
+  sim::SceneSpec spec;
+  spec.rope = sim::RopeType::kPower;
+  spec.configuration = 1;
+  spec.seed = sim::CellSeed(913, spec.rope, 1, 0);
+  EpisodeOptions options;  // foresight on, the check off
+  options.max_moves = 1;
+  const EpisodeResult stopped = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  ASSERT_GE(stopped.steps.size(), 2u);
+  ASSERT_EQ(stopped.steps[1].decision, "foreseen untangled");
+  ASSERT_EQ(stopped.steps[1].perceived_untangled, knot::Verdict::kNo);  // the scene this test is about
+  EXPECT_FALSE(stopped.steps[1].foreseen_stop_overruled);
+  options.check_foreseen_stop = true;
+  const EpisodeResult checked = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  ASSERT_GE(checked.steps.size(), 2u);
+  EXPECT_EQ(checked.steps[0].true_gauss_code, stopped.steps[0].true_gauss_code);  // the same first move ...
+  EXPECT_EQ(checked.steps[1].true_gauss_code, stopped.steps[1].true_gauss_code);
+  const StepRecord& overruled = checked.steps[1];
+  EXPECT_TRUE(overruled.foreseen_stop_overruled);
+  EXPECT_EQ(overruled.decision, "move limit");  // ... then read as any frame seen knotted
+  EXPECT_EQ(checked.stop_reason, "move limit");
+  EXPECT_FALSE(checked.perceived_untangled);
+  const nlohmann::json j = EpisodeJson(checked);
+  EXPECT_EQ(j["steps"][1].value("foreseen_stop_overruled", false), true);
+  EXPECT_FALSE(j["steps"][0].contains("foreseen_stop_overruled"));
+  EXPECT_TRUE(EpisodeFromJson(j, "episode").steps[1].foreseen_stop_overruled);
+}
+
 // With foresee_candidates > 1 the first move is chosen on twins: up to that many are
 // tried, the chosen one is executed first, and its twin is the foresight (not another).
 TEST(Foresight, TheFirstMoveIsChosenAmongCandidatesOnTwins) {

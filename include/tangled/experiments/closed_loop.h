@@ -144,6 +144,16 @@ struct EpisodeOptions {
   // false: the CLI's --no-foresee. The twin moves by the simulator's own physics: a
   // robot's model of a real rope would foresee less well.
   bool foresee = true;
+  // A foreseen stop checked on the frame after the move: when the twin came out untangled
+  // but that frame is seen knotted (perceived, and the rigorous test says no), the loop does
+  // not stop there but goes on from that frame as from any other. Over seven runs of 50
+  // (dev 911, 913; fresh 9757-9761) the frame after a foreseen stop was seen knotted after
+  // 42 of 221 right stops and 15 of 22 wrong ones. Not with follow_twin, whose twin then
+  // decides. Off by default: on dev seed 914 it lost 4 episodes and gained none (38 -> 34
+  // of 50): the moves made on ropes that were untangled but seen knotted tied them again,
+  // and the two wrong stops it turned into moves were not untangled either
+  // (docs/EXPERIMENTS.md).
+  bool check_foreseen_stop = false;
   // The first move's foresight also chooses it: up to this many feasible candidates, best
   // first and one per move family and crossings, are tried on twins of the rope
   // (Rehearse's ranking and early stop), the one whose twin ended best is made, and its
@@ -287,6 +297,9 @@ struct StepRecord {
   // labels of the first frame's diagram, not this step's `perceived`, and it is judged
   // against the first frame's.
   bool planned_on_first_frame = false;
+  // The move before this frame came out untangled on its twin, but this frame was seen
+  // knotted, so the loop went on (EpisodeOptions::check_foreseen_stop).
+  bool foreseen_stop_overruled = false;
   // The action in the simulator: its table frame T, arc lengths along the true rope.
   Vec3 pick_T = Vec3::Zero(), hold_T = Vec3::Zero();
   Vec2 drop_T = Vec2::Zero();
