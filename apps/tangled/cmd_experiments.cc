@@ -316,7 +316,7 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     fingerprint["foresee"] = true;
     if (o.loop.follow_twin) fingerprint["follow_twin"] = true;
     if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
-    if (o.loop.check_foreseen_stop && !o.loop.follow_twin) fingerprint["check_foreseen_stop"] = true;
+    if (o.loop.check_foreseen_stop) fingerprint["check_foreseen_stop"] = true;
   }
   // Written only when it acts (on by default; not with --follow-twin, --rehearse,
   // --no-thread-back or --oracle-perception), so that the runs without it resume and pool
@@ -835,12 +835,13 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                     "with --rehearse, at most this many candidates of one move family and crossings (default 2)");
     cmd->add_flag("--foresee,!--no-foresee", loop->foresee,
                   "(the default) also execute the first move on a twin of the rope it was planned on, and stop "
-                  "after the move as untangled if the twin came out untangled, whatever is seen then "
+                  "after the move as untangled if the twin came out untangled, whatever is seen then (but see "
+                  "--check-foreseen-stop) "
                   "(EpisodeOptions::foresee); --no-foresee reads the frames after it as any other");
     cmd->add_flag("--check-foreseen-stop", loop->check_foreseen_stop,
                   "with foresight, stop after a move whose twin came out untangled only if the frame after it "
-                  "is not seen knotted; seen knotted, go on from it (EpisodeOptions::check_foreseen_stop; not "
-                  "with --follow-twin; off by default: it lost on dev seed 914)");
+                  "is not seen knotted; seen knotted, go on from it (EpisodeOptions::check_foreseen_stop; needs "
+                  "foresight, not with --follow-twin; off by default: it lost on dev seed 914)");
     cmd->add_option("--foresee-candidates", loop->foresee_candidates,
                     "with foresight, choose the first move among up to N feasible candidates (one per move family "
                     "and crossings) by what they leave on twins of the rope, untangled first "

@@ -115,6 +115,9 @@ void EpisodeOptions::Validate() const {
     throw Error(FieldError("foresee_candidates", foresee_candidates, "in 1..20"));
   if (follow_twin && !foresee)
     throw Error("EpisodeOptions::follow_twin needs foresee: the twin followed is the first move's (drop --no-foresee)");
+  if (check_foreseen_stop && (!foresee || follow_twin))
+    throw Error(std::string("EpisodeOptions::check_foreseen_stop needs foresee without follow_twin: ") +
+                (foresee ? "the twin followed decides the stop (drop --follow-twin)" : "nothing is foreseen (drop --no-foresee)"));
   if (!frames_dir.empty() && (frames_prefix.empty() || std::filesystem::path(frames_prefix).is_absolute()))
     throw Error("EpisodeOptions::frames_prefix = '" + frames_prefix + "'; must be a relative folder name");
   if (!(match_tolerance_diameters > 0) || !std::isfinite(match_tolerance_diameters))
@@ -641,9 +644,12 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
 
       if (foreseen_untangled) {
         // Whatever is seen now, unless the check is on and this frame is seen knotted.
-        step.foreseen_stop_overruled = options.check_foreseen_stop && !options.follow_twin && r.ok() &&
-                                       r.knot.untangled_rigorous == knot::Verdict::kNo;
+        step.foreseen_stop_overruled =
+            options.check_foreseen_stop && r.ok() && r.knot.untangled_rigorous == knot::Verdict::kNo;
         foreseen_untangled = false;
+        // (The other end's move kept from the first frame was to untie the knot with the move
+        // whose twin came out untangled alone: not made after it.)
+        kept.reset();
         if (!step.foreseen_stop_overruled) {
           result.perceived_untangled = true;
           push("foreseen untangled");

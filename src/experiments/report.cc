@@ -255,7 +255,13 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
   }
   html << "</table>\n";
 
-  for (const StepRecord& s : e.steps) {
+  for (std::size_t i = 0; i < e.steps.size(); ++i) {
+    const StepRecord& s = e.steps[i];
+    // After a move whose twin came out untangled: the stop, or the frame after seen knotted
+    // and the loop going on (EpisodeOptions::check_foreseen_stop).
+    const char* const twin_untied = i + 1 < e.steps.size() && e.steps[i + 1].foreseen_stop_overruled
+                                        ? ": the loop would stop after it, but goes on: the next frame is seen knotted."
+                                        : ": the loop stops after it.";
     html << "<h2 id=\"step" << s.index << "\">Step " << s.index << ": " << Escape(s.decision) << "</h2>\n<p>";
     if (s.perception_status == "ok") {
       html << "Perceived " << s.perceived_crossings << " crossings <code>" << Escape(Code(s.perceived_gauss_code))
@@ -287,7 +293,7 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
       if (s.foresight.choice == 0)
         html << " On the first move's twin it left " << s.foresight.predicted_crossings << " crossings ("
              << Escape(s.foresight.predicted_knot) << (s.foresight.predicted_untangled ? ", untangled" : "") << ")"
-             << (s.foresight.predicted_untangled && !s.outcome.grasp_slipped ? ": the loop stops after it."
+             << (s.foresight.predicted_untangled && !s.outcome.grasp_slipped ? twin_untied
                                                                               : ": the loop reads the next frame.");
       else if (!s.foresight.note.empty())
         html << " Its twin could not make it (" << Escape(s.foresight.note) << ").";
@@ -303,7 +309,7 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
     } else if (s.foresight.choice == 0) {
       html << " On a twin of the rope as seen here, the move left " << s.foresight.predicted_crossings
            << " crossings (" << Escape(s.foresight.predicted_knot) << (s.foresight.predicted_untangled ? ", untangled" : "")
-           << ")" << (s.foresight.predicted_untangled ? ": the loop stops after it." : ": the loop reads the next frame.");
+           << ")" << (s.foresight.predicted_untangled ? twin_untied : ": the loop reads the next frame.");
     } else if (!s.foresight.note.empty()) {
       html << " No twin foresaw the move (" << Escape(s.foresight.note) << ").";
     }

@@ -87,6 +87,9 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   const auto follow = RunCli("untangle --knot 1 --follow-twin --no-foresee");
   EXPECT_EQ(follow.exit_code, 1);
   EXPECT_NE(follow.err.find("follow_twin needs foresee"), std::string::npos) << follow.err;
+  const auto check = RunCli("untangle --knot 1 --check-foreseen-stop --no-foresee");
+  EXPECT_EQ(check.exit_code, 1);
+  EXPECT_NE(check.err.find("check_foreseen_stop needs foresee"), std::string::npos) << check.err;
   const auto shift = RunCli("untangle --knot 1 --other-end-from-first-frame --other-end-max-shift 0");
   EXPECT_EQ(shift.exit_code, 1);
   EXPECT_NE(shift.err.find("other_end_max_shift_diameters"), std::string::npos) << shift.err;

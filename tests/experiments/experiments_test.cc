@@ -600,12 +600,16 @@ TEST(Foresight, AForeseenStopOnAFrameSeenKnottedIsCheckedWhenAsked) {
   const EpisodeResult stopped = RunEpisode(spec, inference::DefaultModel(), {}, options);
   ASSERT_GE(stopped.steps.size(), 2u);
   ASSERT_EQ(stopped.steps[1].decision, "foreseen untangled");
-  ASSERT_EQ(stopped.steps[1].perceived_untangled, knot::Verdict::kNo);  // the scene this test is about
+  // The scene this test is about: untangled by the move, seen knotted after it.
+  ASSERT_EQ(stopped.steps[1].true_untangled, knot::Verdict::kYes);
+  ASSERT_EQ(stopped.steps[1].perceived_untangled, knot::Verdict::kNo);
   EXPECT_FALSE(stopped.steps[1].foreseen_stop_overruled);
+  EXPECT_FALSE(EpisodeJson(stopped)["steps"][1].contains("foreseen_stop_overruled"));
   options.check_foreseen_stop = true;
   const EpisodeResult checked = RunEpisode(spec, inference::DefaultModel(), {}, options);
-  ASSERT_GE(checked.steps.size(), 2u);
-  EXPECT_EQ(checked.steps[0].true_gauss_code, stopped.steps[0].true_gauss_code);  // the same first move ...
+  ASSERT_EQ(checked.steps.size(), 2u);
+  EXPECT_TRUE(checked.steps[0].pick_T.isApprox(stopped.steps[0].pick_T));  // the same first move ...
+  EXPECT_TRUE(checked.steps[0].drop_T.isApprox(stopped.steps[0].drop_T));
   EXPECT_EQ(checked.steps[1].true_gauss_code, stopped.steps[1].true_gauss_code);
   const StepRecord& overruled = checked.steps[1];
   EXPECT_TRUE(overruled.foreseen_stop_overruled);
@@ -616,6 +620,12 @@ TEST(Foresight, AForeseenStopOnAFrameSeenKnottedIsCheckedWhenAsked) {
   EXPECT_EQ(j["steps"][1].value("foreseen_stop_overruled", false), true);
   EXPECT_FALSE(j["steps"][0].contains("foreseen_stop_overruled"));
   EXPECT_TRUE(EpisodeFromJson(j, "episode").steps[1].foreseen_stop_overruled);
+  // It needs foresight, and the twin followed decides where there is one.
+  options.foresee = false;
+  EXPECT_THROW(options.Validate(), Error);
+  options.foresee = true;
+  options.follow_twin = true;
+  EXPECT_THROW(options.Validate(), Error);
 }
 
 // With foresee_candidates > 1 the first move is chosen on twins: up to that many are

@@ -130,8 +130,8 @@ struct EpisodeOptions {
   // perception most often gets right, Table II), as a rehearsal of that one move, when that
   // rope was seen knotted. If the twin came out untangled, the loop stops after the
   // move as untangled ("foreseen untangled"; the frame after it is still perceived and
-  // recorded) instead of believing or doubting what it sees then, unless the real grasp
-  // slipped: perception after a move is biased both ways (dev seed 871, configurations 1-3: of the frames after a
+  // recorded) instead of believing or doubting what it sees then (check_foreseen_stop, off,
+  // goes on when it is seen knotted), unless the real grasp slipped: perception after a move is biased both ways (dev seed 871, configurations 1-3: of the frames after a
   // move, 24 of 30 whose true rope was knotted were seen untangled, 7 of 66 untangled
   // ones knotted), and a second frame repeats its errors. On configurations 1-6 of that
   // seed the twin of the first move came out untangled 45 times, and the true rope was
@@ -146,10 +146,10 @@ struct EpisodeOptions {
   bool foresee = true;
   // A foreseen stop checked on the frame after the move: when the twin came out untangled
   // but that frame is seen knotted (perceived, and the rigorous test says no), the loop does
-  // not stop there but goes on from that frame as from any other. Over seven runs of 50
-  // (dev 911, 913; fresh 9757-9761) the frame after a foreseen stop was seen knotted after
-  // 42 of 221 right stops and 15 of 22 wrong ones. Not with follow_twin, whose twin then
-  // decides. Off by default: on dev seed 914 it lost 4 episodes and gained none (38 -> 34
+  // not stop there but goes on from that frame as from any other (without the other end's
+  // kept move). Over seven runs of 50 (dev 911, 913; fresh 9757-9761) the frame after a
+  // foreseen stop was seen knotted after 42 of 221 right stops and 15 of 22 wrong ones.
+  // Needs foresee, and not follow_twin, whose twin then decides. Off by default: on dev seed 914 it lost 4 episodes and gained none (38 -> 34
   // of 50): the moves made on ropes that were untangled but seen knotted tied them again,
   // and the two wrong stops it turned into moves were not untangled either
   // (docs/EXPERIMENTS.md).
@@ -188,8 +188,8 @@ struct EpisodeOptions {
   // (37 % of the loop's frames of fresh seed 9741), and on a rope of two knots the move at
   // one end leaves the other knot where it lay. With foresight, the first move's twin is
   // kept as that move left it and the kept move is made on it too; a twin that comes out
-  // untangled ends the episode after the move ("foreseen untangled"; with
-  // foresee_candidates > 1 only when the candidate chosen on twins was refused and a later
+  // untangled ends the episode after the move ("foreseen untangled", as the first move's
+  // does, check_foreseen_stop included; with foresee_candidates > 1 only when the candidate chosen on twins was refused and a later
   // one made, whose twin is kept). Whether the crossings it takes off are still seen is
   // not asked, only where its grasps lie; a refused kept move counts as one of
   // max_attempts_per_move.
