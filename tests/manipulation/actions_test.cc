@@ -784,7 +784,6 @@ TEST(CandidateActions, ThreadBackFollowsAnEndPieceThatCurlsAroundTheKnot) {
         }
         SCOPED_TRACE("configuration " + std::to_string(id) + ", seed " + std::to_string(seed) +
                      (reversed ? ", reversed" : ""));
-        const double length = PolylineLength(rope);
         const std::vector<Action> straight = CandidateActions(rope, summary, {}, off);
         const std::vector<Action> actions = CandidateActions(rope, summary, {}, on);
         ASSERT_EQ(actions.size(), straight.size());
@@ -809,16 +808,15 @@ TEST(CandidateActions, ThreadBackFollowsAnEndPieceThatCurlsAroundTheKnot) {
           const bool followed = a.via_xy_m.size() > 2;
           auto& [followed_ends, straight_ends] = seen[{id, seed, reversed}];
           (followed ? followed_ends : straight_ends).insert(a.end);
-          const double tip_s = a.end == 'A' ? 0.0 : length;
-          const double under_s = a.end == 'A' ? a.moved_end_s_m : a.moved_begin_s_m;
-          const double lo = std::min(tip_s, under_s), hi = std::max(tip_s, under_s);
+          if (!followed) continue;
+          // The end piece, from the tip to the crossing: the rope the carry drags.
+          const double lo = a.moved_begin_s_m, hi = a.moved_end_s_m;
           // The straight way to the carry's start, and the way taken: pick, waypoints, start.
           std::vector<Vec2> path = {a.pick_W.head<2>()};
           path.insert(path.end(), a.via_xy_m.begin(), a.via_xy_m.end() - 1);
           int path_crossings = 0;
           for (std::size_t w = 0; w + 1 < path.size(); ++w)
             path_crossings += CrossingsOfSegment(rope, path[w], path[w + 1], lo, hi);
-          if (!followed) continue;
           EXPECT_GT(CrossingsOfSegment(rope, a.pick_W.head<2>(), b.via_xy_m[0], lo, hi), 0)
               << "followed where the straight way crosses no rope";
           EXPECT_EQ(path_crossings, 0) << "the way along the end piece crosses the rope";
