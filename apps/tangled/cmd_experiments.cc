@@ -257,6 +257,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"follow_twin", "--follow-twin"},
     {"other_end_from_first_frame", "--other-end-from-first-frame/--no-other-end-from-first-frame"},
     {"other_end_max_shift_diameters", "--other-end-max-shift"},
+    {"other_end_hold_by_direction", "--other-end-hold-by-direction"},
     {"foresee_candidates", "--foresee-candidates"},
     {"check_foreseen_stop", "--check-foreseen-stop"},
     {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
@@ -324,6 +325,7 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   if (experiments::KeepsOtherEndMove(o.loop)) {
     fingerprint["other_end_from_first_frame"] = true;
     fingerprint["other_end_max_shift_diameters"] = o.loop.other_end_max_shift_diameters;
+    if (o.loop.other_end_hold_by_direction) fingerprint["other_end_hold_by_direction"] = true;  // (off by default)
   }
   return fingerprint;
 }
@@ -859,6 +861,12 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--other-end-max-shift", loop->other_end_max_shift_diameters,
                     "with --other-end-from-first-frame, how far (rope diameters) the kept move's pick and hold "
                     "may lie from the rope seen after the first move (default 1.5)");
+    cmd->add_flag("--other-end-hold-by-direction", loop->other_end_hold_by_direction,
+                  "with --other-end-from-first-frame, accept the kept move's hold on any rope seen near it that runs "
+                  "as the rope ran there on the first frame (within 30 degrees), whatever its distance along the rope "
+                  "(EpisodeOptions::other_end_hold_by_direction; off by default: +2 / -0 on dev seed 916, "
+                  "+0 / -0 on fresh seed 9762); without it, pick and hold are each read on the rope nearest them, "
+                  "at their distances along it from the move's end");
     cmd->add_flag("--trust-after-untying,!--always-doubt", loop->trust_after_untying_move,
                   "(the default) right after a move planned to untie the knot seen before it, believe a "
                   "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");

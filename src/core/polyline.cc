@@ -55,4 +55,30 @@ double NearestArcLength(const Polyline3& line, const Vec2& p) {
   return Nearest(line, p, [](const Vec3& q) -> Vec2 { return q.head<2>(); });
 }
 
+std::vector<double> ArcLengthsWithin(const Polyline3& line, const Vec2& p, double radius) {
+  std::vector<double> out;
+  double best = 0, s = 0;
+  bool in_stretch = false;
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const Vec2 a = line[i].head<2>(), b = line[i + 1].head<2>();
+    const double len_xy = (b - a).norm();
+    const double t = len_xy > 0 ? std::clamp((p - a).dot(b - a) / (len_xy * len_xy), 0.0, 1.0) : 0.0;
+    const double dist = (a + t * (b - a) - p).norm();
+    const double len = (line[i + 1] - line[i]).norm();
+    if (dist <= radius) {
+      if (!in_stretch || dist < best) {
+        if (!in_stretch) out.push_back(0);
+        best = dist;
+        out.back() = s + t * len;
+      }
+      in_stretch = true;
+    } else {
+      in_stretch = false;
+    }
+    s += len;
+  }
+  if (line.size() == 1 && (line[0].head<2>() - p).norm() <= radius) out.push_back(0);
+  return out;
+}
+
 }  // namespace tangled

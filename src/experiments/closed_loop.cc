@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -241,26 +242,58 @@ std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation:
   return std::nullopt;
 }
 
-bool GraspsStillOnRope(const manipulation::Action& a, const Eigen::Isometry3d& X_then, double rope_length_then_m,
-                       const Polyline3& rope, const Eigen::Isometry3d& X_now, double max_m) {
-  if (rope.size() < 2 || (a.end != 'A' && a.end != 'B')) return false;
-  Polyline3 rope_T;
-  rope_T.reserve(rope.size());
-  for (const Vec3& p : rope) rope_T.push_back(X_now * p);
-  const double length = PolylineLength(rope_T);
-  // Along the rope from the move's end, then and now (the rope now may be seen from the
-  // other end: its end nearer the pick is the move's).
-  const auto from_end_then = [&](double s) { return a.end == 'A' ? s : rope_length_then_m - s; };
-  bool from_start = true;
-  for (int k = 0; k < 2; ++k) {
-    const Vec3 q_T = X_then * (k == 0 ? a.pick_W : a.hold_W);
-    const double s = NearestArcLength(rope_T, Vec2(q_T.head<2>()));
-    if ((PointAtArcLength(rope_T, s) - q_T).head<2>().norm() > max_m) return false;
-    if (k == 0) from_start = s <= length - s;
-    const double from_end_now = from_start ? s : length - s;
-    if (std::abs(from_end_now - from_end_then(k == 0 ? a.pick_s_m : a.hold_s_m)) > 4 * max_m) return false;
+bool GraspsStillOnRope(const manipulation::Action& a, const Eigen::Isometry3d& X_then, const Polyline3& rope_then,
+                       const Polyline3& rope, const Eigen::Isometry3d& X_now, double max_m, bool hold_by_direction) {
+  if (rope.size() < 2 || rope_then.size() < 2 || (a.end != 'A' && a.end != 'B')) return false;
+  const auto in_table = [](const Polyline3& line, const Eigen::Isometry3d& X) {
+    Polyline3 out;
+    out.reserve(line.size());
+    for (const Vec3& p : line) out.push_back(X * p);
+    return out;
+  };
+  const Polyline3 rope_T = in_table(rope, X_now), then_T = in_table(rope_then, X_then);
+  const double length = PolylineLength(rope_T), length_then = PolylineLength(then_T);
+  // The way a rope runs at arc length s, in the table plane (either sense).
+  const auto direction = [](const Polyline3& line, double s) -> Vec2 {
+    const double h = 0.01;
+    const Vec2 v = (PointAtArcLength(line, s + h) - PointAtArcLength(line, s - h)).head<2>();
+    return v.norm() > 0 ? Vec2(v.normalized()) : Vec2::Zero();
+  };
+  if (!hold_by_direction) {
+    // As first measured: each point read on the stretch nearest it, at its distance from
+    // the move's end then (the rope now may be seen from the other end: its end nearer the
+    // pick is the move's).
+    const double rope_length_then_m = PolylineLength(rope_then);
+    const auto from_end_then = [&](double s) { return a.end == 'A' ? s : rope_length_then_m - s; };
+    bool from_start = true;
+    for (int k = 0; k < 2; ++k) {
+      const Vec3 q_T = X_then * (k == 0 ? a.pick_W : a.hold_W);
+      const double s = NearestArcLength(rope_T, Vec2(q_T.head<2>()));
+      if ((PointAtArcLength(rope_T, s) - q_T).head<2>().norm() > max_m) return false;
+      if (k == 0) from_start = s <= length - s;
+      const double from_end_now = from_start ? s : length - s;
+      if (std::abs(from_end_now - from_end_then(k == 0 ? a.pick_s_m : a.hold_s_m)) > 4 * max_m) return false;
+    }
+    return true;
   }
-  return true;
+  // The pick, by the tip: within reach of a stretch of the rope at its distance from
+  // the move's end then (the rope now may be seen from the other end: its end nearer the
+  // pick is the move's).
+  const Vec3 pick_T = X_then * a.pick_W;
+  const double pick_then = a.end == 'A' ? a.pick_s_m : length_then - a.pick_s_m;
+  bool pick_found = false;
+  for (double s : ArcLengthsWithin(rope_T, Vec2(pick_T.head<2>()), max_m))
+    pick_found |= std::abs(std::min(s, length - s) - pick_then) <= 4 * max_m;
+  if (!pick_found) return false;
+  // The hold, inside the knot, on a stretch within reach that runs as the rope ran there
+  // then. (Not by its distance along the rope: after the first move the rope seen through
+  // the knot is often ordered wrong, and the distances along it with it.)
+  const Vec3 hold_T = X_then * a.hold_W;
+  const Vec2 then_dir = direction(then_T, std::clamp(a.hold_s_m, 0.0, length_then));
+  const double min_cos = std::cos(kGraspDirectionTolerance_rad);
+  for (double s : ArcLengthsWithin(rope_T, Vec2(hold_T.head<2>()), max_m))
+    if (std::abs(direction(rope_T, s).dot(then_dir)) >= min_cos) return true;
+  return false;
 }
 
 namespace {
@@ -575,7 +608,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
     manipulation::Action action;
     Eigen::Isometry3d X_plan;
     knot::RopeKnotSummary seen;
-    double rope_length_m = 0;  // of the rope it was planned on
+    Polyline3 rope;  // the rope it was planned on, in X_plan's frame
   };
   std::optional<KeptMove> kept;
   // The first move's twin as that move left it, kept with the move: the kept move is
@@ -742,8 +775,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       const bool none_planned = candidates.empty();
       if (kept && result.moves == 1 && !on_twin) {
         const double d_seen = options.oracle_perception ? d_true : r.perception.segments.rope_diameter_m;
-        if (GraspsStillOnRope(kept->action, kept->X_plan, kept->rope_length_m, rope_planned, X_plan,
-                              options.other_end_max_shift_diameters * d_seen)) {
+        if (GraspsStillOnRope(kept->action, kept->X_plan, kept->rope, rope_planned, X_plan,
+                              options.other_end_max_shift_diameters * d_seen, options.other_end_hold_by_direction)) {
           candidates.insert(candidates.begin(), kept->action);
           step.candidates = static_cast<int>(candidates.size());
           kept_first = true;
@@ -788,7 +821,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         // (Not after a slipped grasp: the first move the other was planned to follow was not made.)
         if (KeepsOtherEndMove(options) && result.moves == 0 && !on_twin && !step.outcome.grasp_slipped) {
           if (std::optional<manipulation::Action> other = OtherEndMove(candidates, i, seen))
-            kept = KeptMove{*other, X_plan, seen, PolylineLength(rope_planned)};
+            kept = KeptMove{*other, X_plan, seen, rope_planned};
         }
         if (on_twin) {
           step.planned_on_twin = true;

@@ -94,7 +94,8 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_EQ(shift.exit_code, 1);
   EXPECT_NE(shift.err.find("other_end_max_shift_diameters"), std::string::npos) << shift.err;
   for (const char* flag : {"--other-end-from-first-frame", "--no-other-end-from-first-frame",
-                           "--thread-back-follow-end", "--thread-back-straight", "--check-foreseen-stop"}) {
+                           "--thread-back-follow-end", "--thread-back-straight", "--check-foreseen-stop",
+                           "--other-end-hold-by-direction"}) {
     const auto parses = RunCli(std::string("experiment --seeds 0 ") + flag);  // refused for --seeds only
     EXPECT_EQ(parses.exit_code, 1);
     EXPECT_NE(parses.err.find("--seeds"), std::string::npos) << parses.err;

@@ -803,8 +803,8 @@ TEST(OtherEndFromFirstFrame, KeepsTheOtherEndsMoveThatUntiesTheKnotWithTheFirst)
   EXPECT_FALSE(OtherEndMove({a, b}, 0, doubted).has_value());
 }
 
-// The kept move is made only while the rope it grasps lies where it was planned, at the
-// same distances from its end.
+// The kept move is made only while the rope it grasps lies where it was planned: the pick
+// at the same distance from its end, the hold on rope that runs as it ran then.
 TEST(OtherEndFromFirstFrame, TheGraspsMustStillLieOnTheRope) {
   const Polyline3 rope = {Vec3(0, 0, 0.004), Vec3(0.5, 0, 0.004)};  // end A at x = 0
   Action a;  // at end B: the pick 0.01 from it, the hold 0.2
@@ -814,30 +814,77 @@ TEST(OtherEndFromFirstFrame, TheGraspsMustStillLieOnTheRope) {
   a.pick_W = Vec3(0.49, 0.01, 0.004);
   a.hold_W = Vec3(0.3, -0.01, 0.004);
   const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
-  EXPECT_TRUE(GraspsStillOnRope(a, I, 0.5, rope, I, 0.015));
-  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, rope, I, 0.005));
+  EXPECT_TRUE(GraspsStillOnRope(a, I, rope, rope, I, 0.015, true));
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, rope, I, 0.005, true));
   const Polyline3 reversed(rope.rbegin(), rope.rend());  // seen from end B now
-  EXPECT_TRUE(GraspsStillOnRope(a, I, 0.5, reversed, I, 0.015));
+  EXPECT_TRUE(GraspsStillOnRope(a, I, rope, reversed, I, 0.015, true));
   Eigen::Isometry3d shifted = I;
   shifted.translation() = Vec3(0, 0.03, 0);  // the rope now lies 3 cm over
-  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, rope, shifted, 0.015));
-  EXPECT_TRUE(GraspsStillOnRope(a, shifted, 0.5, rope, shifted, 0.015));  // planned in that frame too
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, rope, shifted, 0.015, true));
+  EXPECT_TRUE(GraspsStillOnRope(a, shifted, rope, rope, shifted, 0.015, true));  // planned in that frame too
   Polyline3 rope_over = rope;  // the rope 3 cm over, now seen in the table frame itself
   for (Vec3& p : rope_over) p.y() += 0.03;
-  EXPECT_TRUE(GraspsStillOnRope(a, shifted, 0.5, rope_over, I, 0.015));
-  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, rope_over, shifted, 0.015));  // 6 cm off
+  EXPECT_TRUE(GraspsStillOnRope(a, shifted, rope, rope_over, I, 0.015, true));
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, rope_over, shifted, 0.015, true));  // 6 cm off
   Action far = a;
   far.hold_W = Vec3(0.7, 0, 0.004);  // beyond the rope's end
-  EXPECT_FALSE(GraspsStillOnRope(far, I, 0.5, rope, I, 0.015));
-  // Another piece of rope where the hold was: the rope nearest it lies 0.58 m along from
-  // end B, the held point 0.2 m.
-  const Polyline3 longer = {Vec3(0, 0, 0.004), Vec3(0.3, 0, 0.004), Vec3(0.3, 0.2, 0.004), Vec3(0.49, 0.2, 0.004),
-                            Vec3(0.49, 0.01, 0.004)};
-  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, longer, I, 0.015));
+  EXPECT_FALSE(GraspsStillOnRope(far, I, rope, rope, I, 0.015, true));
+  // Another piece of rope where the hold was, running across the way the held one ran.
+  const Polyline3 longer = {Vec3(0, 0, 0.004),   Vec3(0.2, 0, 0.004),   Vec3(0.2, -0.1, 0.004), Vec3(0.3, -0.1, 0.004),
+                            Vec3(0.3, 0.2, 0.004), Vec3(0.49, 0.2, 0.004), Vec3(0.49, 0.01, 0.004)};
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, longer, I, 0.015, true));
+  // The rope at the hold turned by 45 degrees, the pick where it was.
+  const Polyline3 turned = {Vec3(0.2, -0.11, 0.004), Vec3(0.4, 0.09, 0.004), Vec3(0.49, 0.01, 0.004)};
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, turned, I, 0.015, true));
+  // The held point at a crossing: end A's piece now comes up across it and lies nearer to
+  // it (on it) than the held strand does (1 cm off); the held strand is still there, and it
+  // is the one read. The rope seen is longer now, as when the path through the knot is
+  // seen wrong: the hold is not judged by its distance along it.
+  const Polyline3 crossed = {Vec3(0.3, -0.2, 0.008), Vec3(0.3, 0.1, 0.008), Vec3(0, 0.1, 0.004), Vec3(0, 0, 0.004),
+                             Vec3(0.5, 0, 0.004)};
+  EXPECT_TRUE(GraspsStillOnRope(a, I, rope, crossed, I, 0.015, true));
+  // Without the held strand, only end A's piece across the point: refused.
+  const Polyline3 across_only = {Vec3(0.3, -0.2, 0.008), Vec3(0.3, 0.1, 0.008), Vec3(0.49, 0.1, 0.004),
+                                 Vec3(0.49, 0.01, 0.004)};
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, across_only, I, 0.015, true));
+  // As first measured (hold_by_direction false), the held point read on the rope nearest
+  // it, at its distance along the rope: the crossing is refused, the rest as above.
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, crossed, I, 0.015, false));
+  EXPECT_TRUE(GraspsStillOnRope(a, I, rope, rope, I, 0.015, false));
+  EXPECT_TRUE(GraspsStillOnRope(a, I, rope, reversed, I, 0.015, false));
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, longer, I, 0.015, false));
+  // The rope seen with a detour of 0.3 m between the hold and end B (as a path through the
+  // knot seen wrong would have): by direction the hold is still there; by distance not.
+  const Polyline3 detour = {Vec3(0, 0, 0.004),       Vec3(0.35, 0, 0.004), Vec3(0.35, 0.15, 0.004),
+                            Vec3(0.42, 0.15, 0.004), Vec3(0.42, 0, 0.004), Vec3(0.5, 0, 0.004)};
+  EXPECT_TRUE(GraspsStillOnRope(a, I, rope, detour, I, 0.015, true));
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, detour, I, 0.015, false));
+  // The rope now runs on past the pick: the pick is 0.21 m from end B, not 0.01.
+  const Polyline3 on_past = {Vec3(0, 0, 0.004), Vec3(0.7, 0, 0.004)};
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, on_past, I, 0.015, true));
+  // The direction asked is the first frame's rope's at the hold: there it ran across
+  // (along y) where the rope now runs along x.
+  const Polyline3 then_across = {Vec3(0.3, -0.3, 0.004), Vec3(0.3, 0, 0.004), Vec3(0.49, 0, 0.004)};
+  Action across = a;  // the same points, on that rope: the pick 0.01 from end B, the hold 0.2
+  across.pick_s_m = 0.48;
+  across.hold_s_m = 0.29;
+  EXPECT_FALSE(GraspsStillOnRope(across, I, then_across, rope, I, 0.015, true));
+  EXPECT_TRUE(GraspsStillOnRope(across, I, then_across, then_across, I, 0.015, true));
+  // A move at end A, its pick 0.01 from it, on the rope seen from either end.
+  Action at_a = a;
+  at_a.end = 'A';
+  at_a.pick_s_m = 0.01;
+  at_a.pick_W = Vec3(0.01, 0.01, 0.004);
+  EXPECT_TRUE(GraspsStillOnRope(at_a, I, rope, rope, I, 0.015, true));
+  EXPECT_TRUE(GraspsStillOnRope(at_a, I, rope, reversed, I, 0.015, true));
+  Eigen::Isometry3d back = I;
+  back.translation() = Vec3(-0.2, 0, 0);  // the longer rope seen with end A 0.2 m before x = 0
+  EXPECT_FALSE(GraspsStillOnRope(at_a, I, rope, on_past, back, 0.015, true));
   Action no_end = a;
   no_end.end = 0;
-  EXPECT_FALSE(GraspsStillOnRope(no_end, I, 0.5, rope, I, 0.015));
-  EXPECT_FALSE(GraspsStillOnRope(a, I, 0.5, Polyline3{}, I, 0.015));
+  EXPECT_FALSE(GraspsStillOnRope(no_end, I, rope, rope, I, 0.015, true));
+  EXPECT_FALSE(GraspsStillOnRope(a, I, rope, Polyline3{}, I, 0.015, true));
+  EXPECT_FALSE(GraspsStillOnRope(a, I, Polyline3{}, rope, I, 0.015, true));
 }
 
 // The move is kept only where it acts: not without the thread-back it keeps, nor where the

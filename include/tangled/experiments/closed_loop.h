@@ -47,13 +47,24 @@ bool MoveUntiesSeenKnot(const knot::RopeKnotSummary& seen, const manipulation::A
 std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation::Action>& candidates,
                                                  std::size_t made, const knot::RopeKnotSummary& seen);
 
-// Whether the pick and hold points of `a`, planned in a frame that X_then maps to the table
-// on a rope of length rope_length_then_m, lie within `max_m` (in the table plane) of `rope`,
-// given in a frame that X_now maps to the table, and at the same distances along it from
-// the move's end (a.end) within 4 max_m: the rope the move grasps still lies where it was
-// planned, and no other piece of rope has come to lie there. False for a move at no end.
-bool GraspsStillOnRope(const manipulation::Action& a, const Eigen::Isometry3d& X_then, double rope_length_then_m,
-                       const Polyline3& rope, const Eigen::Isometry3d& X_now, double max_m);
+// Whether the rope the move `a` grasps still lies where `a` was planned: `a` planned on
+// `rope_then` in a frame that X_then maps to the table, `rope` seen now in a frame that
+// X_now maps to it. With hold_by_direction false (EpisodeOptions' default), the pick and
+// the hold must each lie within `max_m` (in the table plane) of the stretch of `rope`
+// nearest it, at the same distances along it from the move's end (a.end) within 4 max_m
+// (`rope` may now be seen from the other end: its end nearer the pick is the move's).
+// With hold_by_direction true, the pick must lie within max_m of some stretch of `rope`
+// at its distance from the move's end, and the hold within max_m of some stretch that
+// runs within kGraspDirectionTolerance_rad of the way `rope_then` ran at the hold (either
+// sense), whatever its distance along the rope: after a first move the rope seen through
+// the knot is often ordered wrong, and its distances with it, and where strands cross the
+// nearest stretch may be the other strand. False for a move at no end or a rope of fewer
+// than two points.
+bool GraspsStillOnRope(const manipulation::Action& a, const Eigen::Isometry3d& X_then, const Polyline3& rope_then,
+                       const Polyline3& rope, const Eigen::Isometry3d& X_now, double max_m, bool hold_by_direction);
+
+// GraspsStillOnRope: how far the rope at the hold may have turned (30 degrees).
+inline constexpr double kGraspDirectionTolerance_rad = 0.5235987755982988;
 
 struct EpisodeOptions;
 
@@ -179,7 +190,8 @@ struct EpisodeOptions {
   // and the rope they move apart), that other move is kept and made as the second move, as
   // planned on the first frame, if the rope it grasps still lies there: its pick and hold
   // within other_end_max_shift_diameters of the rope seen now, at the same distances along
-  // it from the move's end (GraspsStillOnRope). On by default (dev seed 911 34 -> 36 of 50,
+  // it from the move's end (GraspsStillOnRope; other_end_hold_by_direction: the hold on
+  // rope running as it ran then, whatever its distance along). On by default (dev seed 911 34 -> 36 of 50,
   // fresh seed 9757 32 -> 36; docs/EXPERIMENTS.md). Not used where KeepsOtherEndMove says
   // no (with follow_twin, even when its twin is dropped), nor after a first move whose
   // grasp slipped; a first move whose drop missed
@@ -197,6 +209,11 @@ struct EpisodeOptions {
   // seen untangled, and goes on from the frames when the kept move leaves a knot.
   bool other_end_from_first_frame = true;
   double other_end_max_shift_diameters = 1.5;
+  // GraspsStillOnRope's hold_by_direction for the kept move: its hold accepted on rope that
+  // runs as it ran there on the first frame, not asked its distance along the rope (off by
+  // default: dev seed 916 38 -> 40 of 50, +2 / -0, fresh seed 9762 37 -> 37, +0 / -0;
+  // docs/EXPERIMENTS.md, "The kept move's hold read by the rope's direction").
+  bool other_end_hold_by_direction = false;
   inference::InferOptions infer;
   // The rope diameter and the workspace are set per step from the perception.
   manipulation::CandidateOptions candidates;
