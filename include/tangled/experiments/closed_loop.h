@@ -54,7 +54,7 @@ std::optional<manipulation::Action> OtherEndMove(const std::vector<manipulation:
 // nearest it, at the same distances along it from the move's end (a.end) within 4 max_m
 // (`rope` may now be seen from the other end: its end nearer the pick is the move's).
 // With hold_by_direction true, the pick must lie within max_m of some stretch of `rope`
-// at its distance from the move's end, and the hold within max_m of some stretch that
+// at its distance from the move's end within 4 max_m, and the hold within max_m of some stretch that
 // runs within kGraspDirectionTolerance_rad of the way `rope_then` ran at the hold (either
 // sense), whatever its distance along the rope: after a first move the rope seen through
 // the knot is often ordered wrong, and its distances with it, and where strands cross the
@@ -190,8 +190,8 @@ struct EpisodeOptions {
   // and the rope they move apart), that other move is kept and made as the second move, as
   // planned on the first frame, if the rope it grasps still lies there: its pick and hold
   // within other_end_max_shift_diameters of the rope seen now, at the same distances along
-  // it from the move's end (GraspsStillOnRope; other_end_hold_by_direction: the hold on
-  // rope running as it ran then, whatever its distance along). On by default (dev seed 911 34 -> 36 of 50,
+  // it from the move's end (GraspsStillOnRope; with other_end_hold_by_direction, off, the
+  // hold on rope running as it ran then, whatever its distance along). On by default (dev seed 911 34 -> 36 of 50,
   // fresh seed 9757 32 -> 36; docs/EXPERIMENTS.md). Not used where KeepsOtherEndMove says
   // no (with follow_twin, even when its twin is dropped), nor after a first move whose
   // grasp slipped; a first move whose drop missed
