@@ -2,11 +2,21 @@
 
 #include <algorithm>
 #include <limits>
+#include <utility>
 
 #include "tangled/core/error.h"
 
 namespace tangled {
 namespace {
+
+// The point of segment a-b nearest to p: its parameter t in [0, 1] (0 on a segment of no
+// length) and its distance from p.
+template <typename Point>
+std::pair<double, double> NearestOnSegment(const Point& a, const Point& b, const Point& p) {
+  const double len = (b - a).norm();
+  const double t = len > 0 ? std::clamp((p - a).dot(b - a) / (len * len), 0.0, 1.0) : 0.0;
+  return {t, (a + t * (b - a) - p).norm()};
+}
 
 // Arc length of the nearest point of `line` to p, for points of any dimension taken
 // from the polyline's vertices by `project`.
@@ -17,8 +27,7 @@ double Nearest(const Polyline3& line, const Point& p, Project project) {
   for (std::size_t i = 0; i + 1 < line.size(); ++i) {
     const Point a = project(line[i]), b = project(line[i + 1]);
     const double len = (b - a).norm();
-    const double t = len > 0 ? std::clamp((p - a).dot(b - a) / (len * len), 0.0, 1.0) : 0.0;
-    const double dist = (a + t * (b - a) - p).norm();
+    const auto [t, dist] = NearestOnSegment(a, b, p);
     if (dist < best) {
       best = dist;
       best_s = s + t * len;
@@ -60,10 +69,7 @@ std::vector<double> ArcLengthsWithin(const Polyline3& line, const Vec2& p, doubl
   double best = 0, s = 0;
   bool in_stretch = false;
   for (std::size_t i = 0; i + 1 < line.size(); ++i) {
-    const Vec2 a = line[i].head<2>(), b = line[i + 1].head<2>();
-    const double len_xy = (b - a).norm();
-    const double t = len_xy > 0 ? std::clamp((p - a).dot(b - a) / (len_xy * len_xy), 0.0, 1.0) : 0.0;
-    const double dist = (a + t * (b - a) - p).norm();
+    const auto [t, dist] = NearestOnSegment(Vec2(line[i].head<2>()), Vec2(line[i + 1].head<2>()), p);
     const double len = (line[i + 1] - line[i]).norm();
     if (dist <= radius) {
       if (!in_stretch || dist < best) {

@@ -250,20 +250,13 @@ bool GraspsStillOnRope(const manipulation::Action& a, const Eigen::Isometry3d& X
     for (const Vec3& p : line) out.push_back(X * p);
     return out;
   };
-  const Polyline3 rope_T = in_table(rope, X_now), then_T = in_table(rope_then, X_then);
-  const double length = PolylineLength(rope_T), length_then = PolylineLength(then_T);
-  // The way a rope runs at arc length s, in the table plane (either sense).
-  const auto direction = [](const Polyline3& line, double s) -> Vec2 {
-    const double h = 0.01;
-    const Vec2 v = (PointAtArcLength(line, s + h) - PointAtArcLength(line, s - h)).head<2>();
-    return v.norm() > 0 ? Vec2(v.normalized()) : Vec2::Zero();
-  };
+  const Polyline3 rope_T = in_table(rope, X_now);
+  const double length = PolylineLength(rope_T), length_then = PolylineLength(rope_then);
   if (!hold_by_direction) {
     // As first measured: each point read on the stretch nearest it, at its distance from
     // the move's end then (the rope now may be seen from the other end: its end nearer the
     // pick is the move's).
-    const double rope_length_then_m = PolylineLength(rope_then);
-    const auto from_end_then = [&](double s) { return a.end == 'A' ? s : rope_length_then_m - s; };
+    const auto from_end_then = [&](double s) { return a.end == 'A' ? s : length_then - s; };
     bool from_start = true;
     for (int k = 0; k < 2; ++k) {
       const Vec3 q_T = X_then * (k == 0 ? a.pick_W : a.hold_W);
@@ -287,8 +280,14 @@ bool GraspsStillOnRope(const manipulation::Action& a, const Eigen::Isometry3d& X
   // The hold, inside the knot, on a stretch within reach that runs as the rope ran there
   // then. (Not by its distance along the rope: after the first move the rope seen through
   // the knot is often ordered wrong, and the distances along it with it.)
+  // The way a rope runs at arc length s, in the table plane (either sense).
+  const auto direction = [](const Polyline3& line, double s) -> Vec2 {
+    const double h = 0.01;
+    const Vec2 v = (PointAtArcLength(line, s + h) - PointAtArcLength(line, s - h)).head<2>();
+    return v.norm() > 0 ? Vec2(v.normalized()) : Vec2::Zero();
+  };
   const Vec3 hold_T = X_then * a.hold_W;
-  const Vec2 then_dir = direction(then_T, std::clamp(a.hold_s_m, 0.0, length_then));
+  const Vec2 then_dir = direction(in_table(rope_then, X_then), std::clamp(a.hold_s_m, 0.0, length_then));
   const double min_cos = std::cos(kGraspDirectionTolerance_rad);
   for (double s : ArcLengthsWithin(rope_T, Vec2(hold_T.head<2>()), max_m))
     if (std::abs(direction(rope_T, s).dot(then_dir)) >= min_cos) return true;
