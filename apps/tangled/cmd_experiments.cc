@@ -255,6 +255,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
     {"follow_twin", "--follow-twin"},
+    {"second_move_on_twin", "--second-move-on-twin"},
     {"other_end_from_first_frame", "--other-end-from-first-frame/--no-other-end-from-first-frame"},
     {"other_end_max_shift_diameters", "--other-end-max-shift"},
     {"other_end_hold_by_direction", "--other-end-hold-by-direction"},
@@ -316,6 +317,7 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
   if (o.loop.foresee && !o.loop.oracle_perception) {
     fingerprint["foresee"] = true;
     if (o.loop.follow_twin) fingerprint["follow_twin"] = true;
+    if (o.loop.second_move_on_twin) fingerprint["second_move_on_twin"] = true;
     if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
     if (o.loop.check_foreseen_stop) fingerprint["check_foreseen_stop"] = true;
   }
@@ -852,6 +854,11 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "when the first move's twin kept a knot, plan every later move on that twin as the moves "
                   "leave it, and stop once a move untangles it (EpisodeOptions::follow_twin; needs foresight; "
                   "off by default)");
+    cmd->add_flag("--second-move-on-twin", loop->second_move_on_twin,
+                  "when the first move's twin kept a knot, the other end's kept move is not offered and the "
+                  "frame after the first move is not seen untangled, plan the second move on that twin, for that "
+                  "move alone, and stop after it if it untangles the twin (but see --check-foreseen-stop) "
+                  "(EpisodeOptions::second_move_on_twin; needs foresight, not with --follow-twin; off by default)");
     cmd->add_flag("--other-end-from-first-frame,!--no-other-end-from-first-frame", loop->other_end_from_first_frame,
                   "(the default) when the first move threads one end back and the knot seen first is untied by it "
                   "together with the end threaded back at the other end, make that other move second, as planned "

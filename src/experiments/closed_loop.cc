@@ -118,6 +118,10 @@ void EpisodeOptions::Validate() const {
   if (check_foreseen_stop && (!foresee || follow_twin))
     throw Error(std::string("EpisodeOptions::check_foreseen_stop needs foresee without follow_twin: ") +
                 (foresee ? "the twin followed decides the stop (drop --follow-twin)" : "nothing is foreseen (drop --no-foresee)"));
+  if (second_move_on_twin && (!foresee || follow_twin))
+    throw Error(std::string("EpisodeOptions::second_move_on_twin needs foresee without follow_twin: ") +
+                (foresee ? "follow_twin plans every later move on the twin (drop --follow-twin)"
+                         : "the twin is the first move's foresight (drop --no-foresee)"));
   if (!frames_dir.empty() && (frames_prefix.empty() || std::filesystem::path(frames_prefix).is_absolute()))
     throw Error("EpisodeOptions::frames_prefix = '" + frames_prefix + "'; must be a relative folder name");
   if (!(match_tolerance_diameters > 0) || !std::isfinite(match_tolerance_diameters))
@@ -594,10 +598,11 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   // The last executed move was planned to untie the knot seen before it.
   bool expect_untangled = false;
   // The last move came out untangled on its twin (EpisodeOptions::foresee: the first
-  // move's; follow_twin: any move's).
+  // move's; the kept move's and second_move_on_twin's: the second's; follow_twin: any move's).
   bool foreseen_untangled = false;
-  // The twin the loop follows (EpisodeOptions::follow_twin), and where its table frame lies
-  // in the scene's (the frame the first move was planned in, then the twin's shift).
+  // The twin the loop follows (EpisodeOptions::follow_twin; second_move_on_twin: for the
+  // second move), and where its table frame lies in the scene's (the frame the first move
+  // was planned in, then the twin's shift).
   TwinScene followed;
   Eigen::Isometry3d X_T_twin = Eigen::Isometry3d::Identity();
   // The other end's move kept from the first frame (EpisodeOptions::other_end_from_first_frame),
@@ -610,8 +615,12 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   };
   std::optional<KeptMove> kept;
   // The first move's twin as that move left it, kept with the move: the kept move is
-  // foreseen on it.
+  // foreseen on it, or (second_move_on_twin) the second move planned on it; and the table
+  // frame the first move was planned in.
   TwinScene kept_twin;
+  Eigen::Isometry3d X_T_first = Eigen::Isometry3d::Identity();
+  // The twin the loop follows is dropped after its next move (second_move_on_twin).
+  bool follow_one_move = false;
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
   try {
     while (true) {
@@ -688,6 +697,32 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           break;
         }
       }
+      const int piled_points = r.ok() ? PiledPoints(r.perception, options.pile_height_diameters) : 0;
+      const bool piled = options.pile_min_points > 0 && piled_points >= options.pile_min_points;
+      // The other end's move kept from the first frame is made first if the rope it grasps
+      // lies where it did then (checked on the rope seen now, or the truth's).
+      const bool perceived = options.oracle_perception || (r.ok() && r.rope_W.size() >= 2);
+      const bool kept_on_rope =
+          kept && result.moves == 1 && !followed.scene && perceived &&
+          GraspsStillOnRope(kept->action, kept->X_plan, kept->rope,
+                            options.oracle_perception ? truth.centerline_W : r.rope_W,
+                            options.oracle_perception ? Eigen::Isometry3d::Identity() : X_TW,
+                            options.other_end_max_shift_diameters *
+                                (options.oracle_perception ? d_true : r.perception.segments.rope_diameter_m),
+                            options.other_end_hold_by_direction);
+      if (options.second_move_on_twin && result.moves == 1 && kept_twin.scene && !followed.scene && !kept_on_rope) {
+        // The frame seen untangled as the loop would stop on it (below, without a twin); a
+        // frame not perceived is not, and is not retried: the twin is planned on instead.
+        const bool frame_untangled =
+            perceived && r.knot.untangled_rigorous == knot::Verdict::kYes && !piled &&
+            !(options.robust_untangled && !expect_untangled && !UntangledDespiteOneSwitch(r.knot));
+        if (!frame_untangled) {
+          followed = std::move(kept_twin);
+          kept_twin = {};
+          X_T_twin = X_T_first * followed.X_twin_W.inverse();
+          follow_one_move = true;
+        }
+      }
       // The twin followed, as it lies now (knotted: the loop stops after a move that
       // untangled it); a copy, since the twin may be dropped during the step.
       const bool on_twin = followed.scene != nullptr;
@@ -702,8 +737,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         continue;
       }
       failures = 0;
-      step.piled_points = r.ok() ? PiledPoints(r.perception, options.pile_height_diameters) : 0;
-      const bool piled = options.pile_min_points > 0 && step.piled_points >= options.pile_min_points;
+      step.piled_points = piled_points;
       // The rope and its knot the loop decides on: the perceived ones, the truth, or the
       // twin it follows.
       const knot::RopeKnotSummary& seen = on_twin ? twin_truth.knot : options.oracle_perception ? truth.knot : r.knot;
@@ -771,14 +805,10 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       // grasps lies where it did then.
       bool kept_first = false;
       const bool none_planned = candidates.empty();
-      if (kept && result.moves == 1 && !on_twin) {
-        const double d_seen = options.oracle_perception ? d_true : r.perception.segments.rope_diameter_m;
-        if (GraspsStillOnRope(kept->action, kept->X_plan, kept->rope, rope_planned, X_plan,
-                              options.other_end_max_shift_diameters * d_seen, options.other_end_hold_by_direction)) {
-          candidates.insert(candidates.begin(), kept->action);
-          step.candidates = static_cast<int>(candidates.size());
-          kept_first = true;
-        }
+      if (kept_on_rope && !on_twin) {
+        candidates.insert(candidates.begin(), kept->action);
+        step.candidates = static_cast<int>(candidates.size());
+        kept_first = true;
       }
       std::vector<Vec2> via_T;  // the carry's waypoints of the move made, for the report
       for (std::size_t i = 0; i < candidates.size(); ++i) {
@@ -825,14 +855,18 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           step.planned_on_twin = true;
           step.foresight = MoveTwin(followed, a);
           foreseen_untangled = twin_says_untangled();
-          if (step.foresight.choice != 0 || step.outcome.grasp_slipped)
-            followed = {};  // the twin no longer lies as the rope does: back to the frames
+          if (step.foresight.choice != 0 || step.outcome.grasp_slipped || follow_one_move) {
+            // The twin no longer lies as the rope does, or was followed for this move alone:
+            // back to the frames.
+            followed = {};
+            follow_one_move = false;
+          }
         } else if (options.foresee && !options.oracle_perception && result.moves == 0 && !seen_unknot) {
           // Foresight of a first move made on a rope seen knotted (not on one seen untangled
           // and doubted: its twin would start untangled).
           // (A rehearsal's twin is of its last candidate, not necessarily this one: a twin
-          // to follow is made for this move alone.)
-          if (i == 0 && step.rehearsal.choice >= 0 && !options.follow_twin) {
+          // to follow, or to plan the second move on, is made for this move alone.)
+          if (i == 0 && step.rehearsal.choice >= 0 && !options.follow_twin && !options.second_move_on_twin) {
             step.foresight = step.rehearsal;  // rehearsed already, on the same twin
             step.foresight.rehearsed = 1;
             step.foresight.choice = 0;
@@ -842,7 +876,9 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
             one.rehearse_candidates = 1;
             step.foresight = Rehearse({a}, rope_planned, spec.rope, camera_planned,
                                       spec.seed * 130363u + static_cast<std::uint64_t>(frame), one,
-                                      options.follow_twin ? &followed : kept ? &kept_twin : nullptr);
+                                      options.follow_twin                      ? &followed
+                                      : kept || options.second_move_on_twin ? &kept_twin
+                                                                              : nullptr);
           }
           // A slipped grasp did not make the move the twin made; a missed drop (hose drops
           // miss by about 3 cm) did, near enough: the twin was right in 4 of 5 such stops on
@@ -854,6 +890,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
             kept_twin = {};
           // rope_planned's frame is X_plan's: the twin's table frame maps into the scene's.
           if (followed.scene) X_T_twin = X_plan * followed.X_twin_W.inverse();
+          X_T_first = X_plan;
         }
         if (from_first && kept_twin.scene) {
           // Foreseen on the first move's twin, as that move left it: a twin that comes out
@@ -870,6 +907,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         if (on_twin) {
           // No move of the twin's rope the scene would make: read the frames again.
           followed = {};
+          follow_one_move = false;
           push("no move on the twin");
           continue;
         }

@@ -690,6 +690,62 @@ TEST(FollowTwin, TheMoveAfterTheFirstIsPlannedOnTheTwinAndMadeOnIt) {
   EXPECT_TRUE(EpisodeFromJson(j, "episode").steps[1].planned_on_twin);
 }
 
+// With second_move_on_twin the second move, and only it, is planned on the first move's
+// twin: the third is planned on the frame again.
+TEST(SecondMoveOnTwin, OnlyTheSecondMoveIsPlannedOnTheFirstMovesTwin) {
+  EpisodeOptions options;
+  options.second_move_on_twin = true;
+  options.foresee = false;
+  EXPECT_THROW(options.Validate(), Error);
+  options.foresee = true;
+  options.follow_twin = true;
+  EXPECT_THROW(options.Validate(), Error);
+  options.follow_twin = false;
+  EXPECT_NO_THROW(options.Validate());
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twin; the other tests cover the memory";
+  options.other_end_from_first_frame = false;  // no kept move: the second is the twin's
+  options.max_moves = 3;
+  sim::SceneSpec spec;
+  spec.rope = sim::RopeType::kNylon;
+  spec.configuration = 8;  // granny: one move leaves a knot
+  spec.seed = sim::CellSeed(4344, spec.rope, 8, 0);
+  const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  ASSERT_GE(e.steps.size(), 2u) << e.stop_reason;
+  const StepRecord& first = e.steps[0];
+  ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
+  ASSERT_EQ(first.foresight.choice, 0) << first.foresight.note;
+  ASSERT_FALSE(first.foresight.predicted_untangled) << "one move untied a granny's twin";
+  EXPECT_FALSE(first.planned_on_twin);
+  int on_twin = 0, later = 0;
+  bool twin_dropped = false;
+  for (std::size_t k = 1; k < e.steps.size(); ++k) {
+    const StepRecord& step = e.steps[k];
+    twin_dropped = twin_dropped || step.decision == "no move on the twin";
+    if (!step.action) continue;
+    if (step.move == 1) {
+      // (Unless the twin offered no move the scene made: then the frames are read again.)
+      if (!twin_dropped) {
+        EXPECT_TRUE(step.planned_on_twin) << "step " << k;
+      }
+      on_twin += step.planned_on_twin;
+      if (step.planned_on_twin) {
+        EXPECT_EQ(step.foresight.rehearsed, 1);  // made on the twin too
+        if (step.foresight.choice == 0 && step.foresight.predicted_untangled && !step.outcome.grasp_slipped) {
+          ASSERT_GT(e.steps.size(), k + 1);
+          EXPECT_EQ(e.steps[k + 1].decision, "foreseen untangled");
+        }
+      }
+    } else {
+      EXPECT_FALSE(step.planned_on_twin) << "step " << k << ": a later move planned on the twin";
+      ++later;
+    }
+  }
+  // On this granny the frame after the first move is not seen untangled, so the second move
+  // is made on the twin; it leaves a trefoil there, and the third is planned on its frame.
+  EXPECT_EQ(on_twin, 1) << e.stop_reason;
+  EXPECT_EQ(later, 1) << e.stop_reason;
+}
+
 // A rope seen with crossing k + 1 over at arc length over[k] and under at under[k] (all
 // positive), and its rigorous verdict.
 knot::RopeKnotSummary SeenWithCrossings(const std::vector<double>& over, const std::vector<double>& under) {

@@ -184,6 +184,19 @@ struct EpisodeOptions {
   // slipped. Needs foresee. A robot's model of a real rope would follow it less well than
   // this twin, which moves by the simulated world's own physics.
   bool follow_twin = false;
+  // The second move planned on the first move's twin: when the first move's twin (foresight)
+  // kept a knot, the other end's kept move is not offered (none kept, or its grasps no
+  // longer on the rope seen), and the frame after the first move is not seen untangled (or
+  // not perceived: it is not retried), that twin, as the first move left it, is the rope the
+  // second move is planned on, for that move alone, as follow_twin plans every later one:
+  // the move is made on the scene, then on the twin, and a twin that comes out untangled
+  // ends the episode after it ("foreseen untangled", check_foreseen_stop included); the loop
+  // then reads its frames again. After the cinquefoil's first move the frame is most often
+  // seen wrong and the twin is most often right (docs/EXPERIMENTS.md, "The second move
+  // planned on the first move's twin"). Needs foresee, not with follow_twin; with
+  // rehearse_candidates or foresee_candidates above 1 the first move's twin is made for the
+  // move made, as with follow_twin. Off by default.
+  bool second_move_on_twin = false;
   // The other knot's move planned on the first frame: when the first move threads one end
   // back, and the knot seen on the first frame is untied by that move together with the
   // end threaded back at the other end but not by it alone (OtherEndMove: their crossings
