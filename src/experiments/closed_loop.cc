@@ -615,12 +615,9 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   };
   std::optional<KeptMove> kept;
   // The first move's twin as that move left it, kept with the move: the kept move is
-  // foreseen on it, or (second_move_on_twin) the second move planned on it; and the table
-  // frame the first move was planned in.
+  // foreseen on it, or (second_move_on_twin) the second move planned on it, X_T_twin then
+  // holding where its table frame lies.
   TwinScene kept_twin;
-  Eigen::Isometry3d X_T_first = Eigen::Isometry3d::Identity();
-  // The twin the loop follows is dropped after its next move (second_move_on_twin).
-  bool follow_one_move = false;
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
   try {
     while (true) {
@@ -699,35 +696,42 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       }
       const int piled_points = r.ok() ? PiledPoints(r.perception, options.pile_height_diameters) : 0;
       const bool piled = options.pile_min_points > 0 && piled_points >= options.pile_min_points;
-      // The other end's move kept from the first frame is made first if the rope it grasps
-      // lies where it did then (checked on the rope seen now, or the truth's).
+      // The rope the frame gives the loop (the truth's under oracle_perception), and the frame
+      // it lies in.
       const bool perceived = options.oracle_perception || (r.ok() && r.rope_W.size() >= 2);
+      const Polyline3& rope_planned = options.oracle_perception ? truth.centerline_W : r.rope_W;
+      const Eigen::Isometry3d X_frame = options.oracle_perception ? Eigen::Isometry3d::Identity() : X_TW;
+      // A knot seen untangled on a frame, or on the truth or a twin (from_frame false): doubted
+      // when seen untangled but one switched crossing from a knot (act on the crossings first);
+      // taken for untangled when not doubted, nor piled up on a frame.
+      const auto doubted = [&](const knot::RopeKnotSummary& k, bool from_frame) {
+        return options.robust_untangled && from_frame && k.untangled_rigorous == knot::Verdict::kYes && !piled &&
+               !expect_untangled && !UntangledDespiteOneSwitch(k);
+      };
+      const auto taken_untangled = [&](const knot::RopeKnotSummary& k, bool from_frame) {
+        return k.untangled_rigorous == knot::Verdict::kYes && (!from_frame || !piled) && !doubted(k, from_frame);
+      };
+      // The other end's move kept from the first frame is made first if the rope it grasps
+      // lies where it did then.
       const bool kept_on_rope =
           kept && result.moves == 1 && !followed.scene && perceived &&
-          GraspsStillOnRope(kept->action, kept->X_plan, kept->rope,
-                            options.oracle_perception ? truth.centerline_W : r.rope_W,
-                            options.oracle_perception ? Eigen::Isometry3d::Identity() : X_TW,
+          GraspsStillOnRope(kept->action, kept->X_plan, kept->rope, rope_planned, X_frame,
                             options.other_end_max_shift_diameters *
                                 (options.oracle_perception ? d_true : r.perception.segments.rope_diameter_m),
                             options.other_end_hold_by_direction);
-      if (options.second_move_on_twin && result.moves == 1 && kept_twin.scene && !followed.scene && !kept_on_rope) {
-        // The frame seen untangled as the loop would stop on it (below, without a twin); a
-        // frame not perceived is not, and is not retried: the twin is planned on instead.
-        const bool frame_untangled =
-            perceived && r.knot.untangled_rigorous == knot::Verdict::kYes && !piled &&
-            !(options.robust_untangled && !expect_untangled && !UntangledDespiteOneSwitch(r.knot));
-        if (!frame_untangled) {
-          followed = std::move(kept_twin);
-          kept_twin = {};
-          X_T_twin = X_T_first * followed.X_twin_W.inverse();
-          follow_one_move = true;
-        }
+      // The second move planned on the first move's twin, unless the frame is taken for
+      // untangled (a frame not perceived is not, and is not retried: the twin is planned on).
+      // Followed for that move alone: second_move_on_twin is never with follow_twin.
+      if (options.second_move_on_twin && result.moves == 1 && kept_twin.scene && !followed.scene && !kept_on_rope &&
+          !(perceived && taken_untangled(r.knot, true))) {
+        followed = std::move(kept_twin);
+        kept_twin = {};
       }
       // The twin followed, as it lies now (knotted: the loop stops after a move that
       // untangled it); a copy, since the twin may be dropped during the step.
       const bool on_twin = followed.scene != nullptr;
       const sim::SceneTruth twin_truth = on_twin ? followed.truth : sim::SceneTruth{};
-      if (!on_twin && !options.oracle_perception && (!r.ok() || r.rope_W.size() < 2)) {
+      if (!on_twin && !perceived) {
         if (++failures > options.perception_retries) {
           push("perception failed");
           finish("perception failed: " + step.perception_status);
@@ -741,12 +745,11 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       // The rope and its knot the loop decides on: the perceived ones, the truth, or the
       // twin it follows.
       const knot::RopeKnotSummary& seen = on_twin ? twin_truth.knot : options.oracle_perception ? truth.knot : r.knot;
-      const Eigen::Isometry3d X_plan = on_twin ? X_T_twin : options.oracle_perception ? Eigen::Isometry3d::Identity() : X_TW;
+      const Eigen::Isometry3d X_plan = on_twin ? X_T_twin : X_frame;
       const bool seen_unknot = seen.untangled_rigorous == knot::Verdict::kYes;
-      // Seen untangled but one switched crossing from a knot: act on the crossings first.
-      const bool doubtful = options.robust_untangled && !options.oracle_perception && !on_twin && seen_unknot &&
-                            !piled && !expect_untangled && !UntangledDespiteOneSwitch(seen);
-      const bool seen_untangled = seen_unknot && (options.oracle_perception || on_twin || !piled) && !doubtful;
+      const bool from_frame = !options.oracle_perception && !on_twin;
+      const bool doubtful = doubted(seen, from_frame);
+      const bool seen_untangled = taken_untangled(seen, from_frame);
       if (seen_untangled) {
         if (options.confirm_untangled && !confirming && !options.oracle_perception) {
           confirming = true;
@@ -777,9 +780,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       else
         candidates = PlanActions(r, rendered.cloud, actions, options.candidates);
       step.candidates = static_cast<int>(candidates.size());
-      // For a twin (rehearsal, foresight): the rope planned on, and the camera where the loop
-      // sees it: its intrinsics, and its pose in the frame planned in.
-      const Polyline3& rope_planned = options.oracle_perception ? truth.centerline_W : r.rope_W;
+      // For a twin (rehearsal, foresight) of rope_planned: the camera where the loop sees it:
+      // its intrinsics, and its pose in the frame planned in.
       sim::CameraSetup camera_planned = rendered.camera;
       if (!options.oracle_perception) camera_planned.X_WC = r.perception.table.X_WC.matrix();
       // The first move on a rope seen knotted, chosen on twins (EpisodeOptions::foresee_candidates).
@@ -855,12 +857,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           step.planned_on_twin = true;
           step.foresight = MoveTwin(followed, a);
           foreseen_untangled = twin_says_untangled();
-          if (step.foresight.choice != 0 || step.outcome.grasp_slipped || follow_one_move) {
-            // The twin no longer lies as the rope does, or was followed for this move alone:
-            // back to the frames.
-            followed = {};
-            follow_one_move = false;
-          }
+          if (step.foresight.choice != 0 || step.outcome.grasp_slipped || options.second_move_on_twin)
+            followed = {};  // the twin no longer lies as the rope does, or was followed for this move alone: back to the frames
         } else if (options.foresee && !options.oracle_perception && result.moves == 0 && !seen_unknot) {
           // Foresight of a first move made on a rope seen knotted (not on one seen untangled
           // and doubted: its twin would start untangled).
@@ -889,8 +887,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           if (foreseen_untangled || step.outcome.grasp_slipped || step.foresight.choice != 0)
             kept_twin = {};
           // rope_planned's frame is X_plan's: the twin's table frame maps into the scene's.
-          if (followed.scene) X_T_twin = X_plan * followed.X_twin_W.inverse();
-          X_T_first = X_plan;
+          if (const TwinScene& twin = followed.scene ? followed : kept_twin; twin.scene)
+            X_T_twin = X_plan * twin.X_twin_W.inverse();
         }
         if (from_first && kept_twin.scene) {
           // Foreseen on the first move's twin, as that move left it: a twin that comes out
@@ -907,7 +905,6 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         if (on_twin) {
           // No move of the twin's rope the scene would make: read the frames again.
           followed = {};
-          follow_one_move = false;
           push("no move on the twin");
           continue;
         }
