@@ -256,6 +256,8 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"foresee", "--foresee/--no-foresee"},
     {"follow_twin", "--follow-twin"},
     {"second_move_on_twin", "--second-move-on-twin"},
+    {"second_move_trials", "--second-move-trials"},
+    {"second_move_trial_checks", "--second-move-trial-checks"},
     {"other_end_from_first_frame", "--other-end-from-first-frame/--no-other-end-from-first-frame"},
     {"other_end_max_shift_diameters", "--other-end-max-shift"},
     {"other_end_hold_by_direction", "--other-end-hold-by-direction"},
@@ -318,6 +320,10 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     fingerprint["foresee"] = true;
     if (o.loop.follow_twin) fingerprint["follow_twin"] = true;
     if (o.loop.second_move_on_twin) fingerprint["second_move_on_twin"] = true;
+    if (o.loop.second_move_trials > 0) {
+      fingerprint["second_move_trials"] = o.loop.second_move_trials;
+      fingerprint["second_move_trial_checks"] = o.loop.second_move_trial_checks;
+    }
     if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
     if (o.loop.check_foreseen_stop) fingerprint["check_foreseen_stop"] = true;
   }
@@ -859,6 +865,17 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "frame after the first move is not seen untangled, plan the second move on that twin, for that "
                   "move alone, and stop after it if it untangles the twin (but see --check-foreseen-stop) "
                   "(EpisodeOptions::second_move_on_twin; needs foresight, not with --follow-twin; off by default)");
+    cmd->add_option("--second-move-trials", loop->second_move_trials,
+                    "where --second-move-on-twin would plan the second move on the first move's twin, try up to N "
+                    "feasible candidates planned on it (one per move family and crossings) each on an exact copy of "
+                    "that twin; make the first that leaves it untangled, on its copy and on the varied copies of "
+                    "--second-move-trial-checks, and stop after it (but see --check-foreseen-stop); when none does, "
+                    "plan the second move on the frame (EpisodeOptions::second_move_trials, 0..50; needs foresight, "
+                    "not with --follow-twin, --second-move-on-twin or --rehearse; default 0: off)");
+    cmd->add_option("--second-move-trial-checks", loop->second_move_trial_checks,
+                    "with --second-move-trials, take a candidate only if it also unties this many more copies, "
+                    "the k-th with pick and hold shifted ceil(k/2) rope diameters along the rope and the drop as "
+                    "far aside (0..8; 0: the exact copy alone; default 2; ignored without --second-move-trials)");
     cmd->add_flag("--other-end-from-first-frame,!--no-other-end-from-first-frame", loop->other_end_from_first_frame,
                   "(the default) when the first move threads one end back and the knot seen first is untied by it "
                   "together with the end threaded back at the other end, make that other move second, as planned "

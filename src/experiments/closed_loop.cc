@@ -122,6 +122,17 @@ void EpisodeOptions::Validate() const {
     throw Error(std::string("EpisodeOptions::second_move_on_twin needs foresee without follow_twin: ") +
                 (foresee ? "follow_twin plans every later move on the twin (drop --follow-twin)"
                          : "the twin is the first move's foresight (drop --no-foresee)"));
+  if (second_move_trials < 0 || second_move_trials > 50)
+    throw Error(FieldError("second_move_trials", second_move_trials, "in 0..50 (0: off)"));
+  if (second_move_trial_checks < 0 || second_move_trial_checks > 8)
+    throw Error(FieldError("second_move_trial_checks", second_move_trial_checks, "in 0..8"));
+  if (second_move_trials > 0 && (!foresee || follow_twin || second_move_on_twin || rehearse_candidates > 0))
+    throw Error(std::string("EpisodeOptions::second_move_trials needs foresee without follow_twin, "
+                            "second_move_on_twin or rehearse_candidates: ") +
+                (!foresee             ? "the twin is the first move's foresight (drop --no-foresee)"
+                 : follow_twin        ? "every later move is planned on the twin (drop --follow-twin)"
+                 : second_move_on_twin ? "the second move is planned on the twin already (drop --second-move-on-twin)"
+                                       : "a rehearsal chooses each move on twins of its own (drop --rehearse)"));
   if (!frames_dir.empty() && (frames_prefix.empty() || std::filesystem::path(frames_prefix).is_absolute()))
     throw Error("EpisodeOptions::frames_prefix = '" + frames_prefix + "'; must be a relative folder name");
   if (!(match_tolerance_diameters > 0) || !std::isfinite(match_tolerance_diameters))
@@ -317,6 +328,19 @@ sim::PickPlaceAction MapAction(const manipulation::Action& a, const Eigen::Isome
 
 }  // namespace
 
+namespace {
+
+// A candidate's move family and the crossings it takes off: rehearsals and trials try one
+// (or a few) of each.
+std::string FamilyKey(const manipulation::Action& a) {
+  std::ostringstream family;
+  family << manipulation::MoveFamily(a);
+  for (int label : a.removes) family << ' ' << label;
+  return family.str();
+}
+
+}  // namespace
+
 Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Polyline3& rope_W, sim::RopeType rope,
                    const sim::CameraSetup& camera_W, std::uint64_t seed, const EpisodeOptions& options,
                    TwinScene* keep) {
@@ -374,10 +398,8 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
     for (std::size_t i = 0; i < candidates.size() && out.rehearsed < options.rehearse_candidates; ++i) {
       const manipulation::Action& a = candidates[i];
       if (!a.feasible) break;
-      std::ostringstream family;
-      family << manipulation::MoveFamily(a);
-      for (int label : a.removes) family << ' ' << label;
-      if (per_family[family.str()] >= options.rehearse_per_family) continue;
+      const std::string family = FamilyKey(a);
+      if (per_family[family] >= options.rehearse_per_family) continue;
       if (!fresh) {
         build();
         last_executed = -1;
@@ -391,7 +413,7 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
         if (failed++ == 0) first_failure = e.what();
         fresh = false;
         last_executed = -1;  // the twin is unusable: rebuilt for the next; this candidate is never chosen
-        ++per_family[family.str()];
+        ++per_family[family];
         ++out.rehearsed;
         continue;
       }
@@ -401,7 +423,7 @@ Rehearsal Rehearse(const std::vector<manipulation::Action>& candidates, const Po
       }
       fresh = false;
       last_executed = static_cast<int>(i);
-      ++per_family[family.str()];
+      ++per_family[family];
       ++out.rehearsed;
       last_truth = twin->Truth();
       const knot::RopeKnotSummary& after = last_truth.knot;
@@ -561,6 +583,86 @@ Rehearsal MoveTwin(TwinScene& twin, const manipulation::Action& a,
   return out;
 }
 
+// EpisodeOptions::second_move_trials: up to `trials` feasible candidates, best first and
+// one per move family and crossings, planned on `twin`'s rope (in its frame), each made on
+// the twin as it lies now, its state put back after each. `choice` is the first that left
+// it untangled (-1: none did); the twin is left as it was.
+Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& candidates, int trials, int checks) {
+  Rehearsal out;
+  sim::Scene& model = *twin.scene;
+  const sim::Scene::State before = model.SaveState();
+  const double d = model.rope().diameter_m, length = model.physics().rope_length_m();
+  // Whether `move`, varied as a robot's grasp and drop vary, still leaves a copy untangled in
+  // each of `checks` copies: the k-th check shifts pick and hold ceil(k / 2) diameters along
+  // the rope (forward for odd k, back for even), and the drop as far aside, a quarter turn
+  // further each check (checks 1 and 2: one diameter, forward and +x, back and +y).
+  const auto holds_up = [&](const sim::PickPlaceAction& move) {
+    for (int k = 1; k <= checks; ++k) {
+      sim::PickPlaceAction varied = move;
+      const double shift = (k % 2 == 1 ? 1 : -1) * d * ((k + 1) / 2);
+      const double angle = (k - 1) * M_PI / 2;
+      varied.pick_s_m = std::clamp(move.pick_s_m + shift, 0.0, length);
+      if (move.hold_s_m) varied.hold_s_m = std::clamp(*move.hold_s_m + shift, 0.0, length);
+      varied.drop_xy_m += std::abs(shift) * Vec2(std::cos(angle), std::sin(angle));
+      bool untangled = false;
+      try {
+        untangled = model.Execute(varied).status == sim::ActionStatus::kExecuted &&
+                    model.Truth().knot.untangled_rigorous == knot::Verdict::kYes;
+      } catch (const Error&) {  // SimulationError included: not shown to hold up
+      }
+      model.RestoreState(before);
+      if (!untangled) return false;
+    }
+    return true;
+  };
+  int fragile = 0;
+  std::set<std::string> tried;
+  int refused = 0, failed = 0;
+  for (std::size_t i = 0; i < candidates.size() && out.rehearsed < trials; ++i) {
+    const manipulation::Action& a = candidates[i];
+    if (!a.feasible) break;
+    if (!tried.insert(FamilyKey(a)).second) continue;
+    const sim::PickPlaceAction move =
+        MapAction(a, Eigen::Isometry3d::Identity(), model.physics().JointPoints(), model.physics().rope_length_m());
+    try {
+      const sim::ActionOutcome outcome = model.Execute(move);
+      if (outcome.status != sim::ActionStatus::kExecuted) {
+        ++refused;
+        tried.erase(FamilyKey(a));  // refused: nothing moved; the next of its family may be tried
+        continue;
+      }
+      ++out.rehearsed;
+      const sim::SceneTruth after = model.Truth();
+      model.RestoreState(before);
+      if (after.knot.untangled_rigorous == knot::Verdict::kYes) {
+        if (!holds_up(move)) {
+          ++fragile;
+          continue;
+        }
+        out.choice = static_cast<int>(i);
+        out.predicted_crossings = static_cast<int>(after.knot.crossings.size());
+        out.predicted_optimal_moves = after.knot.optimal_moves;
+        out.predicted_untangled = true;
+        out.predicted_knot = KnotLabel(after.knot);
+        return out;
+      }
+    } catch (const Error&) {  // SimulationError included: this copy failed; the next starts from the saved state
+      ++failed;
+      ++out.rehearsed;
+      model.RestoreState(before);
+    }
+  }
+  std::ostringstream note;
+  if (candidates.empty()) note << "no copy tried: no candidate on the first move's twin";
+  else note << "no copy of the first move's twin came out untangled (" << out.rehearsed << " tried";
+  if (fragile > 0) note << "; " << fragile << " did, but not when varied";
+  if (refused > 0) note << ", " << refused << " refused";
+  if (failed > 0) note << ", " << failed << " failed";
+  if (!candidates.empty()) note << ")";
+  out.note = note.str();
+  return out;
+}
+
 }  // namespace
 
 EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& model,
@@ -618,6 +720,9 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   // foreseen on it, or (second_move_on_twin) the second move planned on it, X_T_twin then
   // holding where its table frame lies.
   TwinScene kept_twin;
+  // The second move alone is planned on that twin (second_move_on_twin, second_move_trials).
+  const bool one_move_on_twin = options.second_move_on_twin || options.second_move_trials > 0;
+  bool second_tried = false;  // second_move_trials: tried (once per episode)
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
   try {
     while (true) {
@@ -722,10 +827,30 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       // The second move planned on the first move's twin, unless the frame is taken for
       // untangled (a frame not perceived is not, and is not retried: the twin is planned on).
       // Followed for that move alone: second_move_on_twin is never with follow_twin.
-      if (options.second_move_on_twin && result.moves == 1 && kept_twin.scene && !followed.scene && !kept_on_rope &&
-          !(perceived && taken_untangled(r.knot, true))) {
-        followed = std::move(kept_twin);
-        kept_twin = {};
+      // With second_move_trials, only when a candidate planned on it unties a copy of it.
+      // (Tried once: a frame retried would try the same candidates on the same twin again.)
+      Rehearsal trials;
+      std::vector<manipulation::Action> twin_candidates;
+      if (one_move_on_twin && result.moves == 1 && kept_twin.scene && !followed.scene && !kept_on_rope &&
+          !(perceived && taken_untangled(r.knot, true)) && !(options.second_move_trials > 0 && second_tried) &&
+          result.moves < options.max_moves) {
+        if (options.second_move_trials > 0) {
+          second_tried = true;
+          try {
+            twin_candidates = PlanOnTruth(kept_twin.truth, kept_twin.scene->Render(0), kept_twin.scene->rope().diameter_m,
+                                          actions, options.candidates);
+            trials = TryOnCopies(kept_twin, twin_candidates, options.second_move_trials, options.second_move_trial_checks);
+          } catch (const Error& e) {  // SimulationError included: the twin is of no more use; the frame decides
+            trials = {};
+            trials.note = std::string("the trials on the first move's twin failed: ") + e.what();
+            kept_twin = {};
+          }
+          step.rehearsal = trials;
+        }
+        if (options.second_move_trials == 0 || trials.choice >= 0) {
+          followed = std::move(kept_twin);
+          kept_twin = {};
+        }
       }
       // The twin followed, as it lies now (knotted: the loop stops after a move that
       // untangled it); a copy, since the twin may be dropped during the step.
@@ -768,7 +893,11 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         break;
       }
       std::vector<manipulation::Action> candidates;
-      if (on_twin) {  // the workspace: the part of the twin's table its camera (the loop's) sees
+      if (on_twin && trials.choice >= 0) {
+        // The candidate that untied the copies, alone: the others tried did not, and if the
+        // scene refuses it the frames are read again ("no move on the twin").
+        candidates = {twin_candidates[trials.choice]};
+      } else if (on_twin) {  // the workspace: the part of the twin's table its camera (the loop's) sees
         try {
           candidates = PlanOnTruth(twin_truth, followed.scene->Render(0), followed.scene->rope().diameter_m, actions,
                                    options.candidates);
@@ -857,14 +986,14 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           step.planned_on_twin = true;
           step.foresight = MoveTwin(followed, a);
           foreseen_untangled = twin_says_untangled();
-          if (step.foresight.choice != 0 || step.outcome.grasp_slipped || options.second_move_on_twin)
+          if (step.foresight.choice != 0 || step.outcome.grasp_slipped || one_move_on_twin)
             followed = {};  // the twin no longer lies as the rope does, or was followed for this move alone: back to the frames
         } else if (options.foresee && !options.oracle_perception && result.moves == 0 && !seen_unknot) {
           // Foresight of a first move made on a rope seen knotted (not on one seen untangled
           // and doubted: its twin would start untangled).
           // (A rehearsal's twin is of its last candidate, not necessarily this one: a twin
           // to follow, or to plan the second move on, is made for this move alone.)
-          if (i == 0 && step.rehearsal.choice >= 0 && !options.follow_twin && !options.second_move_on_twin) {
+          if (i == 0 && step.rehearsal.choice >= 0 && !options.follow_twin && !one_move_on_twin) {
             step.foresight = step.rehearsal;  // rehearsed already, on the same twin
             step.foresight.rehearsed = 1;
             step.foresight.choice = 0;
@@ -875,7 +1004,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
             step.foresight = Rehearse({a}, rope_planned, spec.rope, camera_planned,
                                       spec.seed * 130363u + static_cast<std::uint64_t>(frame), one,
                                       options.follow_twin                      ? &followed
-                                      : kept || options.second_move_on_twin ? &kept_twin
+                                      : kept || one_move_on_twin            ? &kept_twin
                                                                               : nullptr);
           }
           // A slipped grasp did not make the move the twin made; a missed drop (hose drops

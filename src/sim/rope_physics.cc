@@ -4,7 +4,9 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <mutex>
 #include <sstream>
@@ -72,6 +74,13 @@ struct RopePhysics::Impl {
   double grasp_s[kNumGrippers] = {0, 0};
   bool failed = false;
   std::string failure;
+  // Which rope this is, for its saved states (an address can be reused by the next rope).
+  std::uint64_t serial = NextSerial();
+
+  static std::uint64_t NextSerial() {
+    static std::atomic<std::uint64_t> next{1};
+    return next++;
+  }
 
   ~Impl() {
     if (data) mj_deleteData(data);
@@ -416,6 +425,52 @@ void RopePhysics::Attach(int gripper, double s_m) {
   data[10] = 1;
   m->eq_active[eq] = 1;
   impl_->grasp_s[gripper] = (link + (u - link)) * link_length_m_;
+}
+
+struct RopePhysics::State {
+  std::uint64_t owner = 0;  // Impl::serial of the rope saved
+  mjData* data = nullptr;
+  // What Attach writes into the model: the grippers' welds.
+  std::vector<mjtByte> eq_active;
+  std::vector<int> eq_obj2id;
+  std::vector<mjtNum> eq_data;
+  double grasp_s[kNumGrippers] = {0, 0};
+  std::vector<Vec3> rest_rotation;  // the bend springs' plastic memory
+  bool failed = false;
+  std::string failure;
+  ~State() {
+    if (data) mj_deleteData(data);
+  }
+};
+
+std::shared_ptr<const RopePhysics::State> RopePhysics::SaveState() const {
+  const mjModel* m = impl_->model;
+  auto state = std::make_shared<State>();
+  state->owner = impl_->serial;
+  state->data = mj_copyData(nullptr, m, impl_->data);
+  if (!state->data) throw SimulationError("MuJoCo could not copy the rope's state");
+  state->eq_active.assign(m->eq_active, m->eq_active + m->neq);
+  state->eq_obj2id.assign(m->eq_obj2id, m->eq_obj2id + m->neq);
+  state->eq_data.assign(m->eq_data, m->eq_data + mjNEQDATA * m->neq);
+  for (int g = 0; g < kNumGrippers; ++g) state->grasp_s[g] = impl_->grasp_s[g];
+  state->rest_rotation = impl_->rest_rotation;
+  state->failed = impl_->failed;
+  state->failure = impl_->failure;
+  return state;
+}
+
+void RopePhysics::RestoreState(const State& state) {
+  if (state.owner != impl_->serial) throw Error("RopePhysics::RestoreState: the state was saved from another rope");
+  mjModel* m = impl_->model;
+  g_mujoco_warning.clear();  // a warning of the failure undone is not this state's
+  mj_copyData(impl_->data, m, state.data);
+  std::copy(state.eq_active.begin(), state.eq_active.end(), m->eq_active);
+  std::copy(state.eq_obj2id.begin(), state.eq_obj2id.end(), m->eq_obj2id);
+  std::copy(state.eq_data.begin(), state.eq_data.end(), m->eq_data);
+  for (int g = 0; g < kNumGrippers; ++g) impl_->grasp_s[g] = state.grasp_s[g];
+  impl_->rest_rotation = state.rest_rotation;
+  impl_->failed = state.failed;
+  impl_->failure = state.failure;
 }
 
 void RopePhysics::Detach(int gripper) {

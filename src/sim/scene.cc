@@ -97,6 +97,12 @@ Scene::Scene(const SceneSpec& spec, const SceneOptions& options) : spec_(spec), 
 
 Scene::~Scene() = default;
 
+void Scene::RestoreState(const State& state) {
+  if (!state.physics) throw Error("Scene::RestoreState: an empty state");
+  physics_->RestoreState(*state.physics);
+  actions_ = state.actions;
+}
+
 bool Scene::RopeInView(double margin_px) const {
   const auto& K = camera_.intrinsics;
   for (const Vec3& p : physics_->JointPoints()) {

@@ -93,12 +93,18 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   const auto second = RunCli("untangle --knot 1 --second-move-on-twin --follow-twin");
   EXPECT_EQ(second.exit_code, 1);
   EXPECT_NE(second.err.find("second_move_on_twin needs foresee without follow_twin"), std::string::npos) << second.err;
+  const auto trials = RunCli("untangle --knot 1 --second-move-trials 4 --second-move-on-twin");
+  EXPECT_EQ(trials.exit_code, 1);
+  EXPECT_NE(trials.err.find("second_move_trials needs foresee without"), std::string::npos) << trials.err;
+  const auto checks = RunCli("untangle --knot 1 --second-move-trials 4 --second-move-trial-checks 9");
+  EXPECT_EQ(checks.exit_code, 1);
+  EXPECT_NE(checks.err.find("second_move_trial_checks"), std::string::npos) << checks.err;
   const auto shift = RunCli("untangle --knot 1 --other-end-from-first-frame --other-end-max-shift 0");
   EXPECT_EQ(shift.exit_code, 1);
   EXPECT_NE(shift.err.find("other_end_max_shift_diameters"), std::string::npos) << shift.err;
   for (const char* flag : {"--other-end-from-first-frame", "--no-other-end-from-first-frame",
                            "--thread-back-follow-end", "--thread-back-straight", "--check-foreseen-stop",
-                           "--other-end-hold-by-direction", "--second-move-on-twin"}) {
+                           "--other-end-hold-by-direction", "--second-move-on-twin", "--second-move-trials=3"}) {
     const auto parses = RunCli(std::string("experiment --seeds 0 ") + flag);  // refused for --seeds only
     EXPECT_EQ(parses.exit_code, 1);
     EXPECT_NE(parses.err.find("--seeds"), std::string::npos) << parses.err;

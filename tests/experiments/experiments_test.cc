@@ -746,6 +746,53 @@ TEST(SecondMoveOnTwin, OnlyTheSecondMoveIsPlannedOnTheFirstMovesTwin) {
   EXPECT_EQ(later, 1) << e.stop_reason;
 }
 
+// With second_move_trials the second move is tried on exact copies of the first move's
+// twin: the one chosen leaves the twin as it left its copy, and the episode stops after
+// it; the options that would plan on the twin otherwise are refused with it.
+TEST(SecondMoveTrials, TheMoveThatUntiedACopyIsMadeAndUntiesTheTwinAgain) {
+  EpisodeOptions options;
+  options.second_move_trials = 8;
+  options.foresee = false;
+  EXPECT_THROW(options.Validate(), Error);
+  options.foresee = true;
+  for (bool* other : {&options.follow_twin, &options.second_move_on_twin}) {
+    *other = true;
+    EXPECT_THROW(options.Validate(), Error);
+    *other = false;
+  }
+  options.second_move_trial_checks = -1;
+  EXPECT_THROW(options.Validate(), Error);
+  options.second_move_trial_checks = 2;
+  EXPECT_NO_THROW(options.Validate());
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twin; the other tests cover the memory";
+  options.max_moves = 2;
+  options.second_move_trial_checks = 1;  // (one varied copy is enough to check that path)
+  sim::SceneSpec spec;
+  spec.rope = sim::RopeType::kNylon;
+  spec.configuration = 7;  // cinquefoil: the first move leaves a trefoil on its twin
+  spec.seed = 2931063659201547577u;
+  const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  ASSERT_GE(e.steps.size(), 2u) << e.stop_reason;
+  ASSERT_TRUE(e.steps[0].action.has_value()) << e.stop_reason;
+  ASSERT_EQ(e.steps[0].foresight.choice, 0) << e.steps[0].foresight.note;
+  ASSERT_FALSE(e.steps[0].foresight.predicted_untangled) << "one move untied a cinquefoil's twin";
+  EXPECT_EQ(e.steps[0].rehearsal.rehearsed, 0);  // no trials before the first move
+  const StepRecord& second = e.steps[1];
+  ASSERT_TRUE(second.action.has_value()) << e.stop_reason;
+  ASSERT_GT(second.rehearsal.rehearsed, 0) << second.rehearsal.note;
+  EXPECT_LE(second.rehearsal.rehearsed, 8);
+  // On this cinquefoil the trials find one (were none found, the second move would be
+  // planned on the frame, as without the option).
+  ASSERT_GE(second.rehearsal.choice, 0) << second.rehearsal.note;
+  EXPECT_TRUE(second.planned_on_twin);
+  EXPECT_TRUE(second.rehearsal.predicted_untangled);
+  ASSERT_EQ(second.foresight.choice, 0) << second.foresight.note;
+  EXPECT_TRUE(second.foresight.predicted_untangled);  // made again on the twin, as on its copy
+  EXPECT_EQ(second.foresight.predicted_crossings, second.rehearsal.predicted_crossings);
+  ASSERT_EQ(e.steps.size(), 3u);
+  EXPECT_EQ(e.steps[2].decision, "foreseen untangled");
+}
+
 // A rope seen with crossing k + 1 over at arc length over[k] and under at under[k] (all
 // positive), and its rigorous verdict.
 knot::RopeKnotSummary SeenWithCrossings(const std::vector<double>& over, const std::vector<double>& under) {

@@ -95,6 +95,33 @@ TEST(Manipulation, StrandDraggedOverAnotherEndsOnTop) {
   }
 }
 
+// A move tried from a restored state does exactly what it did from the saved one (the
+// second move is tried on copies of a twin this way), and restoring undoes a move, the
+// frame's noise (seeded by the moves made) included.
+TEST(Manipulation, AMoveFromARestoredStateIsTheSameMove) {
+  Scene scene = UScene(RopeType::kManila);
+  const double length = scene.physics().rope_length_m();
+  PickPlaceAction a;
+  a.pick_s_m = length - 0.03;
+  a.hold_s_m = 0.25;  // on strand 1, which the end is dragged across
+  const Vec3 pick = scene.physics().PointAt(a.pick_s_m);
+  a.drop_xy_m = Vec2(pick.x() + 0.04, -0.13);
+  const Scene::State before = scene.SaveState();
+  const RenderedFrame unmoved = scene.Render(0);
+  const Polyline3 rest = scene.Truth().centerline_W;
+  const ActionOutcome out = scene.Execute(a);
+  ASSERT_EQ(out.status, ActionStatus::kExecuted) << out.reason;
+  const Polyline3 first = scene.Truth().centerline_W;
+  scene.RestoreState(before);
+  EXPECT_EQ(scene.Truth().centerline_W, rest);
+  EXPECT_EQ(scene.Render(0).depth.depth, unmoved.depth.depth);
+  ASSERT_EQ(scene.Execute(a).status, ActionStatus::kExecuted);
+  EXPECT_EQ(scene.Truth().centerline_W, first);  // bit for bit
+  EXPECT_NE(first, rest);
+  Scene other = UScene(RopeType::kManila);
+  EXPECT_THROW(other.RestoreState(before), Error);
+}
+
 // The same end carried low across strand 1 while the other gripper lifts strand 1 where
 // the end passes: the end must come to rest beneath it, and the lifted strand back on the
 // table. The observer sees the whole move in order, the lift included.

@@ -93,6 +93,59 @@ TEST(RopePhysics, PullingTheGrippersApartIsASimulationErrorNotANaN) {
   EXPECT_THROW(physics.Step(1), SimulationError);
 }
 
+// A saved state puts the rope back exactly, grasps and all: saved while a gripper holds it
+// mid-carry, the carry resumed from the restored state is the carry resumed from the saved
+// one, bit for bit; and a rope restored to a state from before a physics failure steps again.
+TEST(RopePhysics, ARestoredStateResumesBitForBit) {
+  const RopeParameters& rope = GetRopeParameters(RopeType::kPoly);
+  RopePhysics physics(rope, SCurve(rope, 0.02));
+  physics.Step(50);
+  const auto at_rest = physics.SaveState();
+  physics.Attach(0, 0.3);
+  const Vec3 start = physics.GripperPosition(0);
+  const auto carry = [&](int from, int to) {
+    for (int k = from; k < to; ++k) {
+      physics.SetGripperPosition(0, start + Vec3(0.0002 * k, 0, 0.0001 * k));
+      physics.Step(1);
+    }
+  };
+  carry(0, 100);
+  const auto mid_carry = physics.SaveState();
+  carry(100, 300);
+  physics.Detach(0);
+  physics.Step(50);
+  const Polyline3 first = physics.JointPoints();
+  physics.RestoreState(*mid_carry);
+  EXPECT_TRUE(physics.attached(0));
+  EXPECT_DOUBLE_EQ(physics.GraspedArcLength(0), 0.3);
+  carry(100, 300);
+  physics.Detach(0);
+  physics.Step(50);
+  EXPECT_EQ(physics.JointPoints(), first);
+
+  // Pulled apart until it fails, then put back.
+  physics.RestoreState(*at_rest);
+  EXPECT_FALSE(physics.attached(0));
+  const Polyline3 rest = physics.JointPoints();
+  physics.Attach(0, 0.0);
+  physics.Attach(1, physics.rope_length_m());
+  const Vec3 a = physics.GripperPosition(0), b = physics.GripperPosition(1);
+  EXPECT_THROW(
+      for (int k = 1; k <= 4000; ++k) {
+        physics.SetGripperPosition(0, a + Vec3(-0.0005 * k, 0, 0));
+        physics.SetGripperPosition(1, b + Vec3(0.0005 * k, 0, 0));
+        physics.Step(1);
+      },
+      SimulationError);
+  physics.RestoreState(*at_rest);
+  EXPECT_FALSE(physics.attached(0) || physics.attached(1));
+  EXPECT_EQ(physics.JointPoints(), rest);
+  EXPECT_NO_THROW(physics.Step(10));
+
+  RopePhysics other(rope, SCurve(rope, 0.02));
+  EXPECT_THROW(other.RestoreState(*at_rest), Error);
+}
+
 TEST(RopePhysics, RejectsBadInput) {
   const RopeParameters& rope = GetRopeParameters(RopeType::kNylon);
   EXPECT_THROW(RopePhysics(rope, {Vec3(0, 0, 0), Vec3(0.02, 0, 0)}), Error);

@@ -197,6 +197,26 @@ struct EpisodeOptions {
   // rehearse_candidates or foresee_candidates above 1 the first move's twin is made for the
   // move made, as with follow_twin. Off by default.
   bool second_move_on_twin = false;
+  // The second move tried on copies of the first move's twin: where second_move_on_twin
+  // would plan the second move on that twin (once per episode), up to this many feasible
+  // candidates planned on it (best first, one per move family and crossings) are each made
+  // on the twin as the first move left it (its simulated state put back before each: every
+  // copy is exact, unlike a twin laid again). The first that leaves the twin untangled, on
+  // its copy and on second_move_trial_checks varied copies, is the second move, alone: made
+  // on the scene and then on the twin, and the episode ends after it ("foreseen untangled",
+  // check_foreseen_stop included; refused by the scene, the frames are read again). When
+  // none does, the second move is planned on the frame as without the option. The step's
+  // rehearsal records the trials. On dev seed 917, planned on that twin by its order, the
+  // second move untied the twin 3 times in 24 (none of 9 cinquefoils). Needs foresee, not
+  // with follow_twin, second_move_on_twin or rehearse_candidates. In 0..50; 0: off (the
+  // default).
+  int second_move_trials = 0;
+  // ... and a candidate that untied a copy is taken only if it also unties this many more
+  // copies with its grasps and drop varied (the k-th shifts pick and hold ceil(k / 2) rope
+  // diameters along the rope, forward for odd k, and the drop as far aside: with 2, one
+  // diameter either way). A move that unties the twin only as made exactly is not a move
+  // that unties the rope, which lies a little otherwise than its twin. In 0..8.
+  int second_move_trial_checks = 2;
   // The other knot's move planned on the first frame: when the first move threads one end
   // back, and the knot seen on the first frame is untied by that move together with the
   // end threaded back at the other end but not by it alone (OtherEndMove: their crossings
@@ -313,7 +333,9 @@ struct StepRecord {
   std::string first_refusal;  // ... and why the first one was
   // The rehearsal before the move (EpisodeOptions::rehearse_candidates; nothing rehearsed
   // when off): its choice indexes the step's candidates, and what the chosen one left on
-  // its twin can be set against true_crossings_after and the truth of the next step.
+  // its twin can be set against true_crossings_after and the truth of the next step. With
+  // second_move_trials, the trials of the second move on copies of the first move's twin:
+  // choice indexes the candidates planned on that twin (-1: none untied it, note says why).
   Rehearsal rehearsal;
   // The first move on a twin of the rope it was planned on (EpisodeOptions::foresee;
   // nothing rehearsed when off or on later moves), or a later move on the twin followed

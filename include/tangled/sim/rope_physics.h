@@ -122,6 +122,14 @@ class RopePhysics {
   // Arc length at which the gripper holds the rope.
   double GraspedArcLength(int gripper) const;
 
+  // The whole simulated state (MuJoCo's data, the solver's warm start included, and the
+  // grasps), so that RestoreState puts the rope back exactly: what it does from there is
+  // bit for bit what it did from the saved state. Only for this object's own states.
+  struct State;
+  std::shared_ptr<const State> SaveState() const;
+  // Throws tangled::Error for a state saved from another RopePhysics.
+  void RestoreState(const State& state);
+
  private:
   struct Impl;
   void ApplyBendingAndDrag();

@@ -101,6 +101,16 @@ class Scene {
   // result; a physics failure throws SimulationError and leaves the scene unusable.
   ActionOutcome Execute(const PickPlaceAction& action, const MoveObserver& observer = {},
                         double observe_every_s = 0.1);
+  // The scene's state (the rope's, see RopePhysics::SaveState, and the count of moves that
+  // seeds each frame's noise), and putting it back: a move tried from a restored state
+  // does exactly what it would have done from the saved one. Only this scene's states.
+  struct State {
+    std::shared_ptr<const RopePhysics::State> physics;
+    int actions = 0;
+  };
+  State SaveState() const { return {physics_->SaveState(), actions_}; }
+  // Throws tangled::Error for a state of another scene.
+  void RestoreState(const State& state);
   // Whether every link projects into the image with `margin_px` to spare.
   bool RopeInView(double margin_px) const;
 
