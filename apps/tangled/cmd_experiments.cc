@@ -258,6 +258,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"second_move_on_twin", "--second-move-on-twin"},
     {"second_move_trials", "--second-move-trials"},
     {"second_move_trial_checks", "--second-move-trial-checks"},
+    {"second_move_trials_per_family", "--second-move-trials-per-family"},
     {"other_end_from_first_frame", "--other-end-from-first-frame/--no-other-end-from-first-frame"},
     {"other_end_max_shift_diameters", "--other-end-max-shift"},
     {"other_end_hold_by_direction", "--other-end-hold-by-direction"},
@@ -323,6 +324,8 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     if (o.loop.second_move_trials > 0) {
       fingerprint["second_move_trials"] = o.loop.second_move_trials;
       fingerprint["second_move_trial_checks"] = o.loop.second_move_trial_checks;
+      if (o.loop.second_move_trials_per_family > 1)
+        fingerprint["second_move_trials_per_family"] = o.loop.second_move_trials_per_family;
     }
     if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
     if (o.loop.check_foreseen_stop) fingerprint["check_foreseen_stop"] = true;
@@ -867,11 +870,14 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "(EpisodeOptions::second_move_on_twin; needs foresight, not with --follow-twin; off by default)");
     cmd->add_option("--second-move-trials", loop->second_move_trials,
                     "where --second-move-on-twin would plan the second move on the first move's twin, try up to N "
-                    "feasible candidates planned on it (one per move family and crossings) each on an exact copy of "
+                    "feasible candidates planned on it (--second-move-trials-per-family per move family and crossings) each on an exact copy of "
                     "that twin; make the first that leaves it untangled, on its copy and on the varied copies of "
                     "--second-move-trial-checks, and stop after it (but see --check-foreseen-stop); when none does, "
                     "plan the second move on the frame (EpisodeOptions::second_move_trials, 0..50; needs foresight, "
                     "not with --follow-twin, --second-move-on-twin or --rehearse; default 0: off)");
+    cmd->add_option("--second-move-trials-per-family", loop->second_move_trials_per_family,
+                    "with --second-move-trials, try at most this many candidates of one move family and crossings "
+                    "(they differ in drop and hold; default 1)");
     cmd->add_option("--second-move-trial-checks", loop->second_move_trial_checks,
                     "with --second-move-trials, take a candidate only if it also unties this many more copies, "
                     "the k-th with pick and hold shifted ceil(k/2) rope diameters along the rope and the drop as "

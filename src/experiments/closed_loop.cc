@@ -124,6 +124,8 @@ void EpisodeOptions::Validate() const {
                          : "the twin is the first move's foresight (drop --no-foresee)"));
   if (second_move_trials < 0 || second_move_trials > 50)
     throw Error(FieldError("second_move_trials", second_move_trials, "in 0..50 (0: off)"));
+  if (second_move_trials_per_family < 1)
+    throw Error(FieldError("second_move_trials_per_family", second_move_trials_per_family, ">= 1"));
   if (second_move_trial_checks < 0 || second_move_trial_checks > 8)
     throw Error(FieldError("second_move_trial_checks", second_move_trial_checks, "in 0..8"));
   if (second_move_trials > 0 && (!foresee || follow_twin || second_move_on_twin || rehearse_candidates > 0))
@@ -587,11 +589,24 @@ Rehearsal MoveTwin(TwinScene& twin, const manipulation::Action& a,
 // one per move family and crossings, planned on `twin`'s rope (in its frame), each made on
 // the twin as it lies now, its state put back after each. `choice` is the first that left
 // it untangled (-1: none did); the twin is left as it was.
-Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& candidates, int trials, int checks) {
+Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& candidates, int trials, int checks,
+                      int per_family) {
   Rehearsal out;
   sim::Scene& model = *twin.scene;
   const sim::Scene::State before = model.SaveState();
   const double d = model.rope().diameter_m, length = model.physics().rope_length_m();
+  // A copy the move left in more crossings than this is taken for knotted unanalysed: the
+  // knot analysis of a pile of 20-odd crossings takes minutes, and the moves that untie
+  // the twin leave few (5 and 9 in the first runs).
+  constexpr std::size_t kMaxJudgedCrossings = 20;
+  int crowded = 0;
+  const auto untangled_now = [&] {
+    if (knot::FindRopeCrossings(model.physics().JointPoints()).size() > kMaxJudgedCrossings) {
+      ++crowded;
+      return std::optional<sim::SceneTruth>();
+    }
+    return std::optional<sim::SceneTruth>(model.Truth());
+  };
   // Whether `move`, varied as a robot's grasp and drop vary, still leaves a copy untangled in
   // each of `checks` copies: the k-th check shifts pick and hold ceil(k / 2) diameters along
   // the rope (forward for odd k, back for even), and the drop as far aside, a quarter turn
@@ -606,8 +621,10 @@ Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& 
       varied.drop_xy_m += std::abs(shift) * Vec2(std::cos(angle), std::sin(angle));
       bool untangled = false;
       try {
-        untangled = model.Execute(varied).status == sim::ActionStatus::kExecuted &&
-                    model.Truth().knot.untangled_rigorous == knot::Verdict::kYes;
+        if (model.Execute(varied).status == sim::ActionStatus::kExecuted) {
+          const std::optional<sim::SceneTruth> after = untangled_now();
+          untangled = after && after->knot.untangled_rigorous == knot::Verdict::kYes;
+        }
       } catch (const Error&) {  // SimulationError included: not shown to hold up
       }
       model.RestoreState(before);
@@ -616,25 +633,27 @@ Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& 
     return true;
   };
   int fragile = 0;
-  std::set<std::string> tried;
+  std::map<std::string, int> tried;  // per move family and crossings
   int refused = 0, failed = 0;
   for (std::size_t i = 0; i < candidates.size() && out.rehearsed < trials; ++i) {
     const manipulation::Action& a = candidates[i];
     if (!a.feasible) break;
-    if (!tried.insert(FamilyKey(a)).second) continue;
+    const std::string family = FamilyKey(a);
+    if (tried[family] >= per_family) continue;
     const sim::PickPlaceAction move =
         MapAction(a, Eigen::Isometry3d::Identity(), model.physics().JointPoints(), model.physics().rope_length_m());
     try {
       const sim::ActionOutcome outcome = model.Execute(move);
       if (outcome.status != sim::ActionStatus::kExecuted) {
-        ++refused;
-        tried.erase(FamilyKey(a));  // refused: nothing moved; the next of its family may be tried
+        ++refused;  // nothing moved: not counted against its family
         continue;
       }
+      ++tried[family];
       ++out.rehearsed;
-      const sim::SceneTruth after = model.Truth();
+      const std::optional<sim::SceneTruth> judged = untangled_now();
       model.RestoreState(before);
-      if (after.knot.untangled_rigorous == knot::Verdict::kYes) {
+      if (judged && judged->knot.untangled_rigorous == knot::Verdict::kYes) {
+        const sim::SceneTruth& after = *judged;
         if (!holds_up(move)) {
           ++fragile;
           continue;
@@ -648,6 +667,7 @@ Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& 
       }
     } catch (const Error&) {  // SimulationError included: this copy failed; the next starts from the saved state
       ++failed;
+      ++tried[family];
       ++out.rehearsed;
       model.RestoreState(before);
     }
@@ -658,6 +678,7 @@ Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& 
   if (fragile > 0) note << "; " << fragile << " did, but not when varied";
   if (refused > 0) note << ", " << refused << " refused";
   if (failed > 0) note << ", " << failed << " failed";
+  if (crowded > 0) note << ", " << crowded << " left in more than " << kMaxJudgedCrossings << " crossings";
   if (!candidates.empty()) note << ")";
   out.note = note.str();
   return out;
@@ -839,7 +860,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           try {
             twin_candidates = PlanOnTruth(kept_twin.truth, kept_twin.scene->Render(0), kept_twin.scene->rope().diameter_m,
                                           actions, options.candidates);
-            trials = TryOnCopies(kept_twin, twin_candidates, options.second_move_trials, options.second_move_trial_checks);
+            trials = TryOnCopies(kept_twin, twin_candidates, options.second_move_trials, options.second_move_trial_checks,
+                                 options.second_move_trials_per_family);
           } catch (const Error& e) {  // SimulationError included: the twin is of no more use; the frame decides
             trials = {};
             trials.note = std::string("the trials on the first move's twin failed: ") + e.what();

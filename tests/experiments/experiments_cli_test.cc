@@ -104,7 +104,8 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_NE(shift.err.find("other_end_max_shift_diameters"), std::string::npos) << shift.err;
   for (const char* flag : {"--other-end-from-first-frame", "--no-other-end-from-first-frame",
                            "--thread-back-follow-end", "--thread-back-straight", "--check-foreseen-stop",
-                           "--other-end-hold-by-direction", "--second-move-on-twin", "--second-move-trials=3"}) {
+                           "--other-end-hold-by-direction", "--second-move-on-twin", "--second-move-trials=3",
+                           "--second-move-trials-per-family=2"}) {
     const auto parses = RunCli(std::string("experiment --seeds 0 ") + flag);  // refused for --seeds only
     EXPECT_EQ(parses.exit_code, 1);
     EXPECT_NE(parses.err.find("--seeds"), std::string::npos) << parses.err;

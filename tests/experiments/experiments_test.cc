@@ -763,6 +763,9 @@ TEST(SecondMoveTrials, TheMoveThatUntiedACopyIsMadeAndUntiesTheTwinAgain) {
   options.second_move_trial_checks = -1;
   EXPECT_THROW(options.Validate(), Error);
   options.second_move_trial_checks = 2;
+  options.second_move_trials_per_family = 0;
+  EXPECT_THROW(options.Validate(), Error);
+  options.second_move_trials_per_family = 1;
   EXPECT_NO_THROW(options.Validate());
   if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twin; the other tests cover the memory";
   options.max_moves = 2;

@@ -199,7 +199,8 @@ struct EpisodeOptions {
   bool second_move_on_twin = false;
   // The second move tried on copies of the first move's twin: where second_move_on_twin
   // would plan the second move on that twin (once per episode), up to this many feasible
-  // candidates planned on it (best first, one per move family and crossings) are each made
+  // candidates planned on it (best first, second_move_trials_per_family per move family and
+  // crossings) are each made
   // on the twin as the first move left it (its simulated state put back before each: every
   // copy is exact, unlike a twin laid again). The first that leaves the twin untangled, on
   // its copy and on second_move_trial_checks varied copies, is the second move, alone: made
@@ -217,6 +218,9 @@ struct EpisodeOptions {
   // diameter either way). A move that unties the twin only as made exactly is not a move
   // that unties the rope, which lies a little otherwise than its twin. In 0..8.
   int second_move_trial_checks = 2;
+  // ... and at most this many of them of one move family and crossings (the candidates of
+  // a family differ in their drops and holds); 1: one each.
+  int second_move_trials_per_family = 1;
   // The other knot's move planned on the first frame: when the first move threads one end
   // back, and the knot seen on the first frame is untied by that move together with the
   // end threaded back at the other end but not by it alone (OtherEndMove: their crossings
