@@ -586,7 +586,7 @@ Rehearsal MoveTwin(TwinScene& twin, const manipulation::Action& a,
 }
 
 // EpisodeOptions::second_move_trials: up to `trials` feasible candidates, best first and
-// one per move family and crossings, planned on `twin`'s rope (in its frame), each made on
+// at most `per_family` per move family and crossings, planned on `twin`'s rope (in its frame), each made on
 // the twin as it lies now, its state put back after each. `choice` is the first that left
 // it untangled (-1: none did); the twin is left as it was.
 Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& candidates, int trials, int checks,
@@ -600,7 +600,8 @@ Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& 
   // the twin leave few (5 and 9 in the first runs).
   constexpr std::size_t kMaxJudgedCrossings = 20;
   int crowded = 0;
-  const auto untangled_now = [&] {
+  // The copy's truth as the move left it; none when it lies in too many crossings to judge.
+  const auto judged_truth = [&] {
     if (knot::FindRopeCrossings(model.physics().JointPoints()).size() > kMaxJudgedCrossings) {
       ++crowded;
       return std::optional<sim::SceneTruth>();
@@ -622,7 +623,7 @@ Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& 
       bool untangled = false;
       try {
         if (model.Execute(varied).status == sim::ActionStatus::kExecuted) {
-          const std::optional<sim::SceneTruth> after = untangled_now();
+          const std::optional<sim::SceneTruth> after = judged_truth();
           untangled = after && after->knot.untangled_rigorous == knot::Verdict::kYes;
         }
       } catch (const Error&) {  // SimulationError included: not shown to hold up
@@ -650,7 +651,7 @@ Rehearsal TryOnCopies(TwinScene& twin, const std::vector<manipulation::Action>& 
       }
       ++tried[family];
       ++out.rehearsed;
-      const std::optional<sim::SceneTruth> judged = untangled_now();
+      const std::optional<sim::SceneTruth> judged = judged_truth();
       model.RestoreState(before);
       if (judged && judged->knot.untangled_rigorous == knot::Verdict::kYes) {
         const sim::SceneTruth& after = *judged;
@@ -743,7 +744,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   TwinScene kept_twin;
   // The second move alone is planned on that twin (second_move_on_twin, second_move_trials).
   const bool one_move_on_twin = options.second_move_on_twin || options.second_move_trials > 0;
-  bool second_tried = false;  // second_move_trials: tried (once per episode)
+  bool second_tried = false;  // second_move_trials: tried (once per episode; never set without them)
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
   try {
     while (true) {
@@ -853,7 +854,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       Rehearsal trials;
       std::vector<manipulation::Action> twin_candidates;
       if (one_move_on_twin && result.moves == 1 && kept_twin.scene && !followed.scene && !kept_on_rope &&
-          !(perceived && taken_untangled(r.knot, true)) && !(options.second_move_trials > 0 && second_tried) &&
+          !(perceived && taken_untangled(r.knot, true)) && !second_tried &&
           result.moves < options.max_moves) {
         if (options.second_move_trials > 0) {
           second_tried = true;
