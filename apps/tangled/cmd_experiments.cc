@@ -136,6 +136,11 @@ void PrintStep(const experiments::StepRecord& s) {
          << s.perceived_knot << "), truth " << s.true_crossings << " (" << s.true_knot << ")";
   }
   line << " -> " << s.decision;
+  if (!s.foreseen_rereads.empty()) {
+    line << " (seen again:";
+    for (const std::string& label : s.foreseen_rereads) line << ' ' << (label.empty() ? "not perceived" : label);
+    line << ')';
+  }
   if (s.foreseen_stop_overruled) line << " (foreseen untangled, seen knotted: going on)";
   if (!s.action && s.refusals > 0) line << " (" << s.refusals << " refused; first: " << s.first_refusal << ")";
   const experiments::Rehearsal& rehearsal = s.rehearsal;
@@ -264,6 +269,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"other_end_hold_by_direction", "--other-end-hold-by-direction"},
     {"foresee_candidates", "--foresee-candidates"},
     {"check_foreseen_stop", "--check-foreseen-stop"},
+    {"foreseen_stop_same_knot_frames", "--foreseen-stop-same-knot"},
     {"polish_extend_ends", "the search (its end extension m9 in the polish; runs before it have none)"},
     {"frames", "--frames"},
 };
@@ -329,6 +335,8 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     }
     if (o.loop.foresee_candidates > 1) fingerprint["foresee_candidates"] = o.loop.foresee_candidates;
     if (o.loop.check_foreseen_stop) fingerprint["check_foreseen_stop"] = true;
+    if (o.loop.foreseen_stop_same_knot_frames > 0)
+      fingerprint["foreseen_stop_same_knot_frames"] = o.loop.foreseen_stop_same_knot_frames;
   }
   // Written only when it acts (on by default; not with --follow-twin, --rehearse,
   // --no-thread-back or --oracle-perception), so that the runs without it resume and pool
@@ -849,12 +857,17 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_flag("--foresee,!--no-foresee", loop->foresee,
                   "(the default) also execute the first move on a twin of the rope it was planned on, and stop "
                   "after the move as untangled if the twin came out untangled, whatever is seen then (but see "
-                  "--check-foreseen-stop) "
+                  "--check-foreseen-stop and --foreseen-stop-same-knot) "
                   "(EpisodeOptions::foresee); --no-foresee reads the frames after it as any other");
     cmd->add_flag("--check-foreseen-stop", loop->check_foreseen_stop,
                   "with foresight, stop after a move whose twin came out untangled only if the frame after it "
                   "is not seen knotted; seen knotted, go on from it (EpisodeOptions::check_foreseen_stop; needs "
                   "foresight, not with --follow-twin; off by default: it lost on dev seed 914)");
+    cmd->add_option("--foreseen-stop-same-knot", loop->foreseen_stop_same_knot_frames,
+                    "with foresight, do not stop after a move whose twin came out untangled when the frame after "
+                    "it and N-1 frames more are all seen knotted with the knot seen before the move; go on from "
+                    "it (EpisodeOptions::foreseen_stop_same_knot_frames; 0..8, needs foresight, not with "
+                    "--follow-twin or --check-foreseen-stop; default 0: off)");
     cmd->add_option("--foresee-candidates", loop->foresee_candidates,
                     "with foresight, choose the first move among up to N feasible candidates (one per move family "
                     "and crossings) by what they leave on twins of the rope, untangled first "

@@ -118,6 +118,14 @@ void EpisodeOptions::Validate() const {
   if (check_foreseen_stop && (!foresee || follow_twin))
     throw Error(std::string("EpisodeOptions::check_foreseen_stop needs foresee without follow_twin: ") +
                 (foresee ? "the twin followed decides the stop (drop --follow-twin)" : "nothing is foreseen (drop --no-foresee)"));
+  if (foreseen_stop_same_knot_frames < 0 || foreseen_stop_same_knot_frames > 8)
+    throw Error(FieldError("foreseen_stop_same_knot_frames", foreseen_stop_same_knot_frames, "in 0..8 (0: off)"));
+  if (foreseen_stop_same_knot_frames > 0 && (!foresee || follow_twin || check_foreseen_stop))
+    throw Error(std::string("EpisodeOptions::foreseen_stop_same_knot_frames needs foresee without follow_twin or "
+                            "check_foreseen_stop: ") +
+                (!foresee      ? "nothing is foreseen (drop --no-foresee)"
+                 : follow_twin ? "the twin followed decides the stop (drop --follow-twin)"
+                               : "check_foreseen_stop goes on whatever knot is seen (drop --check-foreseen-stop)"));
   if (second_move_on_twin && (!foresee || follow_twin))
     throw Error(std::string("EpisodeOptions::second_move_on_twin needs foresee without follow_twin: ") +
                 (foresee ? "follow_twin plans every later move on the twin (drop --follow-twin)"
@@ -745,6 +753,9 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   // The second move alone is planned on that twin (second_move_on_twin, second_move_trials).
   const bool one_move_on_twin = options.second_move_on_twin || options.second_move_trials > 0;
   bool second_tried = false;  // second_move_trials: tried (once per episode; never set without them)
+  // The knot label the frame the last move was made from was seen with ("" when not
+  // perceived, or seen untangled): foreseen_stop_same_knot_frames.
+  std::string knot_before_move;
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
   try {
     while (true) {
@@ -807,9 +818,28 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
       };
 
       if (foreseen_untangled) {
-        // Whatever is seen now, unless the check is on and this frame is seen knotted.
-        step.foreseen_stop_overruled =
-            options.check_foreseen_stop && r.ok() && r.knot.untangled_rigorous == knot::Verdict::kNo;
+        // Whatever is seen now, unless the check is on and this frame is seen knotted, or
+        // (foreseen_stop_same_knot_frames) this frame and the ones perceived again are all
+        // seen with the knot seen before the move.
+        const bool seen_knotted = r.ok() && r.knot.untangled_rigorous == knot::Verdict::kNo;
+        step.foreseen_stop_overruled = options.check_foreseen_stop && seen_knotted;
+        if (options.foreseen_stop_same_knot_frames > 0 && seen_knotted && !knot_before_move.empty() &&
+            KnotLabel(r.knot) == knot_before_move) {  // (never "unknown": knot_before_move names a knot)
+          bool same = true;
+          sim::RenderedFrame again;  // `rendered` stays the frame the loop goes on from
+          for (int k = 1; k < options.foreseen_stop_same_knot_frames; ++k) {
+            scene.Render(frame, &renderer, &again);
+            inference::InferOptions reread = options.infer;
+            reread.filter.seed = static_cast<std::uint32_t>(spec.seed * 7919u + 31u * frame + 1u);
+            reread.perception.table.seed = reread.filter.seed;
+            ++frame;
+            const inference::InferResult q = inference::InferRope(again.cloud, model, reread);
+            const bool knotted = q.ok() && q.knot.untangled_rigorous == knot::Verdict::kNo;
+            step.foreseen_rereads.push_back(q.ok() ? KnotLabel(q.knot) : std::string());
+            same = same && knotted && step.foreseen_rereads.back() == knot_before_move;
+          }
+          step.foreseen_stop_overruled = same;
+        }
         foreseen_untangled = false;
         // (The other end's move kept from the first frame was to untie the knot with the move
         // whose twin came out untangled alone: not made after it.)
@@ -993,6 +1023,11 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           continue;
         }
         step.action = a;
+        // (Not a knot the table leaves unknown: two unknown knots are not the same knot.)
+        knot_before_move = r.ok() && r.knot.untangled_rigorous == knot::Verdict::kNo &&
+                                   KnotLabel(r.knot).find("unknown") == std::string::npos
+                               ? KnotLabel(r.knot)
+                               : std::string();
         // The twin made the move and came out untangled, and the scene's grasp did not slip.
         const auto twin_says_untangled = [&] {
           return step.foresight.choice == 0 && step.foresight.predicted_untangled && !step.outcome.grasp_slipped;
@@ -1172,6 +1207,7 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
               {"refusals", s.refusals}};
     if (s.refusals > 0) j["first_refusal"] = s.first_refusal;
     if (s.foreseen_stop_overruled) j["foreseen_stop_overruled"] = true;
+    if (!s.foreseen_rereads.empty()) j["foreseen_rereads"] = s.foreseen_rereads;
     const Rehearsal& rehearsal = s.rehearsal;
     if (rehearsal.rehearsed > 0 || !rehearsal.note.empty()) {
       j["rehearsed"] = rehearsal.rehearsed;
@@ -1266,6 +1302,14 @@ StepRecord StepFromJson(const JsonReader& r) {
   s.refusals = r.Or<int>("refusals", 0);
   if (r.Has("first_refusal")) s.first_refusal = r.As<std::string>("first_refusal");
   s.foreseen_stop_overruled = r.Or<bool>("foreseen_stop_overruled", false);
+  if (r.Has("foreseen_rereads")) {
+    const nlohmann::json& rereads = r.Get("foreseen_rereads");
+    if (!rereads.is_array()) throw Error(r.where() + ": \"foreseen_rereads\" is not an array");
+    for (const nlohmann::json& label : rereads) {
+      if (!label.is_string()) throw Error(r.where() + ": \"foreseen_rereads\" holds a value that is not a string");
+      s.foreseen_rereads.push_back(label.get<std::string>());
+    }
+  }
   s.rehearsal.rehearsed = r.Or<int>("rehearsed", 0);
   s.rehearsal.choice = r.Or<int>("rehearsal_choice", -1);
   s.rehearsal.note = r.Or<std::string>("rehearsal_note", "");

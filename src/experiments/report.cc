@@ -313,11 +313,20 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
     } else if (!s.foresight.note.empty()) {
       html << " No twin foresaw the move (" << Escape(s.foresight.note) << ").";
     }
+    if (!s.foreseen_rereads.empty()) {
+      html << " This frame shows the knot seen before the move, so the scene was perceived again "
+           << s.foreseen_rereads.size() << " more time" << (s.foreseen_rereads.size() == 1 ? "" : "s") << " (seen:";
+      for (const std::string& label : s.foreseen_rereads) html << ' ' << Escape(label.empty() ? "not perceived" : label);
+      html << ").";
+    }
     if (s.decision == "foreseen untangled")
-      html << " The move before this frame untied its twin, so the loop stops here whatever it sees.";
+      html << (s.foreseen_rereads.empty() ? " The move before this frame untied its twin, so the loop stops here whatever it sees."
+                                          : " The move before this frame untied its twin, and not every frame showed that knot "
+                                            "again, so the loop stops here.");
     if (s.foreseen_stop_overruled)
-      html << " The move before this frame untied its twin, but this frame is seen knotted, so the loop goes on "
-              "from it.";
+      html << " The move before this frame untied its twin, but this frame is seen knotted"
+           << (s.foreseen_rereads.empty() ? "" : ", every frame with the knot seen before the move,")
+           << " so the loop goes on from it.";
     html << "</p>\n";
     if (!s.figures) continue;
     const StepFigures& f = *s.figures;

@@ -99,13 +99,19 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   const auto checks = RunCli("untangle --knot 1 --second-move-trials 4 --second-move-trial-checks 9");
   EXPECT_EQ(checks.exit_code, 1);
   EXPECT_NE(checks.err.find("second_move_trial_checks"), std::string::npos) << checks.err;
+  const auto same = RunCli("untangle --knot 1 --foreseen-stop-same-knot 3 --check-foreseen-stop");
+  EXPECT_EQ(same.exit_code, 1);
+  EXPECT_NE(same.err.find("foreseen_stop_same_knot_frames needs foresee without"), std::string::npos) << same.err;
+  const auto frames = RunCli("untangle --knot 1 --foreseen-stop-same-knot 9");
+  EXPECT_EQ(frames.exit_code, 1);
+  EXPECT_NE(frames.err.find("foreseen_stop_same_knot_frames"), std::string::npos) << frames.err;
   const auto shift = RunCli("untangle --knot 1 --other-end-from-first-frame --other-end-max-shift 0");
   EXPECT_EQ(shift.exit_code, 1);
   EXPECT_NE(shift.err.find("other_end_max_shift_diameters"), std::string::npos) << shift.err;
   for (const char* flag : {"--other-end-from-first-frame", "--no-other-end-from-first-frame",
                            "--thread-back-follow-end", "--thread-back-straight", "--check-foreseen-stop",
                            "--other-end-hold-by-direction", "--second-move-on-twin", "--second-move-trials=3",
-                           "--second-move-trials-per-family=2"}) {
+                           "--second-move-trials-per-family=2", "--foreseen-stop-same-knot=3"}) {
     const auto parses = RunCli(std::string("experiment --seeds 0 ") + flag);  // refused for --seeds only
     EXPECT_EQ(parses.exit_code, 1);
     EXPECT_NE(parses.err.find("--seeds"), std::string::npos) << parses.err;

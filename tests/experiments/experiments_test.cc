@@ -628,6 +628,72 @@ TEST(Foresight, AForeseenStopOnAFrameSeenKnottedIsCheckedWhenAsked) {
   EXPECT_THROW(options.Validate(), Error);
 }
 
+// With foreseen_stop_same_knot_frames (off by default), a foreseen stop is overruled only
+// when the frame after the move and the frames perceived again all show the knot seen
+// before the move. A power overhand with its tail over (seed 9760) whose first move left
+// the trefoil its twin lost, and a manila figure-eight (seed 9763) that the first move
+// untied, seen as a figure-eight after it but untangled on the frames perceived again.
+TEST(Foresight, AForeseenStopIsOverruledOnlyWhenEveryFrameShowsTheKnotSeenBefore) {
+  EpisodeOptions options;
+  options.foreseen_stop_same_knot_frames = 9;
+  EXPECT_THROW(options.Validate(), Error);
+  options.foreseen_stop_same_knot_frames = 3;
+  options.check_foreseen_stop = true;
+  EXPECT_THROW(options.Validate(), Error);
+  options.check_foreseen_stop = false;
+  options.foresee = false;
+  EXPECT_THROW(options.Validate(), Error);
+  options.foresee = true;
+  options.follow_twin = true;
+  EXPECT_THROW(options.Validate(), Error);
+  options.follow_twin = false;
+  EXPECT_NO_THROW(options.Validate());
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "whole episodes with their twins; the other tests cover the memory";
+  options.max_moves = 1;
+  sim::SceneSpec knotted;
+  knotted.rope = sim::RopeType::kPower;
+  knotted.configuration = 3;
+  knotted.seed = sim::CellSeed(9760, knotted.rope, 3, 0);
+  const EpisodeResult kept = RunEpisode(knotted, inference::DefaultModel(), {}, options);
+  ASSERT_EQ(kept.steps.size(), 2u);
+  // The scene this case is about: the move left the knot, its twin came out untangled.
+  ASSERT_TRUE(kept.steps[0].foresight.predicted_untangled);
+  ASSERT_EQ(kept.steps[1].true_untangled, knot::Verdict::kNo);
+  const StepRecord& overruled = kept.steps[1];
+  ASSERT_EQ(overruled.foreseen_rereads.size(), 2u);
+  for (const std::string& label : overruled.foreseen_rereads) EXPECT_EQ(label, kept.steps[0].perceived_knot);
+  EXPECT_EQ(overruled.perceived_knot, kept.steps[0].perceived_knot);
+  EXPECT_TRUE(overruled.foreseen_stop_overruled);
+  EXPECT_EQ(overruled.decision, "move limit");
+  EXPECT_FALSE(kept.perceived_untangled);
+  const nlohmann::json j = EpisodeJson(kept);
+  EXPECT_EQ(j["steps"][1]["foreseen_rereads"].size(), 2u);
+  EXPECT_FALSE(j["steps"][0].contains("foreseen_rereads"));
+  EXPECT_EQ(EpisodeFromJson(j, "episode").steps[1].foreseen_rereads, overruled.foreseen_rereads);
+  // N = 1: the frame after the move alone decides, nothing is read again.
+  options.foreseen_stop_same_knot_frames = 1;
+  const EpisodeResult one = RunEpisode(knotted, inference::DefaultModel(), {}, options);
+  ASSERT_EQ(one.steps.size(), 2u);
+  EXPECT_TRUE(one.steps[1].foreseen_rereads.empty());
+  EXPECT_TRUE(one.steps[1].foreseen_stop_overruled);
+  EXPECT_EQ(one.steps[1].frame, overruled.frame);
+  options.foreseen_stop_same_knot_frames = 3;
+
+  sim::SceneSpec untied;
+  untied.rope = sim::RopeType::kManila;
+  untied.configuration = 4;
+  untied.seed = sim::CellSeed(9763, untied.rope, 4, 0);
+  const EpisodeResult stopped = RunEpisode(untied, inference::DefaultModel(), {}, options);
+  ASSERT_EQ(stopped.steps.size(), 2u);
+  ASSERT_EQ(stopped.steps[1].true_untangled, knot::Verdict::kYes);
+  ASSERT_EQ(stopped.steps[1].perceived_knot, stopped.steps[0].perceived_knot);  // seen as before the move ...
+  ASSERT_EQ(stopped.steps[1].foreseen_rereads.size(), 2u);
+  EXPECT_NE(stopped.steps[1].foreseen_rereads, std::vector<std::string>(2, stopped.steps[0].perceived_knot));  // ... not again
+  EXPECT_FALSE(stopped.steps[1].foreseen_stop_overruled);
+  EXPECT_EQ(stopped.steps[1].decision, "foreseen untangled");
+  EXPECT_TRUE(stopped.perceived_untangled);
+}
+
 // With foresee_candidates > 1 the first move is chosen on twins: up to that many are
 // tried, the chosen one is executed first, and its twin is the foresight (not another).
 TEST(Foresight, TheFirstMoveIsChosenAmongCandidatesOnTwins) {

@@ -165,6 +165,18 @@ struct EpisodeOptions {
   // and the two wrong stops it turned into moves were not untangled either
   // (docs/EXPERIMENTS.md).
   bool check_foreseen_stop = false;
+  // A foreseen stop checked on frames that show the same knot as before the move: when the
+  // twin came out untangled but the frame after the move is seen knotted with the knot label
+  // the frame the move was made from was seen with, the scene is perceived again this many
+  // times less one (new frames: fresh camera noise and search seeds), and if every one of
+  // those frames is seen knotted with that label too, the loop goes on from the frame after
+  // the move as check_foreseen_stop does. The aim is the stops where the real move did
+  // nothing the twin's did: over five fresh runs of 50 and dev seed 917, 7 of the 13 wrong
+  // foreseen stops seen knotted were seen with the knot seen before the move, and 8 of the
+  // 44 right ones. With N = 3 those 15 episodes went +2 / -0 (4 wrong stops overruled, no
+  // right one); on fresh seed 9765 it found nothing to act on (docs/EXPERIMENTS.md). Needs
+  // foresee, not with follow_twin or check_foreseen_stop. In 0..8; 0: off (the default).
+  int foreseen_stop_same_knot_frames = 0;
   // The first move's foresight also chooses it: up to this many feasible candidates, best
   // first and one per move family and crossings, are tried on twins of the rope
   // (Rehearse's ranking and early stop), the one whose twin ended best is made, and its
@@ -356,6 +368,9 @@ struct StepRecord {
   // The move before this frame came out untangled on its twin, but this frame was seen
   // knotted, so the loop went on (EpisodeOptions::check_foreseen_stop).
   bool foreseen_stop_overruled = false;
+  // The knot labels of the frames perceived again at a foreseen stop
+  // (EpisodeOptions::foreseen_stop_same_knot_frames), "" for one not perceived.
+  std::vector<std::string> foreseen_rereads;
   // The action in the simulator: its table frame T, arc lengths along the true rope.
   Vec3 pick_T = Vec3::Zero(), hold_T = Vec3::Zero();
   Vec2 drop_T = Vec2::Zero();
