@@ -174,7 +174,8 @@ struct EpisodeOptions {
   // nothing the twin's did: over five fresh runs of 50 and dev seed 917, 7 of the 13 wrong
   // foreseen stops seen knotted were seen with the knot seen before the move, and 8 of the
   // 44 right ones. With N = 3 those 15 episodes went +2 / -0 (4 wrong stops overruled, no
-  // right one); on fresh seed 9765 it found nothing to act on (docs/EXPERIMENTS.md). Needs
+  // right one); on fresh seeds 9765-9767 it could change 4 episodes, all right stops, and
+  // overruled none: the same 150 episodes (docs/EXPERIMENTS.md). Needs
   // foresee, not with follow_twin or check_foreseen_stop. In 0..8; 0: off (the default).
   int foreseen_stop_same_knot_frames = 0;
   // The first move's foresight also chooses it: up to this many feasible candidates, best
