@@ -757,6 +757,15 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   // perceived, or seen untangled): foreseen_stop_same_knot_frames.
   std::string knot_before_move;
   auto finish = [&](const std::string& reason) { result.stop_reason = reason; };
+  // Inference on a frame just rendered, which takes the next frame number: new search and
+  // RANSAC seeds per frame, so that a confirmation (or a frame read again) is independent.
+  const auto perceive = [&](const sim::RenderedFrame& f) {
+    inference::InferOptions infer = options.infer;
+    infer.filter.seed = static_cast<std::uint32_t>(spec.seed * 7919u + 31u * frame + 1u);
+    infer.perception.table.seed = infer.filter.seed;
+    ++frame;
+    return inference::InferRope(f.cloud, model, infer);
+  };
   try {
     while (true) {
       StepRecord step;
@@ -770,12 +779,7 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
             (std::filesystem::path(options.frames_prefix) / ("step" + std::to_string(step.index))).generic_string();
         scene.WriteFolder(options.frames_dir / step.frame_folder, rendered, truth);
       }
-      inference::InferOptions infer = options.infer;
-      // New search and RANSAC seeds per frame: a confirmation must be independent.
-      infer.filter.seed = static_cast<std::uint32_t>(spec.seed * 7919u + 31u * frame + 1u);
-      infer.perception.table.seed = infer.filter.seed;
-      ++frame;
-      const inference::InferResult r = inference::InferRope(rendered.cloud, model, infer);
+      const inference::InferResult r = perceive(rendered);
       step.infer_ms = r.total_ms;
       step.perception_status = perception::ToString(r.perception.status);
       step.true_crossings = static_cast<int>(truth.knot.crossings.size());
@@ -824,16 +828,12 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         const bool seen_knotted = r.ok() && r.knot.untangled_rigorous == knot::Verdict::kNo;
         step.foreseen_stop_overruled = options.check_foreseen_stop && seen_knotted;
         if (options.foreseen_stop_same_knot_frames > 0 && seen_knotted && !knot_before_move.empty() &&
-            KnotLabel(r.knot) == knot_before_move) {  // (never "unknown": knot_before_move names a knot)
+            step.perceived_knot == knot_before_move) {  // (never "unknown": knot_before_move names a knot)
           bool same = true;
           sim::RenderedFrame again;  // `rendered` stays the frame the loop goes on from
           for (int k = 1; k < options.foreseen_stop_same_knot_frames; ++k) {
             scene.Render(frame, &renderer, &again);
-            inference::InferOptions reread = options.infer;
-            reread.filter.seed = static_cast<std::uint32_t>(spec.seed * 7919u + 31u * frame + 1u);
-            reread.perception.table.seed = reread.filter.seed;
-            ++frame;
-            const inference::InferResult q = inference::InferRope(again.cloud, model, reread);
+            const inference::InferResult q = perceive(again);
             const bool knotted = q.ok() && q.knot.untangled_rigorous == knot::Verdict::kNo;
             step.foreseen_rereads.push_back(q.ok() ? KnotLabel(q.knot) : std::string());
             same = same && knotted && step.foreseen_rereads.back() == knot_before_move;
@@ -1025,8 +1025,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
         step.action = a;
         // (Not a knot the table leaves unknown: two unknown knots are not the same knot.)
         knot_before_move = r.ok() && r.knot.untangled_rigorous == knot::Verdict::kNo &&
-                                   KnotLabel(r.knot).find("unknown") == std::string::npos
-                               ? KnotLabel(r.knot)
+                                   step.perceived_knot.find("unknown") == std::string::npos
+                               ? step.perceived_knot
                                : std::string();
         // The twin made the move and came out untangled, and the scene's grasp did not slip.
         const auto twin_says_untangled = [&] {
