@@ -155,6 +155,7 @@ void PrintStep(const experiments::StepRecord& s) {
   if (!rehearsal.note.empty()) line << " (" << rehearsal.note << ")";
   if (s.action) {
     line << ": " << manipulation::Describe(*s.action) << (s.planned_on_first_frame ? " (planned on the first frame)" : "")
+         << (s.other_end_first ? " (the other end first)" : "")
          << (s.execution_ok ? ", executed" : ", execution failed")
          << ", true crossings now " << s.true_crossings_after;
   }
@@ -256,6 +257,8 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"thread_back_chi5_laid", "--thread-back-chi5-laid"},
     {"thread_back_sized_carry", "--thread-back-sized-carry/--whole-carry"},
     {"thread_back_follow_end", "--thread-back-follow-end/--thread-back-straight"},
+    {"thread_back_rotations_rad", "--thread-back-rotations"},
+    {"node_deletion_past_laid_end", "--past-laid-end"},
     {"rehearse_candidates", "--rehearse"},
     {"rehearse_per_family", "--rehearse-per-family"},
     {"foresee", "--foresee/--no-foresee"},
@@ -267,6 +270,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"other_end_from_first_frame", "--other-end-from-first-frame/--no-other-end-from-first-frame"},
     {"other_end_max_shift_diameters", "--other-end-max-shift"},
     {"other_end_hold_by_direction", "--other-end-hold-by-direction"},
+    {"other_end_on_frame", "--other-end-on-frame"},
     {"foresee_candidates", "--foresee-candidates"},
     {"check_foreseen_stop", "--check-foreseen-stop"},
     {"foreseen_stop_same_knot_frames", "--foreseen-stop-same-knot"},
@@ -317,6 +321,10 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     fingerprint["thread_back_sized_carry"] = true;
   if (o.loop.candidates.thread_back && o.loop.candidates.thread_back_follow_end)
     fingerprint["thread_back_follow_end"] = true;  // (on by default; runs before it lack the key)
+  if (o.loop.candidates.thread_back &&
+      o.loop.candidates.thread_back_rotations_rad != manipulation::CandidateOptions{}.thread_back_rotations_rad)
+    fingerprint["thread_back_rotations_rad"] = o.loop.candidates.thread_back_rotations_rad;  // (only when changed)
+  if (o.loop.candidates.node_deletion_past_laid_end) fingerprint["node_deletion_past_laid_end"] = true;  // (off by default)
   if (o.loop.rehearse_candidates > 0) {
     fingerprint["rehearse_candidates"] = o.loop.rehearse_candidates;
     fingerprint["rehearse_per_family"] = o.loop.rehearse_per_family;
@@ -345,6 +353,7 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
     fingerprint["other_end_from_first_frame"] = true;
     fingerprint["other_end_max_shift_diameters"] = o.loop.other_end_max_shift_diameters;
     if (o.loop.other_end_hold_by_direction) fingerprint["other_end_hold_by_direction"] = true;  // (off by default)
+    if (o.loop.other_end_on_frame) fingerprint["other_end_on_frame"] = true;                    // (off by default)
   }
   return fingerprint;
 }
@@ -713,6 +722,10 @@ int RunTrials(const TrialsCliOptions& o) {
                         {"thread_back_sized_carry", c.thread_back_sized_carry},
                         {"thread_back_chi5_laid", c.thread_back_chi5_laid},
                         {"thread_back_follow_end", c.thread_back_follow_end}};
+    // (Only when changed, so that the default's summary reads as before.)
+    if (c.thread_back_rotations_rad != manipulation::CandidateOptions{}.thread_back_rotations_rad)
+      j["thread_back_rotations_rad"] = c.thread_back_rotations_rad;
+    if (c.node_deletion_past_laid_end) j["node_deletion_past_laid_end"] = true;
     if (o.twin)
       j["twin"] = {{"trials", twin[0]}, {"progress_agree", twin[1]}, {"crossings_agree", twin[2]},
                    {"twin_progress", twin[3]}, {"scene_progress", twin[4]}};
@@ -815,6 +828,16 @@ void AddThreadBackFlags(CLI::App* cmd, manipulation::CandidateOptions* candidate
                 "straight way there would cross the rope and the end piece crosses nothing before the crossing "
                 "(CandidateOptions::thread_back_follow_end); --thread-back-straight: always straight there, as "
                 "the move was first measured");
+  cmd->add_flag("--past-laid-end", candidates->node_deletion_past_laid_end,
+                "a node deletion at an end goes on past the crossings beneath the other end's piece lying on top "
+                "(its passages from the other tip to its first under-crossing) to the end's first under-crossing "
+                "beneath the rest of the rope (CandidateOptions::node_deletion_past_laid_end; off by default)");
+  cmd->add_option("--thread-back-rotations", candidates->thread_back_rotations_rad,
+                  "comma-separated turns (radians, each in [-1.6, 1.6]) of the end threaded back's carry past the "
+                  "crossing, away from the end piece's direction there: one candidate per turn "
+                  "(CandidateOptions::thread_back_rotations_rad; default -0.6,0,0.6)")
+      ->delimiter(',')
+      ->expected(1, 20);
 }
 
 }  // namespace
@@ -910,6 +933,10 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
                   "(EpisodeOptions::other_end_hold_by_direction; off by default: +2 / -0 on dev seed 916, "
                   "+0 / -0 on fresh seed 9762); without it, pick and hold are each read on the rope nearest them, "
                   "at their distances along it from the move's end");
+    cmd->add_flag("--other-end-on-frame", loop->other_end_on_frame,
+                  "with --other-end-from-first-frame, when the kept move's grasps no longer lie on the rope seen "
+                  "after the first move, plan the second move on that frame with the other end's thread-backs "
+                  "before every other candidate (EpisodeOptions::other_end_on_frame; off by default)");
     cmd->add_flag("--trust-after-untying,!--always-doubt", loop->trust_after_untying_move,
                   "(the default) right after a move planned to untie the knot seen before it, believe a "
                   "perceived untangled rope (still confirmed on a second frame); --always-doubt doubts it there too");

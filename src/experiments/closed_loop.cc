@@ -53,18 +53,29 @@ struct NodeDeletion {
   std::set<int> removed;  // empty if the end has no under-crossing
   int under = -1;
 };
-NodeDeletion NodeDeletionAt(const knot::GaussCode& code, char end) {
+// With past_laid_end (CandidateOptions::node_deletion_past_laid_end), on past the
+// under-crossings beneath the other end's piece up to its first under-crossing.
+NodeDeletion NodeDeletionAt(const knot::GaussCode& code, char end, bool past_laid_end = false) {
   const int m = static_cast<int>(code.visits.size());
-  NodeDeletion out;
+  std::set<int> laid;
+  if (past_laid_end)
+    for (int k = 0; k < m; ++k) {
+      const knot::Visit& v = code.visits[end == 'A' ? m - 1 - k : k];
+      if (!v.over) break;
+      laid.insert(v.crossing);
+    }
+  NodeDeletion out, first;  // first: up to the first under-crossing, if every one is beneath that piece
   for (int k = 0; k < m; ++k) {
     const knot::Visit& v = code.visits[end == 'A' ? k : m - 1 - k];
     out.removed.insert(v.crossing);
-    if (!v.over) {
+    if (v.over) continue;
+    if (first.under < 0) first = {out.removed, v.crossing};
+    if (!laid.count(v.crossing)) {
       out.under = v.crossing;
       return out;
     }
   }
-  return {};
+  return first;
 }
 
 bool Inside(double s, double a, double b) { return s > std::min(a, b) && s < std::max(a, b); }
@@ -126,6 +137,12 @@ void EpisodeOptions::Validate() const {
                 (!foresee      ? "nothing is foreseen (drop --no-foresee)"
                  : follow_twin ? "the twin followed decides the stop (drop --follow-twin)"
                                : "check_foreseen_stop goes on whatever knot is seen (drop --check-foreseen-stop)"));
+  if (other_end_on_frame && !KeepsOtherEndMove(*this) && !oracle_perception)
+    throw Error(std::string("EpisodeOptions::other_end_on_frame needs the other end's move kept from the first frame: ") +
+                (!other_end_from_first_frame ? "it is off (drop --no-other-end-from-first-frame)"
+                 : follow_twin               ? "not kept with follow_twin (drop --follow-twin)"
+                 : rehearse_candidates > 0   ? "not kept with a rehearsal (drop --rehearse)"
+                                             : "there are no thread-backs (drop --no-thread-back)"));
   if (second_move_on_twin && (!foresee || follow_twin))
     throw Error(std::string("EpisodeOptions::second_move_on_twin needs foresee without follow_twin: ") +
                 (foresee ? "follow_twin plans every later move on the twin (drop --follow-twin)"
@@ -535,7 +552,7 @@ std::string JudgeMove(const manipulation::Action& action, const knot::RopeKnotSu
       // one of them.
       std::string why = "no true end is pulled out through those crossings";
       for (char end : {'A', 'B'}) {
-        const NodeDeletion deletion = NodeDeletionAt(code, end);
+        const NodeDeletion deletion = NodeDeletionAt(code, end, action.past_laid_end);
         if (deletion.removed != true_ids) continue;
         if (action.thread_back) {
           // The picked point must lie on the end piece, between the tip and the crossing.
@@ -985,6 +1002,22 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
           std::rotate(candidates.begin(), chosen, chosen + 1);
         }
       }
+      // The kept move's grasps have moved (EpisodeOptions::other_end_on_frame): the other
+      // end's thread-backs planned on this frame first. That end is the one nearer the kept
+      // move's pick (the rope may be seen from the other end now).
+      if (options.other_end_on_frame && kept && result.moves == 1 && !kept_on_rope && !on_twin &&
+          !options.oracle_perception && rope_planned.size() >= 2) {
+        const Vec2 pick_T = (kept->X_plan * kept->action.pick_W).head<2>();
+        const double to_front = ((X_frame * rope_planned.front()).head<2>() - pick_T).norm();
+        const double to_back = ((X_frame * rope_planned.back()).head<2>() - pick_T).norm();
+        const char other_end = to_front <= to_back ? 'A' : 'B';
+        const auto feasible_end = std::find_if(candidates.begin(), candidates.end(),
+                                               [](const manipulation::Action& a) { return !a.feasible; });
+        const auto at_other_end = [&](const manipulation::Action& a) { return a.thread_back && a.end == other_end; };
+        // (Recorded only when the order changes: one of them came after another candidate.)
+        step.other_end_first = !std::is_partitioned(candidates.begin(), feasible_end, at_other_end);
+        std::stable_partition(candidates.begin(), feasible_end, at_other_end);
+      }
       // The second move: the other end's kept from the first frame, first, if the rope it
       // grasps lies where it did then.
       bool kept_first = false;
@@ -1230,6 +1263,7 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
       j["move_judgement"] = s.move_judgement;
       j["executed_ok"] = s.execution_ok;
       if (s.planned_on_first_frame) j["planned_on_first_frame"] = true;
+      if (s.other_end_first) j["other_end_first"] = true;
       j["outcome"] = {{"status", sim::ToString(s.outcome.status)},
                       {"grasp_slipped", s.outcome.grasp_slipped},
                       {"target_reached", s.outcome.target_reached},
@@ -1328,6 +1362,7 @@ StepRecord StepFromJson(const JsonReader& r) {
     s.move_judgement = r.As<std::string>("move_judgement");
     s.execution_ok = r.As<bool>("executed_ok");
     s.planned_on_first_frame = r.Or<bool>("planned_on_first_frame", false);
+    s.other_end_first = r.Or<bool>("other_end_first", false);
     s.true_crossings_after = r.Or<int>("true_crossings_after", 0);
     const JsonReader outcome = r.Object("outcome");
     s.outcome.status =

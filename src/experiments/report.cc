@@ -287,6 +287,9 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
            << (s.outcome.target_reached ? ", drop reached" : ", drop missed by " + Num(100 * s.outcome.drop_error_m) + " cm")
            << (s.outcome.rope_in_view ? "" : ", rope left the view") << ".";
     }
+    if (s.other_end_first)
+      html << " The other end's move kept from the first frame no longer had its grasps on the rope seen here, "
+              "so this frame's thread-backs at that end were offered first.";
     if (s.planned_on_first_frame) {
       html << " The move is the other end's, planned on the first frame and kept since: the rope it grasps "
               "still lay where it did then (its crossings are numbered as on the first frame).";

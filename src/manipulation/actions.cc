@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <set>
 #include <sstream>
 
 #include <dlib/svm.h>
@@ -44,6 +45,7 @@ struct MoveSite {
   std::vector<double> scales;         // of the drop offset; empty: the scales Build passes
   bool loop_over_end = false;         // Action::loop_over_end
   bool thread_back = false;           // Action::thread_back
+  bool past_laid_end = false;         // went on past crossings beneath the other end's piece
   int rank_class = 1;                 // Action::rank_class
   std::vector<Vec2> via_xy;           // Action::via_xy_m
   Vec2 base_xy = Vec2::Zero();    // the drop is base + R(θ) · offset · scale
@@ -215,16 +217,28 @@ class CandidateBuilder {
       const knot::RopeCrossing& c = Crossing(v.crossing);
       passage_s.push_back(v.over ? c.s_over_m : c.s_under_m);
     }
-    int k = -1;
-    if (end == 'A') {
-      for (int i = 0; i < m && k < 0; ++i)
-        if (!code_.visits[i].over) k = i;
-    } else {
-      for (int i = m - 1; i >= 0 && k < 0; --i)
-        if (!code_.visits[i].over) k = i;
+    // The crossings of the other end's piece lying on top (node_deletion_past_laid_end).
+    std::set<int> laid;
+    if (options_.node_deletion_past_laid_end)
+      for (int i = 0; i < m; ++i) {
+        const knot::Visit& v = code_.visits[end == 'A' ? m - 1 - i : i];
+        if (!v.over) break;
+        laid.insert(v.crossing);
+      }
+    // The first under-crossing from the end not beneath that piece; if every one is, the
+    // first under-crossing after all.
+    int k = -1, first_under = -1;
+    for (int i = 0; i < m && k < 0; ++i) {
+      const int at = end == 'A' ? i : m - 1 - i;
+      if (code_.visits[at].over) continue;
+      if (first_under < 0) first_under = at;
+      if (!laid.count(code_.visits[at].crossing)) k = at;
     }
+    if (k < 0) k = first_under;
     if (k < 0) return;
+    const bool skipped = k != first_under;
     MoveSite site{MoveType::kNodeDeletion, {}, end};
+    site.past_laid_end = skipped;
     const int lo = end == 'A' ? 0 : k, hi = end == 'A' ? k : m - 1;
     for (int i = lo; i <= hi; ++i) site.removes_ids.push_back(code_.visits[i].crossing);
     std::sort(site.removes_ids.begin(), site.removes_ids.end());
@@ -272,15 +286,17 @@ class CandidateBuilder {
       site.offset_xy = away.normalized() * site.offset_xy.norm();
       sites->push_back(site);
     }
+    const std::size_t loops_from = sites->size();
     if (options_.loop_over_end) AddLoopOverEnd(end, site.removes_ids, c, sites);
-    if (options_.thread_back) AddThreadBack(end, site.removes_ids, c, sites);
+    for (std::size_t i = loops_from; i < sites->size(); ++i) (*sites)[i].past_laid_end = site.past_laid_end;
+    if (options_.thread_back) AddThreadBack(end, site.removes_ids, c, site.past_laid_end, sites);
   }
 
   // The node deletion done by the end itself (Action::thread_back): the over strand of the
   // end's first under-crossing `under` lifted, the tip carried low to that crossing, beneath
   // the lifted strand and on past it along the end piece's direction there.
   void AddThreadBack(char end, const std::vector<int>& removes_ids, const knot::RopeCrossing& under,
-                     std::vector<MoveSite>* sites) const {
+                     bool past_laid_end, std::vector<MoveSite>* sites) const {
     const double length = curve_.length();
     const double sign = end == 'A' ? 1.0 : -1.0;
     const double tip_s = end == 'A' ? 0.0 : length;
@@ -289,6 +305,7 @@ class CandidateBuilder {
     const Vec2 through = curve_.TangentAt(under.s_under_m) * sign;
     MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
     site.thread_back = true;
+    site.past_laid_end = past_laid_end;
     site.pick_s = tip_s + sign * options_.loop_over_end_hold_diameters * d_;
     if (site.pick_s < 0 || site.pick_s > length || sign * (under.s_under_m - site.pick_s) < clear_m_) return;
     // Only the end piece, from the tip to the crossing, is dragged.
@@ -296,7 +313,9 @@ class CandidateBuilder {
     site.moved_end = end == 'A' ? under.s_under_m : length;
     // The carry starts on the end piece's side of the crossing.
     const Vec2 start = under.p_xy_m - through * clear_m_;
-    if (options_.thread_back_follow_end && NoCrossingWithin(site.moved_begin, site.moved_end) &&
+    // (Past the other end's piece, the crossings on the way are the end's own over passages
+    // and those beneath that piece: the tip follows its end piece.)
+    if (options_.thread_back_follow_end && (site.past_laid_end || NoCrossingWithin(site.moved_begin, site.moved_end)) &&
         curve_.CrossingsOutside(curve_.PointAt(site.pick_s).head<2>(), start, site.moved_begin, site.moved_end) > 0) {
       // Straight there the carry would cross the rope, and with the end piece it drags close
       // a loop around what it crossed: along the end piece instead, as it lies.
@@ -473,6 +492,7 @@ class CandidateBuilder {
     a.hold_lift_m = hold.lift_m;
     a.loop_over_end = site.loop_over_end;
     a.thread_back = site.thread_back;
+    a.past_laid_end = site.past_laid_end;
     a.rank_class = site.rank_class;
     a.drop_rotation_rad = rotation_rad;
     a.via_xy_m = site.via_xy;
@@ -547,6 +567,7 @@ std::string Describe(const Action& a) {
   out << " (crossings";
   for (int label : a.removes) out << ' ' << label;
   out << ")";
+  if (a.past_laid_end) out << ", on past the other end's piece on top";
   if (a.loop_over_end) out << ", the loop carried over the held end";
   if (a.thread_back) out << ", the end threaded back beneath its lifted loop";
   if (a.thread_back && a.via_xy_m.size() > 2) out << " (carried along its end piece)";
@@ -599,6 +620,7 @@ nlohmann::json ActionJson(const Action& a) {
     j["via_m"] = via;
   }
   if (a.end) j["end"] = std::string(1, a.end);
+  if (a.past_laid_end) j["past_laid_end"] = true;  // (written only when set)
   if (!a.feasible) j["infeasible_reason"] = a.infeasible_reason;
   return j;
 }
@@ -800,6 +822,9 @@ Action ActionFromJson(const nlohmann::json& j, const std::string& where) {
   // Written since those moves existed; older files mean neither.
   a.loop_over_end = r.Or<bool>("loop_over_end", false);
   a.thread_back = r.Or<bool>("thread_back", false);
+  a.past_laid_end = r.Or<bool>("past_laid_end", false);
+  if (a.past_laid_end && a.type != MoveType::kNodeDeletion)
+    throw Error(where + ": \"past_laid_end\" is true on a move that is not a node deletion");
   if (a.loop_over_end && a.thread_back) throw Error(where + ": \"loop_over_end\" and \"thread_back\" are both true");
   a.drop_rotation_rad = r.Or<double>("drop_rotation_rad", 0.0);
   if (r.Has("via_m")) {

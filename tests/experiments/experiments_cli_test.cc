@@ -108,10 +108,17 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   const auto shift = RunCli("untangle --knot 1 --other-end-from-first-frame --other-end-max-shift 0");
   EXPECT_EQ(shift.exit_code, 1);
   EXPECT_NE(shift.err.find("other_end_max_shift_diameters"), std::string::npos) << shift.err;
+  const auto turns = RunCli("untangle --knot 1 --thread-back-rotations=-0.6,2");
+  EXPECT_EQ(turns.exit_code, 1);
+  EXPECT_NE(turns.err.find("thread_back_rotations_rad[] = 2"), std::string::npos) << turns.err;
+  const auto on_frame = RunCli("untangle --knot 1 --other-end-on-frame --no-other-end-from-first-frame");
+  EXPECT_EQ(on_frame.exit_code, 1);
+  EXPECT_NE(on_frame.err.find("other_end_on_frame needs the other end's move kept"), std::string::npos) << on_frame.err;
   for (const char* flag : {"--other-end-from-first-frame", "--no-other-end-from-first-frame",
                            "--thread-back-follow-end", "--thread-back-straight", "--check-foreseen-stop",
                            "--other-end-hold-by-direction", "--second-move-on-twin", "--second-move-trials=3",
-                           "--second-move-trials-per-family=2", "--foreseen-stop-same-knot=3"}) {
+                           "--second-move-trials-per-family=2", "--foreseen-stop-same-knot=3",
+                           "--other-end-on-frame", "--past-laid-end", "--thread-back-rotations=-1.2,0,1.2"}) {
     const auto parses = RunCli(std::string("experiment --seeds 0 ") + flag);  // refused for --seeds only
     EXPECT_EQ(parses.exit_code, 1);
     EXPECT_NE(parses.err.find("--seeds"), std::string::npos) << parses.err;

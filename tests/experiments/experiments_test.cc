@@ -68,6 +68,29 @@ TEST(JudgeMove, EveryCandidateOfAPerfectPerceptionIsCorrect) {
   EXPECT_GT(threaded, 0);
 }
 
+// A deletion on past the other end's piece lying on top (node_deletion_past_laid_end) is
+// judged on the true diagram read the same way; the same crossings named by a move that
+// does not say so are not those of any true end's deletion.
+TEST(JudgeMove, ADeletionPastTheEndLaidOnTopIsJudgedAsMade) {
+  manipulation::CandidateOptions options = Options();
+  options.thread_back = true;
+  options.node_deletion_past_laid_end = true;
+  const Polyline3 rope = test_ropes::OverhandWithEndBAcrossEndA();
+  const sim::SceneTruth truth = TruthOf(rope);
+  int past = 0;
+  for (const Action& a : manipulation::CandidateActions(rope, truth.knot, {}, options)) {
+    EXPECT_EQ(JudgeMove(a, truth.knot, Eigen::Isometry3d::Identity(), truth, 0.024), "correct")
+        << manipulation::Describe(a);
+    if (!a.past_laid_end) continue;
+    ++past;
+    Action unsaid = a;
+    unsaid.past_laid_end = false;
+    EXPECT_EQ(JudgeMove(unsaid, truth.knot, Eigen::Isometry3d::Identity(), truth, 0.024),
+              "no true end is pulled out through those crossings");
+  }
+  EXPECT_GT(past, 0);
+}
+
 TEST(JudgeMove, ARopePerceivedFromTheOtherEndInAnotherFrameIsJudgedTheSame) {
   // Perception may run the rope from B to A and fits its own table frame: the judgement
   // maps both back to the truth.
@@ -1057,6 +1080,47 @@ TEST(OtherEndFromFirstFrame, TheGraspsMustStillLieOnTheRope) {
   EXPECT_FALSE(GraspsStillOnRope(no_end, I, rope, rope, I, 0.015, true));
   EXPECT_FALSE(GraspsStillOnRope(a, I, rope, Polyline3{}, I, 0.015, true));
   EXPECT_FALSE(GraspsStillOnRope(a, I, Polyline3{}, rope, I, 0.015, true));
+}
+
+// On a nylon cinquefoil (dev seed 917) the first move threads end B back and the other end's
+// move is kept, but after the move its grasps no longer lie on the rope seen; asked to, the
+// loop plans the second move on that frame with the other end's thread-backs first (without
+// the option the end just threaded back came first again), and says so in the record.
+TEST(OtherEndOnFrame, TheSecondMoveThreadsTheOtherEndBackWhenTheKeptMoveHasMoved) {
+  EpisodeOptions options;
+  EXPECT_FALSE(options.other_end_on_frame);  // off by default
+  options.other_end_on_frame = true;
+  options.Validate();
+  options.other_end_from_first_frame = false;
+  EXPECT_THROW(options.Validate(), Error);
+  options.other_end_from_first_frame = true;
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "a whole episode with its twins; the other tests cover the memory";
+  sim::SceneSpec spec;
+  spec.rope = sim::RopeType::kNylon;
+  spec.configuration = 7;  // cinquefoil
+  spec.seed = sim::CellSeed(917, spec.rope, 7, 0);
+  options.max_moves = 2;
+  options.foresee = false;  // the same moves (the first is the best-scored one either way), no twin to simulate
+  const EpisodeResult e = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  ASSERT_GE(e.steps.size(), 2u) << e.stop_reason;
+  const StepRecord& first = e.steps[0];
+  ASSERT_TRUE(first.action.has_value()) << e.stop_reason;
+  EXPECT_TRUE(first.action->thread_back);
+  EXPECT_FALSE(first.other_end_first);
+  const StepRecord& second = e.steps[1];
+  ASSERT_TRUE(second.action.has_value()) << second.decision;
+  EXPECT_FALSE(second.planned_on_first_frame);
+  ASSERT_TRUE(second.other_end_first) << "the kept move was made, or none was kept";
+  EXPECT_TRUE(second.action->thread_back);
+  // The picks at the two ends of the true rope: far apart along it.
+  EXPECT_GT(std::abs(second.true_pick_s_m - first.true_pick_s_m), 0.3)
+      << first.true_pick_s_m << " then " << second.true_pick_s_m;
+  const nlohmann::json j = EpisodeJson(e);
+  EXPECT_TRUE(j["steps"][1].value("other_end_first", false));
+  EXPECT_FALSE(j["steps"][0].contains("other_end_first"));
+  const EpisodeResult back = EpisodeFromJson(j, "episode");
+  EXPECT_TRUE(back.steps[1].other_end_first);
+  EXPECT_FALSE(back.steps[0].other_end_first);
 }
 
 // The move is kept only where it acts: not without the thread-back it keeps, nor where the

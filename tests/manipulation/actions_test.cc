@@ -896,6 +896,55 @@ TEST(CandidateActions, ThreadBackSizedCarryGoesAsFarAsTheEndPieceReaches) {
   EXPECT_EQ(ends, (std::set<char>{'A', 'B'}));
 }
 
+// An overhand whose end B, led on past its tail, lies across end A's tail on top (as an
+// end threaded back lies across the knot): end A's first under-crossing is beneath it, and
+// sliding A out from there alone leaves the trefoil. With node_deletion_past_laid_end, A's
+// deletions go on past that crossing to A's first under-crossing in the knot, which unties
+// it; without it they stop there. End B's deletions are the same either way.
+TEST(CandidateActions, NodeDeletionGoesOnPastTheOtherEndLaidOnTop) {
+  const Polyline3 rope = OverhandWithEndBAcrossEndA();
+  const knot::RopeKnotSummary summary = knot::AnalyzeRope(rope);
+  const knot::GaussCode code = knot::LabelledGaussCode(summary);
+  ASSERT_EQ(summary.crossings.size(), 4u) << knot::ToString(code);
+  ASSERT_FALSE(code.visits.front().over) << knot::ToString(code);  // A starts beneath B's piece
+  ASSERT_TRUE(code.visits.back().over) << knot::ToString(code);
+  ASSERT_EQ(code.visits.front().crossing, code.visits.back().crossing) << knot::ToString(code);
+  const auto untangled_without = [&](const Action& a) {
+    std::vector<int> ids;
+    for (int label : a.removes) ids.push_back(label - 1);
+    return knot::AnalyzeOpenRope(knot::RemoveCrossings(code, ids)).untangled_rigorous == knot::Verdict::kYes;
+  };
+  CandidateOptions past = Options();
+  past.thread_back = true;
+  CandidateOptions stop = past;
+  ASSERT_FALSE(stop.node_deletion_past_laid_end);  // off by default
+  past.node_deletion_past_laid_end = true;
+  std::map<bool, std::set<std::vector<int>>> removes_a, removes_b;
+  for (bool on : {false, true})
+    for (const Action& a : CandidateActions(rope, summary, {}, on ? past : stop)) {
+      if (a.type != MoveType::kNodeDeletion) continue;
+      SCOPED_TRACE(Describe(a));
+      (a.end == 'A' ? removes_a : removes_b)[on].insert(a.removes);
+      if (a.end == 'B' || !on) {
+        EXPECT_FALSE(a.past_laid_end);
+        if (a.end == 'A') {
+          EXPECT_FALSE(untangled_without(a));  // B's piece slid off alone
+        }
+      } else {
+        EXPECT_TRUE(a.past_laid_end);
+        EXPECT_TRUE(untangled_without(a));
+        EXPECT_GT(a.removes.size(), 1u);
+        EXPECT_NE(Describe(a).find("past the other end's piece"), std::string::npos);
+        EXPECT_TRUE(ActionFromJson(ActionJson(a), "action").past_laid_end);
+      }
+    }
+  EXPECT_EQ(removes_a[false].size(), 1u);
+  EXPECT_EQ(removes_a[true].size(), 1u);
+  EXPECT_NE(removes_a[false], removes_a[true]);
+  EXPECT_EQ(removes_b[false], removes_b[true]);
+  EXPECT_FALSE(removes_b[true].empty());
+}
+
 TEST(CandidateActions, InvalidOptionsNameTheField) {
   {
     CandidateOptions o = Options();

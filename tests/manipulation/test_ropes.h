@@ -1,5 +1,6 @@
-// Hand-made ropes for the manipulation and closed-loop tests: a curl (RI), a bigon (RII)
-// and an overhand knot (node deletion), in meters, table frame.
+// Hand-made ropes for the manipulation and closed-loop tests: a curl (RI), a bigon (RII),
+// an overhand knot (node deletion) and one with an end laid across the other, in meters,
+// table frame.
 #pragma once
 
 #include <cmath>
@@ -62,6 +63,21 @@ inline Polyline3 OverhandRope() {
   rope.front().z() = kLow;
   LineTo(&rope, rope.back() + out);
   rope.back().z() = kLow;
+  return rope;
+}
+
+// The overhand with end B led on past its tail and across the middle of end A's tail, on
+// top of it (as an end threaded back lies across the knot): end A starts beneath it.
+inline Polyline3 OverhandWithEndBAcrossEndA() {
+  Polyline3 rope = OverhandRope();
+  // End A's tail runs from rope[1] (on the knot) out to rope[0].
+  const Vec3 mid = 0.5 * (rope[0] + rope[1]);
+  const Vec3 along = (rope[0] - rope[1]).normalized();
+  Vec3 side(-along.y(), along.x(), 0);
+  if (side.dot(mid - rope.back()) < 0) side = -side;  // from B's side of A's tail to the other
+  LineTo(&rope, Vec3(mid.x() - 0.03 * side.x(), mid.y() - 0.03 * side.y(), kLow));
+  LineTo(&rope, Vec3(mid.x(), mid.y(), kHigh), 10);
+  LineTo(&rope, Vec3(mid.x() + 0.06 * side.x(), mid.y() + 0.06 * side.y(), kLow), 20);
   return rope;
 }
 

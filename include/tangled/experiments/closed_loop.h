@@ -264,6 +264,14 @@ struct EpisodeOptions {
   // default: dev seed 916 38 -> 40 of 50, +2 / -0, fresh seed 9762 37 -> 37, +0 / -0;
   // docs/EXPERIMENTS.md, "The kept move's hold read by the rope's direction").
   bool other_end_hold_by_direction = false;
+  // When the other end's move was kept from the first frame but its grasps no longer lie on
+  // the rope seen after the first move, the second move is planned on that frame with the
+  // thread-backs at the other end (the end nearer the kept move's pick) ranked before every
+  // other feasible candidate, in their own order (StepRecord::other_end_first). Without it,
+  // the end threaded back first, now lying across the knot, often comes first again (its
+  // end piece is shorter) and its deletion takes off the crossings it was just laid across,
+  // not the knot's. Needs other_end_from_first_frame (KeepsOtherEndMove); off by default.
+  bool other_end_on_frame = false;
   inference::InferOptions infer;
   // The rope diameter and the workspace are set per step from the perception.
   manipulation::CandidateOptions candidates;
@@ -366,6 +374,9 @@ struct StepRecord {
   // labels of the first frame's diagram, not this step's `perceived`, and it is judged
   // against the first frame's.
   bool planned_on_first_frame = false;
+  // The move was planned on this frame with the other end's thread-backs first
+  // (EpisodeOptions::other_end_on_frame): the kept move's grasps had moved.
+  bool other_end_first = false;
   // The move before this frame came out untangled on its twin, but this frame was seen
   // knotted, so the loop went on (EpisodeOptions::check_foreseen_stop).
   bool foreseen_stop_overruled = false;

@@ -95,6 +95,9 @@ struct Action {
   // piece is dragged: neither the knot's strands (the loop carried over the end drags them)
   // nor the rope beyond the crossing (which a pull draws through the knot).
   bool thread_back = false;
+  // A node deletion that goes on past crossings beneath the other end's piece lying on top
+  // (CandidateOptions::node_deletion_past_laid_end): `removes` includes them.
+  bool past_laid_end = false;
   // Order class of the candidate among the feasible ones (CandidateOptions::
   // loop_over_end_first, thread_back_first): 0 first, 1 the usual, 2 last.
   int rank_class = 1;
@@ -142,6 +145,17 @@ struct CandidateOptions {
   double under_pass_height_m = 0.012;
   // A node deletion is also tried with the held strand lifted this high (m; 0 = never).
   double node_deletion_hold_lift_m = 0.06;
+  // A node deletion at an end goes on past the under-crossings whose over strand is the
+  // other end's piece lying on top (the passages from the other tip up to its first
+  // under-crossing), to the end's first under-crossing beneath the rest of the rope: an end
+  // piece laid across the knot by a move before (the end threaded back) lies over the other
+  // end's piece, and sliding that end out from under it alone leaves the knot as it was.
+  // The removed crossings are all of them; where every under-crossing of the end is
+  // beneath that piece, the deletion stops at the first, as without it. The tip threaded
+  // back past crossings skipped may follow its end piece (thread_back_follow_end, where the
+  // straight way would cross the rope) though the end piece crosses rope before the
+  // crossing. Off by default.
+  bool node_deletion_past_laid_end = false;
   // Rotations of a node deletion's pull direction tried (radians): wider than for the
   // Reidemeister moves, since a pull along the rope often drags through the knot's loops
   // and a pull to the side that keeps clear of the rope (χ5) slides the end out as well.
