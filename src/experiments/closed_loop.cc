@@ -47,35 +47,21 @@ int MatchCrossing(const knot::RopeCrossing& perceived, const Eigen::Isometry3d& 
   return best;
 }
 
-// What a node deletion at `end` does to `code`: the crossing ids (label - 1) of the
-// passages from the end up to and including its first under-crossing, and that crossing.
+// What a node deletion at `end` does to `code` (knot::NodeDeletionVisit; past_laid_end as
+// CandidateOptions::node_deletion_past_laid_end): the crossing ids (label - 1) of the
+// passages from the end up to and including that under-crossing, and that crossing.
 struct NodeDeletion {
   std::set<int> removed;  // empty if the end has no under-crossing
   int under = -1;
 };
-// With past_laid_end (CandidateOptions::node_deletion_past_laid_end), on past the
-// under-crossings beneath the other end's piece up to its first under-crossing.
-NodeDeletion NodeDeletionAt(const knot::GaussCode& code, char end, bool past_laid_end = false) {
+NodeDeletion NodeDeletionAt(const knot::GaussCode& code, char end, bool past_laid_end) {
+  const int k = knot::NodeDeletionVisit(code, end == 'A', past_laid_end);
+  if (k < 0) return {};
+  NodeDeletion out;
   const int m = static_cast<int>(code.visits.size());
-  std::set<int> laid;
-  if (past_laid_end)
-    for (int k = 0; k < m; ++k) {
-      const knot::Visit& v = code.visits[end == 'A' ? m - 1 - k : k];
-      if (!v.over) break;
-      laid.insert(v.crossing);
-    }
-  NodeDeletion out, first;  // first: up to the first under-crossing, if every one is beneath that piece
-  for (int k = 0; k < m; ++k) {
-    const knot::Visit& v = code.visits[end == 'A' ? k : m - 1 - k];
-    out.removed.insert(v.crossing);
-    if (v.over) continue;
-    if (first.under < 0) first = {out.removed, v.crossing};
-    if (!laid.count(v.crossing)) {
-      out.under = v.crossing;
-      return out;
-    }
-  }
-  return first;
+  for (int i = end == 'A' ? 0 : k; i <= (end == 'A' ? k : m - 1); ++i) out.removed.insert(code.visits[i].crossing);
+  out.under = code.visits[k].crossing;
+  return out;
 }
 
 bool Inside(double s, double a, double b) { return s > std::min(a, b) && s < std::max(a, b); }

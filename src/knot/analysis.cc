@@ -221,14 +221,7 @@ UntanglePlan OptimalUntanglingPlan(const GaussCode& open_code, const PlanOptions
     for (int end = 0; end < 2; ++end) {
       // Node deletion: pull the end out of its first under-crossing; the piece of rope
       // from the end to that crossing (over everything before it) leaves the diagram.
-      int k = -1;
-      if (end == 0) {
-        for (int i = 0; i < m && k < 0; ++i)
-          if (!cur.visits[i].over) k = i;
-      } else {
-        for (int i = m - 1; i >= 0 && k < 0; --i)
-          if (!cur.visits[i].over) k = i;
-      }
+      const int k = NodeDeletionVisit(cur, end == 0);
       if (k < 0) continue;
       std::vector<int> gone;
       const int lo = end == 0 ? 0 : k, hi = end == 0 ? k : m - 1;

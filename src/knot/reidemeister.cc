@@ -95,6 +95,23 @@ std::vector<std::array<int, 3>> FindReidemeisterIII(const GaussCode& code) {
   return out;
 }
 
+int NodeDeletionVisit(const GaussCode& code, bool at_a, bool past_laid_end) {
+  const int m = static_cast<int>(code.visits.size());
+  const auto visit = [&](int from_end, bool from_a) -> const Visit& { return code.visits[from_a ? from_end : m - 1 - from_end]; };
+  std::vector<bool> laid(code.NumCrossings(), false);  // the other end's leading over passages
+  if (past_laid_end)
+    for (int i = 0; i < m && visit(i, !at_a).over; ++i) laid[visit(i, !at_a).crossing] = true;
+  int first_under = -1;
+  for (int i = 0; i < m; ++i) {
+    const Visit& v = visit(i, at_a);
+    if (v.over) continue;
+    const int at = at_a ? i : m - 1 - i;
+    if (first_under < 0) first_under = at;
+    if (!laid[v.crossing]) return at;
+  }
+  return first_under;
+}
+
 GaussCode RemoveCrossings(const GaussCode& code, const std::vector<int>& crossings) {
   std::vector<int> relabel(code.NumCrossings(), 0);
   for (int c : crossings) relabel[c] = -1;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
-#include <set>
 #include <sstream>
 
 #include <dlib/svm.h>
@@ -217,26 +216,10 @@ class CandidateBuilder {
       const knot::RopeCrossing& c = Crossing(v.crossing);
       passage_s.push_back(v.over ? c.s_over_m : c.s_under_m);
     }
-    // The crossings of the other end's piece lying on top (node_deletion_past_laid_end).
-    std::set<int> laid;
-    if (options_.node_deletion_past_laid_end)
-      for (int i = 0; i < m; ++i) {
-        const knot::Visit& v = code_.visits[end == 'A' ? m - 1 - i : i];
-        if (!v.over) break;
-        laid.insert(v.crossing);
-      }
-    // The first under-crossing from the end not beneath that piece; if every one is, the
-    // first under-crossing after all.
-    int k = -1, first_under = -1;
-    for (int i = 0; i < m && k < 0; ++i) {
-      const int at = end == 'A' ? i : m - 1 - i;
-      if (code_.visits[at].over) continue;
-      if (first_under < 0) first_under = at;
-      if (!laid.count(code_.visits[at].crossing)) k = at;
-    }
-    if (k < 0) k = first_under;
+    // (node_deletion_past_laid_end: on past the crossings beneath the other end's piece.)
+    const int k = knot::NodeDeletionVisit(code_, end == 'A', options_.node_deletion_past_laid_end);
     if (k < 0) return;
-    const bool skipped = k != first_under;
+    const bool skipped = k != knot::NodeDeletionVisit(code_, end == 'A');
     MoveSite site{MoveType::kNodeDeletion, {}, end};
     site.past_laid_end = skipped;
     const int lo = end == 'A' ? 0 : k, hi = end == 'A' ? k : m - 1;

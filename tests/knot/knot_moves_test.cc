@@ -27,6 +27,23 @@ std::vector<std::string> SampleNames() {
   return names;
 }
 
+// The node deletion's under-crossing at either end, and past the other end's piece lying
+// on top: an overhand (O1 U2 O3 U1 O2 U3) with end B laid over end A's tail (crossing 4).
+TEST(Reidemeister, NodeDeletionStopsAtTheEndsFirstUnderCrossingOrPastTheLaidEnd) {
+  const GaussCode overhand = ParseGaussCode("O1+ U2+ O3+ U1+ O2+ U3+", false);
+  EXPECT_EQ(NodeDeletionVisit(overhand, true), 1);
+  EXPECT_EQ(NodeDeletionVisit(overhand, false), 5);
+  EXPECT_EQ(NodeDeletionVisit(overhand, true, true), 1);  // nothing laid on top
+  const GaussCode laid = ParseGaussCode("U1+ O2+ U3+ O4+ U2+ O3+ U4+ O1+", false);
+  EXPECT_EQ(NodeDeletionVisit(laid, true), 0);        // beneath B's piece
+  EXPECT_EQ(NodeDeletionVisit(laid, true, true), 2);  // on to A's first crossing in the knot
+  EXPECT_EQ(NodeDeletionVisit(laid, false), 6);
+  EXPECT_EQ(NodeDeletionVisit(laid, false, true), 6);  // A's piece starts beneath: none laid
+  // Every under-crossing of A beneath B's piece: the first after all.
+  EXPECT_EQ(NodeDeletionVisit(ParseGaussCode("U1+ O1+", false), true, true), 0);
+  EXPECT_EQ(NodeDeletionVisit(GaussCode{}, true), -1);  // no crossing, no deletion
+}
+
 TEST(Reidemeister, MovesKeepCodesPlanarAndValid) {
   std::mt19937_64 rng(11);
   GaussCode code = TableDiagram("5_2");

@@ -30,6 +30,14 @@ std::vector<std::array<int, 3>> FindReidemeisterIII(const GaussCode& code);
 // their relative ids. For an RI crossing or an RII pair the result is the moved diagram.
 GaussCode RemoveCrossings(const GaussCode& code, const std::vector<int>& crossings);
 
+// The node deletion at an end of an open rope (docs/KNOTS.md): the visit of the end's first
+// under-crossing, counted from end A (`at_a`) or end B; the deletion removes every crossing
+// visited from the end up to it. With `past_laid_end`, the under-crossings whose over
+// strand is the other end's leading run of over passages (that end's piece lying on top)
+// are passed over, unless every under-crossing of the end is one of them. -1 when the end
+// has no under-crossing.
+int NodeDeletionVisit(const GaussCode& code, bool at_a, bool past_laid_end = false);
+
 // RIII on a triangle found by FindReidemeisterIII: each strand's two passages swap order.
 GaussCode ApplyReidemeisterIII(const GaussCode& code, const std::array<int, 3>& triangle_edges);
 
