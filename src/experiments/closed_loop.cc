@@ -57,11 +57,8 @@ struct NodeDeletion {
 NodeDeletion NodeDeletionAt(const knot::GaussCode& code, char end, bool past_laid_end) {
   const int k = knot::NodeDeletionVisit(code, end == 'A', past_laid_end);
   if (k < 0) return {};
-  NodeDeletion out;
-  const int m = static_cast<int>(code.visits.size());
-  for (int i = end == 'A' ? 0 : k; i <= (end == 'A' ? k : m - 1); ++i) out.removed.insert(code.visits[i].crossing);
-  out.under = code.visits[k].crossing;
-  return out;
+  const std::vector<int> removed = knot::NodeDeletionCrossings(code, end == 'A', k);
+  return {std::set<int>(removed.begin(), removed.end()), code.visits[k].crossing};
 }
 
 bool Inside(double s, double a, double b) { return s > std::min(a, b) && s < std::max(a, b); }

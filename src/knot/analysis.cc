@@ -217,18 +217,12 @@ UntanglePlan OptimalUntanglingPlan(const GaussCode& open_code, const PlanOptions
       const int lx = std::min(lab[x], lab[y]), ly = std::max(lab[x], lab[y]);
       moves.push_back({{x, y}, "RII(" + std::to_string(lx) + "," + std::to_string(ly) + ")"});
     }
-    const int m = static_cast<int>(cur.visits.size());
     for (int end = 0; end < 2; ++end) {
       // Node deletion: pull the end out of its first under-crossing; the piece of rope
       // from the end to that crossing (over everything before it) leaves the diagram.
       const int k = NodeDeletionVisit(cur, end == 0);
       if (k < 0) continue;
-      std::vector<int> gone;
-      const int lo = end == 0 ? 0 : k, hi = end == 0 ? k : m - 1;
-      for (int i = lo; i <= hi; ++i) gone.push_back(cur.visits[i].crossing);
-      std::sort(gone.begin(), gone.end());
-      gone.erase(std::unique(gone.begin(), gone.end()), gone.end());
-      moves.push_back({gone, std::string(end == 0 ? "delete@A(" : "delete@B(") +
+      moves.push_back({NodeDeletionCrossings(cur, end == 0, k), std::string(end == 0 ? "delete@A(" : "delete@B(") +
                                  std::to_string(lab[cur.visits[k].crossing]) + ")"});
     }
     for (auto& [gone, step] : moves) {

@@ -97,19 +97,28 @@ std::vector<std::array<int, 3>> FindReidemeisterIII(const GaussCode& code) {
 
 int NodeDeletionVisit(const GaussCode& code, bool at_a, bool past_laid_end) {
   const int m = static_cast<int>(code.visits.size());
-  const auto visit = [&](int from_end, bool from_a) -> const Visit& { return code.visits[from_a ? from_end : m - 1 - from_end]; };
+  // The i-th visit from end A or end B.
+  const auto index = [m](int i, bool from_a) { return from_a ? i : m - 1 - i; };
   std::vector<bool> laid(code.NumCrossings(), false);  // the other end's leading over passages
   if (past_laid_end)
-    for (int i = 0; i < m && visit(i, !at_a).over; ++i) laid[visit(i, !at_a).crossing] = true;
+    for (int i = 0; i < m && code.visits[index(i, !at_a)].over; ++i) laid[code.visits[index(i, !at_a)].crossing] = true;
   int first_under = -1;
   for (int i = 0; i < m; ++i) {
-    const Visit& v = visit(i, at_a);
-    if (v.over) continue;
-    const int at = at_a ? i : m - 1 - i;
+    const int at = index(i, at_a);
+    if (code.visits[at].over) continue;
     if (first_under < 0) first_under = at;
-    if (!laid[v.crossing]) return at;
+    if (!laid[code.visits[at].crossing]) return at;
   }
   return first_under;
+}
+
+std::vector<int> NodeDeletionCrossings(const GaussCode& code, bool at_a, int visit) {
+  const int m = static_cast<int>(code.visits.size());
+  std::vector<int> out;
+  for (int i = at_a ? 0 : visit; i <= (at_a ? visit : m - 1); ++i) out.push_back(code.visits[i].crossing);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
 }
 
 GaussCode RemoveCrossings(const GaussCode& code, const std::vector<int>& crossings) {

@@ -31,6 +31,12 @@ Vec2 Rotate(const Vec2& v, double angle_rad) {
 // A move before its drops are chosen: what it removes and where it grips.
 struct MoveSite {
   MoveSite(MoveType t, std::vector<int> ids, char e = 0) : type(t), removes_ids(std::move(ids)), end(e) {}
+  // The same node deletion made another way: its crossings, end and past_laid_end alone.
+  MoveSite SameDeletion() const {
+    MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
+    site.past_laid_end = past_laid_end;
+    return site;
+  }
   MoveType type;
   std::vector<int> removes_ids;  // crossing ids (label - 1)
   char end = 0;
@@ -210,24 +216,13 @@ class CandidateBuilder {
   }
 
   void AddNodeDeletion(char end, std::vector<MoveSite>* sites) const {
-    const int m = static_cast<int>(code_.visits.size());
-    std::vector<double> passage_s;  // arc length of each visit, in code order
-    for (const knot::Visit& v : code_.visits) {
-      const knot::RopeCrossing& c = Crossing(v.crossing);
-      passage_s.push_back(v.over ? c.s_over_m : c.s_under_m);
-    }
     // (node_deletion_past_laid_end: on past the crossings beneath the other end's piece.)
     const int k = knot::NodeDeletionVisit(code_, end == 'A', options_.node_deletion_past_laid_end);
     if (k < 0) return;
     const bool skipped = k != knot::NodeDeletionVisit(code_, end == 'A');
-    MoveSite site{MoveType::kNodeDeletion, {}, end};
+    MoveSite site{MoveType::kNodeDeletion, knot::NodeDeletionCrossings(code_, end == 'A', k), end};
     site.past_laid_end = skipped;
-    const int lo = end == 'A' ? 0 : k, hi = end == 'A' ? k : m - 1;
-    for (int i = lo; i <= hi; ++i) site.removes_ids.push_back(code_.visits[i].crossing);
-    std::sort(site.removes_ids.begin(), site.removes_ids.end());
-    site.removes_ids.erase(std::unique(site.removes_ids.begin(), site.removes_ids.end()),
-                           site.removes_ids.end());
-    const double s_under = passage_s[k];
+    const double s_under = Crossing(code_.visits[k].crossing).s_under_m;  // (visit k passes under)
     const double length = curve_.length();
     // Pull on the side of the crossing away from the end, along the rope, farther than
     // the end piece is long, so that the end slides out under the held strand.
@@ -269,26 +264,23 @@ class CandidateBuilder {
       site.offset_xy = away.normalized() * site.offset_xy.norm();
       sites->push_back(site);
     }
-    const std::size_t loops_from = sites->size();
-    if (options_.loop_over_end) AddLoopOverEnd(end, site.removes_ids, c, sites);
-    for (std::size_t i = loops_from; i < sites->size(); ++i) (*sites)[i].past_laid_end = site.past_laid_end;
-    if (options_.thread_back) AddThreadBack(end, site.removes_ids, c, site.past_laid_end, sites);
+    if (options_.loop_over_end) AddLoopOverEnd(site, c, sites);
+    if (options_.thread_back) AddThreadBack(site, c, sites);
   }
 
   // The node deletion done by the end itself (Action::thread_back): the over strand of the
   // end's first under-crossing `under` lifted, the tip carried low to that crossing, beneath
   // the lifted strand and on past it along the end piece's direction there.
-  void AddThreadBack(char end, const std::vector<int>& removes_ids, const knot::RopeCrossing& under,
-                     bool past_laid_end, std::vector<MoveSite>* sites) const {
+  void AddThreadBack(const MoveSite& deletion, const knot::RopeCrossing& under, std::vector<MoveSite>* sites) const {
+    const char end = deletion.end;
     const double length = curve_.length();
     const double sign = end == 'A' ? 1.0 : -1.0;
     const double tip_s = end == 'A' ? 0.0 : length;
     const double end_piece = std::abs(under.s_under_m - tip_s);
     // The way the end piece runs through the crossing, from its tip into the knot.
     const Vec2 through = curve_.TangentAt(under.s_under_m) * sign;
-    MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
+    MoveSite site = deletion.SameDeletion();
     site.thread_back = true;
-    site.past_laid_end = past_laid_end;
     site.pick_s = tip_s + sign * options_.loop_over_end_hold_diameters * d_;
     if (site.pick_s < 0 || site.pick_s > length || sign * (under.s_under_m - site.pick_s) < clear_m_) return;
     // Only the end piece, from the tip to the crossing, is dragged.
@@ -351,8 +343,8 @@ class CandidateBuilder {
   // The node deletion the other way round: the end's tip held, the over strand of its
   // first under-crossing `under` lifted and carried along the end piece's chord past the
   // tip, so that the end piece comes out from under it.
-  void AddLoopOverEnd(char end, const std::vector<int>& removes_ids, const knot::RopeCrossing& under,
-                      std::vector<MoveSite>* sites) const {
+  void AddLoopOverEnd(const MoveSite& deletion, const knot::RopeCrossing& under, std::vector<MoveSite>* sites) const {
+    const char end = deletion.end;
     const double length = curve_.length();
     const double sign = end == 'A' ? 1.0 : -1.0;
     const double tip_s = end == 'A' ? 0.0 : length;
@@ -372,7 +364,7 @@ class CandidateBuilder {
                         (options_.loop_along_end_piece_min_curl > 0 && curl >= options_.loop_along_end_piece_min_curl));
     for (double side : {-1.0, 1.0}) {
       if (along && !options_.loop_over_end_follow_end) {
-        MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
+        MoveSite site = deletion.SameDeletion();
         site.loop_over_end = true;
         site.pick_s = under.s_over_m + side * clear_m_;
         if (site.pick_s >= 0 && site.pick_s <= length) {
@@ -392,7 +384,7 @@ class CandidateBuilder {
         }
       }
 
-      MoveSite site{MoveType::kNodeDeletion, removes_ids, end};
+      MoveSite site = deletion.SameDeletion();
       site.loop_over_end = true;
       site.pick_s = under.s_over_m + side * clear_m_;
       if (site.pick_s < 0 || site.pick_s > length) continue;
@@ -428,7 +420,7 @@ class CandidateBuilder {
             (end_piece >= options_.loop_over_end_first_factor_ratio * loop &&
              (options_.loop_over_end_first_factor_max_ratio <= 0 ||
               end_piece <= options_.loop_over_end_first_factor_max_ratio * loop) &&
-             RemovesListedFactor(removes_ids));
+             RemovesListedFactor(deletion.removes_ids));
         site.rank_class = first ? 0 : 2;
       }
       AddHold(tip_hold_s, &site);

@@ -37,6 +37,9 @@ GaussCode RemoveCrossings(const GaussCode& code, const std::vector<int>& crossin
 // are passed over, unless every under-crossing of the end is one of them. -1 when the end
 // has no under-crossing.
 int NodeDeletionVisit(const GaussCode& code, bool at_a, bool past_laid_end = false);
+// The crossings (ids, ascending, each once) of the visits from end A (`at_a`) or end B up
+// to and including `visit`: what the node deletion through that visit removes.
+std::vector<int> NodeDeletionCrossings(const GaussCode& code, bool at_a, int visit);
 
 // RIII on a triangle found by FindReidemeisterIII: each strand's two passages swap order.
 GaussCode ApplyReidemeisterIII(const GaussCode& code, const std::array<int, 3>& triangle_edges);
