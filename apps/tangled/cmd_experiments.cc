@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <tuple>
@@ -42,6 +43,12 @@ struct Models {
 Models LoadModels(const std::string& path) {
   if (path.empty()) return {inference::DefaultModel(), manipulation::ActionModel{}};
   return {inference::ReadModel(path), manipulation::ReadActionModel(path)};
+}
+
+// The inference weights of --after-move-model FILE, if given, for the loop's frames after a move.
+std::optional<inference::Model> AfterMoveModel(const std::string& path) {
+  if (path.empty()) return std::nullopt;
+  return inference::ReadModel(path);
 }
 
 std::string Point(const Vec3& p) {
@@ -117,7 +124,7 @@ int RunPlan(const PlanCliOptions& o) {
 // ---- untangle / demo ------------------------------------------------------------------
 
 struct UntangleCliOptions {
-  std::string knot, curve, rope = "nylon", model, out, frames;
+  std::string knot, curve, rope = "nylon", model, after_move_model, out, frames;
   std::uint64_t seed = 0;
   int max_moves = 5;
   bool json = false;
@@ -179,6 +186,7 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
   const Models models = LoadModels(o.model);
   experiments::EpisodeOptions options = o.loop;
   options.max_moves = o.max_moves;
+  options.after_move_model = AfterMoveModel(o.after_move_model);
   options.keep_figures = !o.out.empty();
   options.Validate();  // before any folder is made
   if (!o.frames.empty()) {
@@ -218,7 +226,7 @@ int RunUntangle(const UntangleCliOptions& o, bool demo) {
 struct ExperimentCliOptions {
   int seeds = 1;
   std::uint64_t seed = 1;
-  std::string out, ropes, knots, model, frames;
+  std::string out, ropes, knots, model, after_move_model, frames;
   int jobs = 2;
   int max_moves = 5;
   bool json = false;
@@ -248,6 +256,7 @@ constexpr FingerprintKey kFingerprintKeys[] = {
     {"seed", "--seed"},
     {"max_moves", "--max-moves"},
     {"model_hash", "--model (its content)"},
+    {"after_move_model_hash", "--after-move-model (its content)"},
     {"oracle_perception", "--oracle-perception"},
     {"robust_untangled", "--robust-untangled/--trust-untangled"},
     {"trust_after_untying_move", "--trust-after-untying/--always-doubt"},
@@ -306,6 +315,12 @@ nlohmann::json RunFingerprint(const ExperimentCliOptions& o) {
           {"trust_after_untying_move", o.loop.trust_after_untying_move},
           {"polish_extend_ends", o.loop.infer.filter.polish_extend_ends},
           {"frames", o.frames.empty() ? std::string() : std::filesystem::absolute(o.frames).lexically_normal().string()}};
+  // Written only when given (none by default), so that the runs without it resume and pool
+  // with the runs from before the option.
+  if (!o.after_move_model.empty()) {
+    fingerprint["after_move_model"] = o.after_move_model;
+    fingerprint["after_move_model_hash"] = ContentHash(ReadFile(o.after_move_model));
+  }
   // Written only when on, so that the runs from before the option still resume.
   if (o.loop.candidates.loop_along_end_piece) fingerprint["loop_along_end_piece"] = true;
   if (o.loop.candidates.loop_along_end_piece && o.loop.candidates.loop_along_end_piece_min_curl > 0)
@@ -451,6 +466,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
   if (o.resume && o.out.empty()) throw Error("--resume needs --out DIR, the folder of the run to resume");
   o.loop.Validate();  // before any folder is made
   const Models models = LoadModels(o.model);
+  const std::optional<inference::Model> after_move_model = AfterMoveModel(o.after_move_model);
   const std::vector<GridCell> cells = GridCells(o.ropes, o.knots, o.seeds);
   std::vector<experiments::EpisodeResult> episodes(cells.size());
   std::vector<bool> done(cells.size(), false);
@@ -465,6 +481,7 @@ int RunExperiment(const ExperimentCliOptions& o) {
   if (!o.frames.empty()) CreateFolder(o.frames, "frames");
   experiments::EpisodeOptions options = o.loop;
   options.max_moves = o.max_moves;
+  options.after_move_model = after_move_model;
   options.frames_dir = o.frames;
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < cells.size(); ++i)
@@ -946,6 +963,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     cmd->add_option("--seed", o->seed, "seed of the scene (and of everything random in the episode)");
     cmd->add_option("--max-moves", o->max_moves, "moves allowed (default 5, as in the paper)");
     cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
+    cmd->add_option("--after-move-model", o->after_move_model,
+                    "a model file whose inference weights read the frames after a move (the first frame keeps "
+                    "--model's); default: --model's on every frame");
     cmd->add_option("--frames", o->frames,
                     "also write every perceived frame with its truth here (episode/step<i>/, a `tangled dataset` "
                     "folder for `tangled eval`, `infer` and `plan`)");
@@ -970,6 +990,9 @@ void AddExperimentCommands(CLI::App& app, Action& action) {
     AddGridOptions(cmd, &o->seeds, &o->seed, &o->ropes, &o->knots, &o->jobs);
     cmd->add_option("--max-moves", o->max_moves, "moves allowed per episode (default 5)");
     cmd->add_option("--model", o->model, "model file (inference weights + action weights); default: built in");
+    cmd->add_option("--after-move-model", o->after_move_model,
+                    "a model file whose inference weights read the frames after a move (the first frame keeps "
+                    "--model's); default: --model's on every frame");
     cmd->add_option("--out", o->out,
                     "write table3.md, table3.json and episodes.json here (and, as each finishes, "
                     "episodes/<rope>-<NN-knot>-<k>.json, with the run's options in run.json; without --resume "

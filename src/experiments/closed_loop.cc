@@ -764,7 +764,8 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
     infer.filter.seed = static_cast<std::uint32_t>(spec.seed * 7919u + 31u * frame + 1u);
     infer.perception.table.seed = infer.filter.seed;
     ++frame;
-    return inference::InferRope(f.cloud, model, infer);
+    const bool after_move = result.moves > 0 && options.after_move_model.has_value();
+    return inference::InferRope(f.cloud, after_move ? *options.after_move_model : model, infer);
   };
   try {
     while (true) {

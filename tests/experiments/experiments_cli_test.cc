@@ -2,6 +2,7 @@
 // sees, bad input included.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -135,6 +136,13 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_FALSE(std::filesystem::exists(dir / "run"));  // refused before the folder is made
   EXPECT_EQ(RunCli("untangle --knot 1 --rehearse 101 --frames " + (dir / "frames").string()).exit_code, 1);
   EXPECT_FALSE(std::filesystem::exists(dir / "frames"));
+  const auto after = RunCli("experiment --after-move-model " + (dir / "none.json").string() + " --out " +
+                            (dir / "after").string());
+  EXPECT_EQ(after.exit_code, 1);
+  EXPECT_NE(after.err.find("none.json"), std::string::npos) << after.err;
+  EXPECT_EQ(std::count(after.err.begin(), after.err.end(), '\n'), 1) << after.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "after"));  // refused before the folder is made
+  EXPECT_EQ(RunCli("untangle --knot 1 --after-move-model " + (dir / "none.json").string()).exit_code, 1);
 }
 
 // action-trials refuses, before running any trial, what would otherwise give no trials or

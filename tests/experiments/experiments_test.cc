@@ -1123,6 +1123,43 @@ TEST(OtherEndOnFrame, TheSecondMoveThreadsTheOtherEndBackWhenTheKeptMoveHasMoved
   EXPECT_FALSE(back.steps[0].other_end_first);
 }
 
+// The after-move weights read the frames after a move and only those: the first frame, and
+// so the first move, come out as with the episode's model, and the same frame after that
+// move is read differently. (Weights that reward leaving segments out make a rope of few
+// segments there: fewer of its ends and crossings lie where the true ones do.)
+TEST(AfterMoveModel, ReadsOnlyTheFramesAfterAMove) {
+  if (sim::testing::kUnderAsan) GTEST_SKIP() << "two whole episodes; the other tests cover the memory";
+  sim::SceneSpec spec;
+  spec.rope = sim::RopeType::kNylon;
+  spec.configuration = 2;
+  spec.seed = sim::CellSeed(901, spec.rope, 2, 0);
+  EpisodeOptions options;
+  EXPECT_FALSE(options.after_move_model.has_value());  // none by default
+  options.max_moves = 1;
+  options.foresee = false;  // no twin to simulate
+  const EpisodeResult plain = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  inference::Model sparse = inference::DefaultModel();
+  sparse.w[0] = -40;  // phi1, the segments included
+  options.after_move_model = sparse;
+  const EpisodeResult after = RunEpisode(spec, inference::DefaultModel(), {}, options);
+  ASSERT_GE(plain.steps.size(), 2u) << plain.stop_reason;
+  ASSERT_GE(after.steps.size(), 2u) << after.stop_reason;
+  const StepRecord& a0 = plain.steps[0];
+  const StepRecord& b0 = after.steps[0];
+  EXPECT_EQ(a0.perceived_gauss_code, b0.perceived_gauss_code);
+  EXPECT_EQ(a0.match.nodes_right, b0.match.nodes_right);
+  ASSERT_TRUE(a0.action.has_value() && b0.action.has_value()) << plain.stop_reason;
+  EXPECT_EQ(a0.action->type, b0.action->type);
+  EXPECT_NEAR((a0.pick_T - b0.pick_T).norm(), 0.0, 1e-9);
+  const StepRecord& a1 = plain.steps[1];
+  const StepRecord& b1 = after.steps[1];
+  EXPECT_EQ(a1.move, 1);
+  EXPECT_EQ(a1.true_gauss_code, b1.true_gauss_code);  // the same move made, the same frame
+  EXPECT_LT(b1.match.nodes_right, a1.match.nodes_right)
+      << "after-move weights " << b1.match.nodes_right << " of " << b1.match.nodes_total << ", the episode's "
+      << a1.match.nodes_right << " of " << a1.match.nodes_total;
+}
+
 // The move is kept only where it acts: not without the thread-back it keeps, nor where the
 // moves are planned on twins or on each frame's truth.
 TEST(OtherEndFromFirstFrame, IsKeptOnlyWhereItActs) {

@@ -273,6 +273,10 @@ struct EpisodeOptions {
   // not the knot's. Needs other_end_from_first_frame (KeepsOtherEndMove); off by default.
   bool other_end_on_frame = false;
   inference::InferOptions infer;
+  // Inference weights for the frames perceived after a move (a rope pushed into a pile,
+  // unlike the settled first frame), in place of the episode's model there; none: the
+  // episode's model on every frame. The first frame is always read with the episode's model.
+  std::optional<inference::Model> after_move_model;
   // The rope diameter and the workspace are set per step from the perception.
   manipulation::CandidateOptions candidates;
   sim::SceneOptions scene;
