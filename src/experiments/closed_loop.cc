@@ -705,6 +705,15 @@ EpisodeResult RunEpisode(const sim::SceneSpec& spec, const inference::Model& mod
   result.rope = sim::ToString(spec.rope);
   result.configuration = spec.configuration;
   result.seed = spec.seed;
+  if (options.after_move_model) {
+    std::ostringstream w;
+    w << "w = (";
+    for (int k = 0; k < inference::kNumFeatures; ++k) {
+      const double v = options.after_move_model->w[k];
+      w << (k ? ", " : "") << (v == 0 ? 0.0 : v);  // no "-0"
+    }
+    result.after_move_weights = w.str() + ")";
+  }
   if (spec.configuration >= 1) {
     const sim::KnotConfiguration& c = sim::KnotConfigurations()[spec.configuration - 1];
     result.configuration_name = c.name;
@@ -1258,22 +1267,24 @@ nlohmann::json EpisodeJson(const EpisodeResult& e) {
     }
     steps.push_back(j);
   }
-  return {{"rope", e.rope},
-          {"configuration", e.configuration},
-          {"configuration_name", e.configuration_name},
-          {"difficulty", e.difficulty},
-          {"seed", e.seed},
-          {"initial", {{"knot", e.initial_knot}, {"gauss_code", e.initial_gauss_code},
-                       {"crossings", e.initial_crossings}}},
-          {"optimal_moves", e.optimal_moves},
-          {"moves", e.moves},
-          {"untangled", e.untangled},
-          {"untangled_paper", e.untangled_paper},
-          {"perceived_untangled", e.perceived_untangled},
-          {"final", {{"knot", e.final_knot}, {"gauss_code", e.final_gauss_code}}},
-          {"stop_reason", e.stop_reason},
-          {"wall_s", e.wall_s},
-          {"steps", steps}};
+  json j = {{"rope", e.rope},
+            {"configuration", e.configuration},
+            {"configuration_name", e.configuration_name},
+            {"difficulty", e.difficulty},
+            {"seed", e.seed},
+            {"initial", {{"knot", e.initial_knot}, {"gauss_code", e.initial_gauss_code},
+                         {"crossings", e.initial_crossings}}},
+            {"optimal_moves", e.optimal_moves},
+            {"moves", e.moves},
+            {"untangled", e.untangled},
+            {"untangled_paper", e.untangled_paper},
+            {"perceived_untangled", e.perceived_untangled},
+            {"final", {{"knot", e.final_knot}, {"gauss_code", e.final_gauss_code}}},
+            {"stop_reason", e.stop_reason},
+            {"wall_s", e.wall_s},
+            {"steps", steps}};
+  if (!e.after_move_weights.empty()) j["after_move_weights"] = e.after_move_weights;  // (none by default)
+  return j;
 }
 
 namespace {
@@ -1383,6 +1394,7 @@ EpisodeResult EpisodeFromJson(const nlohmann::json& json, const std::string& whe
   e.final_gauss_code = final_state.As<std::string>("gauss_code");
   e.stop_reason = r.As<std::string>("stop_reason");
   e.wall_s = r.Or<double>("wall_s", 0);
+  e.after_move_weights = r.Or<std::string>("after_move_weights", "");
   const nlohmann::json& steps = r.Get("steps");
   if (!steps.is_array()) throw Error(where + ": \"steps\" is not a list");
   for (std::size_t i = 0; i < steps.size(); ++i)

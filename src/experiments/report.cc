@@ -230,7 +230,11 @@ void WriteEpisodeReport(const std::filesystem::path& folder, const EpisodeResult
        << Escape(Code(e.initial_gauss_code)) << "</code>, knot " << Escape(e.initial_knot) << "</td></tr>\n"
        << "<tr><th>final rope</th><td><code>" << Escape(Code(e.final_gauss_code)) << "</code>, knot "
        << Escape(e.final_knot) << (e.untangled_paper ? " (untangled by the paper's test too)" : "")
-       << "</td></tr>\n<tr><th>time</th><td>" << Num(e.wall_s) << " s</td></tr></table>\n";
+       << "</td></tr>\n";
+  if (!e.after_move_weights.empty())
+    html << "<tr><th>weights reading the frames after a move</th><td>" << Escape(e.after_move_weights)
+         << " (the first frame: the episode's model)</td></tr>\n";
+  html << "<tr><th>time</th><td>" << Num(e.wall_s) << " s</td></tr></table>\n";
 
   html << "<h2>Steps</h2>\n<table><tr><th>step</th><th>moves so far</th><th>perceived</th><th>truth</th>"
           "<th>nodes right</th><th>graph right</th><th>decision</th><th>action</th><th>move correct</th>"

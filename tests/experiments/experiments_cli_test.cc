@@ -142,7 +142,11 @@ TEST(UntangleCli, UsageErrorsExitTwoOrOne) {
   EXPECT_NE(after.err.find("none.json"), std::string::npos) << after.err;
   EXPECT_EQ(std::count(after.err.begin(), after.err.end(), '\n'), 1) << after.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "after"));  // refused before the folder is made
-  EXPECT_EQ(RunCli("untangle --knot 1 --after-move-model " + (dir / "none.json").string()).exit_code, 1);
+  const auto untangle_after = RunCli("untangle --knot 1 --after-move-model " + (dir / "none.json").string() +
+                                     " --frames " + (dir / "after_frames").string());
+  EXPECT_EQ(untangle_after.exit_code, 1);
+  EXPECT_EQ(std::count(untangle_after.err.begin(), untangle_after.err.end(), '\n'), 1) << untangle_after.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "after_frames"));
 }
 
 // action-trials refuses, before running any trial, what would otherwise give no trials or
@@ -244,6 +248,14 @@ TEST(ExperimentCli, ATinyTableThreeWithTheFiles) {
     EXPECT_NE(without.err.find(std::string(d.option) + " true"), std::string::npos) << without.err;
     EXPECT_NE(without.err.find(std::string("resume with ") + d.off_flag), std::string::npos) << without.err;
   }
+  // No after-move model is in run.json unless given; resumed with one, refused naming it.
+  EXPECT_FALSE(nlohmann::json::parse(ReadFile(dir / "run.json")).contains("after_move_model_hash"));
+  const std::filesystem::path after_model = FreshDir("experiment_cli_after") / "model.json";
+  WriteFileAtomically(after_model, inference::ModelToJson(inference::DefaultModel()));
+  const auto with_after = RunCli("experiment --ropes power --knots 4 --max-moves 1 --resume --after-move-model " +
+                                 after_model.string() + " --out " + dir.string() + " --frames " + frames.string());
+  EXPECT_EQ(with_after.exit_code, 1);
+  EXPECT_NE(with_after.err.find("--after-move-model (its content)"), std::string::npos) << with_after.err;
   // `table3` tabulates the saved episodes again: the folder (its episodes/ files) and
   // episodes.json give the same table; a file that holds no episode is refused.
   for (const std::string& input : {dir.string(), (dir / "episodes.json").string()}) {

@@ -1158,6 +1158,11 @@ TEST(AfterMoveModel, ReadsOnlyTheFramesAfterAMove) {
   EXPECT_LT(b1.match.nodes_right, a1.match.nodes_right)
       << "after-move weights " << b1.match.nodes_right << " of " << b1.match.nodes_total << ", the episode's "
       << a1.match.nodes_right << " of " << a1.match.nodes_total;
+  // The episode says which weights read the frames after a move; the JSON keeps it.
+  EXPECT_TRUE(plain.after_move_weights.empty());
+  EXPECT_EQ(after.after_move_weights.rfind("w = (-40, ", 0), 0u) << after.after_move_weights;
+  EXPECT_FALSE(EpisodeJson(plain).contains("after_move_weights"));
+  EXPECT_EQ(EpisodeFromJson(EpisodeJson(after), "episode").after_move_weights, after.after_move_weights);
 }
 
 // The move is kept only where it acts: not without the thread-back it keeps, nor where the

@@ -421,6 +421,9 @@ struct EpisodeResult {
   std::string final_knot, final_gauss_code;
   std::string stop_reason;            // "untangled", "move limit", "no feasible action", "tight knot", ...
   double wall_s = 0;
+  // The weights that read the frames after a move (EpisodeOptions::after_move_model), as
+  // "w = (w1, ..., w11)"; empty when the episode's model read every frame.
+  std::string after_move_weights;
 };
 
 // Called after every step (progress lines, live reports).
