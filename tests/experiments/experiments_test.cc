@@ -1275,6 +1275,19 @@ TEST(ClosedLoop, ARopeWithoutCrossingsIsSeenUntangledAndNotTouched) {
     ASSERT_EQ(e.steps.size(), 2u);  // seen untangled, then confirmed on a second frame
     EXPECT_EQ(e.steps[0].decision, "confirm untangled");
     EXPECT_EQ(e.steps[1].decision, "untangled");
+    // Both frames come before any move, so after-move weights (here ones that make a rope
+    // of few segments) read neither: the confirmation frame too is read with the model.
+    if (rope != sim::RopeType::kNylon || sim::testing::kUnderAsan) continue;
+    EpisodeOptions with_after;
+    inference::Model sparse = inference::DefaultModel();
+    sparse.w[0] = -40;
+    with_after.after_move_model = sparse;
+    const EpisodeResult a = RunEpisode(spec, inference::DefaultModel(), {}, with_after);
+    ASSERT_EQ(a.steps.size(), e.steps.size());
+    for (std::size_t i = 0; i < e.steps.size(); ++i) {
+      EXPECT_EQ(a.steps[i].match.nodes_right, e.steps[i].match.nodes_right) << "step " << i;
+      EXPECT_EQ(a.steps[i].decision, e.steps[i].decision) << "step " << i;
+    }
   }
 }
 
