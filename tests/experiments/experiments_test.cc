@@ -1123,10 +1123,18 @@ TEST(OtherEndOnFrame, TheSecondMoveThreadsTheOtherEndBackWhenTheKeptMoveHasMoved
   EXPECT_FALSE(back.steps[0].other_end_first);
 }
 
+// After-move weights that show where they read: rewarding segments left out (phi1 < 0),
+// they make a rope of few segments, fewer of whose ends and crossings lie where the true
+// ones do.
+inference::Model FewSegmentsWeights() {
+  inference::Model m = inference::DefaultModel();
+  m.w[0] = -40;  // phi1, the segments included
+  return m;
+}
+
 // The after-move weights read the frames after a move and only those: the first frame, and
 // so the first move, come out as with the episode's model, and the same frame after that
-// move is read differently. (Weights that reward leaving segments out make a rope of few
-// segments there: fewer of its ends and crossings lie where the true ones do.)
+// move is read differently.
 TEST(AfterMoveModel, ReadsOnlyTheFramesAfterAMove) {
   if (sim::testing::kUnderAsan) GTEST_SKIP() << "two whole episodes; the other tests cover the memory";
   sim::SceneSpec spec;
@@ -1138,9 +1146,7 @@ TEST(AfterMoveModel, ReadsOnlyTheFramesAfterAMove) {
   options.max_moves = 1;
   options.foresee = false;  // no twin to simulate
   const EpisodeResult plain = RunEpisode(spec, inference::DefaultModel(), {}, options);
-  inference::Model sparse = inference::DefaultModel();
-  sparse.w[0] = -40;  // phi1, the segments included
-  options.after_move_model = sparse;
+  options.after_move_model = FewSegmentsWeights();
   const EpisodeResult after = RunEpisode(spec, inference::DefaultModel(), {}, options);
   ASSERT_GE(plain.steps.size(), 2u) << plain.stop_reason;
   ASSERT_GE(after.steps.size(), 2u) << after.stop_reason;
@@ -1275,13 +1281,11 @@ TEST(ClosedLoop, ARopeWithoutCrossingsIsSeenUntangledAndNotTouched) {
     ASSERT_EQ(e.steps.size(), 2u);  // seen untangled, then confirmed on a second frame
     EXPECT_EQ(e.steps[0].decision, "confirm untangled");
     EXPECT_EQ(e.steps[1].decision, "untangled");
-    // Both frames come before any move, so after-move weights (here ones that make a rope
-    // of few segments) read neither: the confirmation frame too is read with the model.
+    // Both frames come before any move, so after-move weights read neither: the
+    // confirmation frame too is read with the episode's model.
     if (rope != sim::RopeType::kNylon || sim::testing::kUnderAsan) continue;
     EpisodeOptions with_after;
-    inference::Model sparse = inference::DefaultModel();
-    sparse.w[0] = -40;
-    with_after.after_move_model = sparse;
+    with_after.after_move_model = FewSegmentsWeights();
     const EpisodeResult a = RunEpisode(spec, inference::DefaultModel(), {}, with_after);
     ASSERT_EQ(a.steps.size(), e.steps.size());
     for (std::size_t i = 0; i < e.steps.size(); ++i) {
